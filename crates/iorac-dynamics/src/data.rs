@@ -1,0 +1,132 @@
+//! The per-call workspace (`Data`) of a [`Model`]: every buffer the algorithms need,
+//! allocated once so that the algorithms themselves never touch the heap.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use crate::model::Model;
+use crate::spatial::{Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY};
+
+/// Workspace of a [`Model`]. Create it once with [`Data::new`]; the algorithms overwrite
+/// its buffers and return references into it.
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// Pose of each body frame in its parent frame at the last configuration.
+    pub(crate) body_in_parent: Vec<Pose>,
+    /// Pose of each body frame in the world.
+    pub(crate) body_in_world: Vec<Pose>,
+    /// Body twists (body coordinates) for `qdot`.
+    pub(crate) velocity: Vec<Motion>,
+    /// Body "reference" twists for the Slotine-Li vector `v`.
+    pub(crate) reference_velocity: Vec<Motion>,
+    /// Body spatial accelerations `J a + Jdot v`.
+    pub(crate) acceleration: Vec<Motion>,
+    /// Body wrenches of the backward pass.
+    pub(crate) force: Vec<Force>,
+    /// Composite inertias (CRBA).
+    pub(crate) composite: Vec<SpatialInertia>,
+    /// Per-body wrench of each unit inertial parameter (regressor).
+    pub(crate) parameter_force: Vec<[Force; PARAMETERS_PER_BODY]>,
+    /// Per-body flag used by column-wise algorithms.
+    pub(crate) flag: Vec<bool>,
+    /// Gravity in each body's coordinates.
+    pub(crate) gravity_in_body: Vec<Vector3<f64>>,
+    /// Joint-space inertia matrix M(q).
+    pub(crate) inertia_matrix: DMatrix<f64>,
+    /// Coriolis matrix C(q, qdot).
+    pub(crate) coriolis_matrix: DMatrix<f64>,
+    /// Joint torques of the last inverse-dynamics call.
+    pub(crate) tau: DVector<f64>,
+    /// Generalized gravity g(q).
+    pub(crate) gravity: DVector<f64>,
+    /// Inertial regressor (M a + C v part), nq x 10 nbodies.
+    pub(crate) regressor_inertial: DMatrix<f64>,
+    /// Gravity regressor (g part), nq x 10 nbodies.
+    pub(crate) regressor_gravity: DMatrix<f64>,
+    /// Full regressor, nq x 10 nbodies.
+    pub(crate) regressor: DMatrix<f64>,
+    /// Frame Jacobian, 6 x nq (rows: linear x, y, z, angular x, y, z; world axes).
+    pub(crate) jacobian: DMatrix<f64>,
+    /// Cholesky factor workspace.
+    pub(crate) cholesky: DMatrix<f64>,
+    /// Joint accelerations of forward dynamics.
+    pub(crate) qddot: DVector<f64>,
+    /// Zero joint-space vector.
+    pub(crate) zeros: DVector<f64>,
+}
+
+impl Data {
+    /// Allocates the workspace of `model`.
+    pub fn new(model: &Model) -> Self {
+        let nb = model.nbodies();
+        let nq = model.nq();
+        let np = nb * PARAMETERS_PER_BODY;
+        Self {
+            body_in_parent: vec![Pose::identity(); nb],
+            body_in_world: vec![Pose::identity(); nb],
+            velocity: vec![Motion::zero(); nb],
+            reference_velocity: vec![Motion::zero(); nb],
+            acceleration: vec![Motion::zero(); nb],
+            force: vec![Force::zero(); nb],
+            composite: vec![SpatialInertia::zero(); nb],
+            parameter_force: vec![[Force::zero(); PARAMETERS_PER_BODY]; nb],
+            flag: vec![false; nb],
+            gravity_in_body: vec![Vector3::zeros(); nb],
+            inertia_matrix: DMatrix::zeros(nq, nq),
+            coriolis_matrix: DMatrix::zeros(nq, nq),
+            tau: DVector::zeros(nq),
+            gravity: DVector::zeros(nq),
+            regressor_inertial: DMatrix::zeros(nq, np),
+            regressor_gravity: DMatrix::zeros(nq, np),
+            regressor: DMatrix::zeros(nq, np),
+            jacobian: DMatrix::zeros(6, nq),
+            cholesky: DMatrix::zeros(nq, nq),
+            qddot: DVector::zeros(nq),
+            zeros: DVector::zeros(nq),
+        }
+    }
+
+    /// Pose of body `body` in the world at the last evaluated configuration.
+    pub fn body_pose(&self, body: usize) -> Option<&Pose> {
+        self.body_in_world.get(body)
+    }
+    /// Twist of body `body` (body coordinates) at the last velocity evaluation.
+    pub fn body_velocity(&self, body: usize) -> Option<&Motion> {
+        self.velocity.get(body)
+    }
+    /// The last inertia matrix computed.
+    pub fn inertia_matrix(&self) -> &DMatrix<f64> {
+        &self.inertia_matrix
+    }
+    /// The last Coriolis matrix computed.
+    pub fn coriolis_matrix(&self) -> &DMatrix<f64> {
+        &self.coriolis_matrix
+    }
+    /// The last joint torques computed by inverse dynamics.
+    pub fn tau(&self) -> &DVector<f64> {
+        &self.tau
+    }
+    /// The last generalized gravity computed.
+    pub fn gravity(&self) -> &DVector<f64> {
+        &self.gravity
+    }
+    /// The last full regressor computed.
+    pub fn regressor(&self) -> &DMatrix<f64> {
+        &self.regressor
+    }
+    /// The inertial part of the last regressor computed.
+    pub fn regressor_inertial(&self) -> &DMatrix<f64> {
+        &self.regressor_inertial
+    }
+    /// The gravity part of the last regressor computed.
+    pub fn regressor_gravity(&self) -> &DMatrix<f64> {
+        &self.regressor_gravity
+    }
+    /// The last frame Jacobian computed (6 x nq, linear rows first, world axes).
+    pub fn jacobian(&self) -> &DMatrix<f64> {
+        &self.jacobian
+    }
+    /// The last joint accelerations of forward dynamics.
+    pub fn qddot(&self) -> &DVector<f64> {
+        &self.qddot
+    }
+}

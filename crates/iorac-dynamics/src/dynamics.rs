@@ -1,0 +1,425 @@
+//! Eq. (1) terms of a tree: inertia matrix M(q) (CRBA), Coriolis matrix C(q, qdot),
+//! generalized gravity g(q), viscous damping, Slotine-Li inverse dynamics
+//! `tau = M(q) a + C(q, qdot) v + g(q)` in O(n), forward dynamics and energies.
+//!
+//! Sign convention (paper Eq. 1): generalized forces on the left-hand side,
+//! `M qddot + C qdot + g + D qdot = tau`.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::data::Data;
+use crate::error::{check_len, check_vector, DynamicsError, Result};
+use crate::kinematics::{joint_motion, update_placements, update_velocities};
+use crate::model::Model;
+use crate::spatial::{Factorisation, Force, Motion, SpatialInertia};
+
+#[inline]
+fn included(include: Option<&[bool]>, body: usize) -> bool {
+    include.is_none_or(|m| m.get(body).copied().unwrap_or(false))
+}
+
+fn check_include(model: &Model, include: Option<&[bool]>) -> Result<()> {
+    match include {
+        Some(m) => check_len("body selection", m.len(), model.nbodies()),
+        None => Ok(()),
+    }
+}
+
+/// Gravity wrench (left-hand side, `-weight`) on body `i` in body coordinates, including
+/// the point weights fixed on it.
+#[inline]
+pub(crate) fn gravity_wrench(model: &Model, data: &Data, i: usize, include: Option<&[bool]>) -> Force {
+    let mut f = Force::zero();
+    let g = data.gravity_in_body[i];
+    if model.bodies[i].gravity_enabled && included(include, i) {
+        f = model.bodies[i].inertia.apply(&Motion { w: nalgebra::Vector3::zeros(), v: -g });
+    }
+    for pw in &model.point_weights {
+        let fr = &model.frames[pw.frame];
+        if fr.body == i {
+            let p = fr.placement.translation;
+            let force = -g * pw.mass;
+            f.n += p.cross(&force);
+            f.f += force;
+        }
+    }
+    f
+}
+
+/// Slotine-Li recursive pass (placements must be current): writes
+/// `M a + C(q, qdot) v` (if `inertial`) plus `g(q)` (if `gravity`) into `data.tau`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn slotine_li_pass(
+    model: &Model,
+    data: &mut Data,
+    qdot: &[f64],
+    v: &[f64],
+    a: &[f64],
+    factorisation: Factorisation,
+    inertial: bool,
+    gravity: bool,
+    include: Option<&[bool]>,
+) {
+    for (i, body) in model.bodies.iter().enumerate() {
+        let x = &data.body_in_parent[i];
+        let (mut vel, mut wel, mut acc) = match body.parent {
+            Some(p) => (
+                x.motion_to_child(&data.velocity[p]),
+                x.motion_to_child(&data.reference_velocity[p]),
+                x.motion_to_child(&data.acceleration[p]),
+            ),
+            None => (Motion::zero(), Motion::zero(), Motion::zero()),
+        };
+        if let Some(c) = body.joint.coordinate {
+            let s = joint_motion(&body.joint.kind);
+            vel = vel + s * qdot[c];
+            wel = wel + s * v[c];
+            acc = acc + s * a[c] + wel.cross_motion(&(s * qdot[c]));
+        }
+        data.velocity[i] = vel;
+        data.reference_velocity[i] = wel;
+        data.acceleration[i] = acc;
+        let mut f = Force::zero();
+        if inertial && included(include, i) {
+            let inertia = &body.inertia;
+            f = inertia.apply(&acc) + inertia.coriolis_wrench(factorisation, &vel, &wel);
+        }
+        if gravity {
+            f += gravity_wrench(model, data, i, include);
+        }
+        data.force[i] = f;
+    }
+    backward_pass(model, data);
+}
+
+/// Accumulates body wrenches towards the root and projects them on the joints into `tau`.
+#[inline]
+fn backward_pass(model: &Model, data: &mut Data) {
+    for i in (0..model.bodies.len()).rev() {
+        let body = &model.bodies[i];
+        let f = data.force[i];
+        if let Some(c) = body.joint.coordinate {
+            data.tau[c] = joint_motion(&body.joint.kind).dot(&f);
+        }
+        if let Some(p) = body.parent {
+            let fp = data.body_in_parent[i].force_to_parent(&f);
+            data.force[p] += fp;
+        }
+    }
+}
+
+fn check_state(model: &Model, q: &[f64], qdot: &[f64]) -> Result<()> {
+    check_vector("q", q, model.nq())?;
+    check_vector("qdot", qdot, model.nq())
+}
+
+/// Slotine-Li inverse dynamics `tau = M(q) a + C(q, qdot) v + g(q)` for arbitrary `v`, `a`
+/// (with `v = qdot` it is the ordinary inverse dynamics). O(n) recursive Newton-Euler.
+/// Damping is not included (see [`damping_force`]).
+#[allow(clippy::too_many_arguments)]
+pub fn inverse_dynamics<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    qdot: &[f64],
+    v: &[f64],
+    a: &[f64],
+    factorisation: Factorisation,
+) -> Result<&'a DVector<f64>> {
+    inverse_dynamics_subset(model, data, q, qdot, v, a, factorisation, None)
+}
+
+/// [`inverse_dynamics`] counting only the bodies with `include[b] == true` (all bodies for
+/// `None`); point weights always count. With the unknown bodies left out this is the known
+/// part `M0 a + C0 v + g0` of paper Eq. (3).
+#[allow(clippy::too_many_arguments)]
+pub fn inverse_dynamics_subset<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    qdot: &[f64],
+    v: &[f64],
+    a: &[f64],
+    factorisation: Factorisation,
+    include: Option<&[bool]>,
+) -> Result<&'a DVector<f64>> {
+    check_state(model, q, qdot)?;
+    check_vector("v", v, model.nq())?;
+    check_vector("a", a, model.nq())?;
+    check_include(model, include)?;
+    update_placements(model, data, q);
+    slotine_li_pass(model, data, qdot, v, a, factorisation, true, true, include);
+    Ok(&data.tau)
+}
+
+/// The velocity-product and gravity bias `C(q, qdot) qdot + g(q)` (inverse dynamics at zero
+/// acceleration). Independent of the factorisation.
+pub fn bias_force<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    qdot: &[f64],
+) -> Result<&'a DVector<f64>> {
+    check_state(model, q, qdot)?;
+    update_placements(model, data, q);
+    let zeros = std::mem::take(&mut data.zeros);
+    slotine_li_pass(model, data, qdot, qdot, zeros.as_slice(), Factorisation::Christoffel, true, true, None);
+    data.zeros = zeros;
+    Ok(&data.tau)
+}
+
+/// Generalized gravity g(q) (left-hand side: `M qddot + C qdot + g = tau`), from the weight
+/// of every body with gravity enabled and of every point weight.
+pub fn generalized_gravity<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DVector<f64>> {
+    generalized_gravity_subset(model, data, q, None)
+}
+
+/// [`generalized_gravity`] of the bodies with `include[b] == true` plus all point weights.
+pub fn generalized_gravity_subset<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    include: Option<&[bool]>,
+) -> Result<&'a DVector<f64>> {
+    check_vector("q", q, model.nq())?;
+    check_include(model, include)?;
+    update_placements(model, data, q);
+    for i in 0..model.bodies.len() {
+        data.force[i] = gravity_wrench(model, data, i, include);
+    }
+    backward_pass(model, data);
+    data.gravity.copy_from(&data.tau);
+    Ok(&data.gravity)
+}
+
+/// Viscous joint damping force `D qdot` (left-hand side), written into `out`.
+pub fn damping_force(model: &Model, qdot: &[f64], out: &mut DVector<f64>) -> Result<()> {
+    check_vector("qdot", qdot, model.nq())?;
+    check_len("damping output", out.len(), model.nq())?;
+    for (i, d) in model.damping.iter().enumerate() {
+        out[i] = d * qdot[i];
+    }
+    Ok(())
+}
+
+/// Inertia matrix M(q) by the composite-rigid-body algorithm.
+pub fn inertia_matrix<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMatrix<f64>> {
+    inertia_matrix_subset(model, data, q, None)
+}
+
+/// Inertia matrix of the bodies with `include[b] == true` (the known part M0 of Eq. 3a when
+/// the unknown bodies are left out).
+pub fn inertia_matrix_subset<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    include: Option<&[bool]>,
+) -> Result<&'a DMatrix<f64>> {
+    check_vector("q", q, model.nq())?;
+    check_include(model, include)?;
+    update_placements(model, data, q);
+    let nb = model.bodies.len();
+    for i in 0..nb {
+        data.composite[i] = if included(include, i) {
+            model.bodies[i].inertia
+        } else {
+            SpatialInertia::zero()
+        };
+    }
+    for i in (0..nb).rev() {
+        if let Some(p) = model.bodies[i].parent {
+            let c = data.composite[i].to_parent(&data.body_in_parent[i]);
+            data.composite[p] += c;
+        }
+    }
+    for (i, body) in model.bodies.iter().enumerate() {
+        let Some(ci) = body.joint.coordinate else { continue };
+        let si = joint_motion(&body.joint.kind);
+        let mut f = data.composite[i].apply(&si);
+        data.inertia_matrix[(ci, ci)] = si.dot(&f);
+        let mut j = i;
+        while let Some(p) = model.bodies[j].parent {
+            f = data.body_in_parent[j].force_to_parent(&f);
+            j = p;
+            if let Some(cj) = model.bodies[j].joint.coordinate {
+                let val = joint_motion(&model.bodies[j].joint.kind).dot(&f);
+                data.inertia_matrix[(ci, cj)] = val;
+                data.inertia_matrix[(cj, ci)] = val;
+            }
+        }
+    }
+    Ok(&data.inertia_matrix)
+}
+
+/// Coriolis matrix C(q, qdot) of the chosen factorisation: column j is the Slotine-Li
+/// inverse dynamics with `v = e_j`, `a = 0` and no gravity. O(n) per column.
+pub fn coriolis_matrix<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    qdot: &[f64],
+    factorisation: Factorisation,
+) -> Result<&'a DMatrix<f64>> {
+    coriolis_matrix_subset(model, data, q, qdot, factorisation, None)
+}
+
+/// [`coriolis_matrix`] of the bodies with `include[b] == true` (C0 of Eq. 3b).
+pub fn coriolis_matrix_subset<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    qdot: &[f64],
+    factorisation: Factorisation,
+    include: Option<&[bool]>,
+) -> Result<&'a DMatrix<f64>> {
+    check_state(model, q, qdot)?;
+    check_include(model, include)?;
+    update_placements(model, data, q);
+    update_velocities(model, data, qdot);
+    let nq = model.nq();
+    for j in 0..nq {
+        let bj = model.coordinate_body[j];
+        for (i, body) in model.bodies.iter().enumerate() {
+            // Only the subtree of body bj moves with v = e_j.
+            let in_subtree = i == bj || body.parent.is_some_and(|p| data.flag[p]);
+            data.flag[i] = in_subtree;
+            if !in_subtree {
+                data.reference_velocity[i] = Motion::zero();
+                data.acceleration[i] = Motion::zero();
+                data.force[i] = Force::zero();
+                continue;
+            }
+            let x = &data.body_in_parent[i];
+            let (mut wel, mut acc) = if i == bj {
+                (Motion::zero(), Motion::zero())
+            } else {
+                let p = body.parent.unwrap_or(0);
+                (
+                    x.motion_to_child(&data.reference_velocity[p]),
+                    x.motion_to_child(&data.acceleration[p]),
+                )
+            };
+            if let Some(c) = body.joint.coordinate {
+                let s = joint_motion(&body.joint.kind);
+                if c == j {
+                    wel = wel + s;
+                }
+                acc = acc + wel.cross_motion(&(s * qdot[c]));
+            }
+            data.reference_velocity[i] = wel;
+            data.acceleration[i] = acc;
+            data.force[i] = if included(include, i) {
+                let inertia = &body.inertia;
+                inertia.apply(&acc) + inertia.coriolis_wrench(factorisation, &data.velocity[i], &wel)
+            } else {
+                Force::zero()
+            };
+        }
+        backward_pass(model, data);
+        for k in 0..nq {
+            data.coriolis_matrix[(k, j)] = data.tau[k];
+        }
+    }
+    Ok(&data.coriolis_matrix)
+}
+
+/// Forward dynamics: `qddot = M^-1 (tau - C qdot - g - D qdot)` (Cholesky, in place).
+pub fn forward_dynamics<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    qdot: &[f64],
+    tau: &[f64],
+) -> Result<&'a DVector<f64>> {
+    check_state(model, q, qdot)?;
+    check_vector("tau", tau, model.nq())?;
+    bias_force(model, data, q, qdot)?;
+    let n = model.nq();
+    for i in 0..n {
+        data.qddot[i] = tau[i] - data.tau[i] - model.damping[i] * qdot[i];
+    }
+    inertia_matrix(model, data, q)?;
+    data.cholesky.copy_from(&data.inertia_matrix);
+    cholesky_in_place(&mut data.cholesky)?;
+    cholesky_solve_in_place(&data.cholesky, &mut data.qddot);
+    Ok(&data.qddot)
+}
+
+/// Cholesky factorisation `A = L L^T` in place (lower triangle holds L). No allocation.
+pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<()> {
+    let n = a.nrows();
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= a[(j, k)] * a[(j, k)];
+        }
+        if d <= 0.0 || !d.is_finite() {
+            return Err(DynamicsError::SingularInertia { pivot: j, value: d });
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        for i in (j + 1)..n {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = s / d;
+        }
+    }
+    Ok(())
+}
+
+/// Solves `L L^T x = b` in place with the factor of [`cholesky_in_place`].
+pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut DVector<f64>) {
+    let n = l.nrows();
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[(i, k)] * b[k];
+        }
+        b[i] = s / l[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in (i + 1)..n {
+            s -= l[(k, i)] * b[k];
+        }
+        b[i] = s / l[(i, i)];
+    }
+}
+
+/// Kinetic energy `1/2 qdot^T M(q) qdot`.
+pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], qdot: &[f64]) -> Result<f64> {
+    check_state(model, q, qdot)?;
+    inertia_matrix(model, data, q)?;
+    let mut e = 0.0;
+    for i in 0..model.nq() {
+        for j in 0..model.nq() {
+            e += 0.5 * qdot[i] * data.inertia_matrix[(i, j)] * qdot[j];
+        }
+    }
+    Ok(e)
+}
+
+/// Potential energy of gravity: `-sum m g . p` over the bodies with gravity enabled (at their
+/// centres of mass) and the point weights.
+pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64> {
+    check_vector("q", q, model.nq())?;
+    update_placements(model, data, q);
+    let g = model.gravity;
+    let mut e = 0.0;
+    for (i, b) in model.bodies.iter().enumerate() {
+        if b.gravity_enabled {
+            let pose = &data.body_in_world[i];
+            // m * (world position of com) = m p + R h
+            let mp = pose.translation * b.inertia.mass + pose.rotation * b.inertia.first_moment;
+            e -= g.dot(&mp);
+        }
+    }
+    for pw in &model.point_weights {
+        let fr = &model.frames[pw.frame];
+        let p = data.body_in_world[fr.body].transform_point(&fr.placement.translation);
+        e -= pw.mass * g.dot(&p);
+    }
+    Ok(e)
+}

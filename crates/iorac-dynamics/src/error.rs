@@ -1,0 +1,123 @@
+//! Errors of the dynamics crate: what was wrong, where, and what is allowed.
+
+use thiserror::Error;
+
+/// Every error the dynamics crate reports.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum DynamicsError {
+    /// A vector or matrix argument has the wrong size.
+    #[error("{what} has length {got}, expected {expected}")]
+    DimensionMismatch {
+        /// Which argument.
+        what: &'static str,
+        /// Required length.
+        expected: usize,
+        /// Given length.
+        got: usize,
+    },
+    /// An argument holds NaN or an infinity.
+    #[error("{what}[{index}] is not finite ({value}); all entries must be finite numbers")]
+    NonFinite {
+        /// Which argument.
+        what: &'static str,
+        /// Index of the first offending entry.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// Two bodies, joints or frames share a name.
+    #[error("duplicate {kind} name '{name}': names must be unique")]
+    DuplicateName {
+        /// "body", "joint" or "frame".
+        kind: &'static str,
+        /// The repeated name.
+        name: String,
+    },
+    /// A name does not refer to anything in the model.
+    #[error("unknown {kind} '{name}'")]
+    UnknownName {
+        /// "body", "joint" or "frame".
+        kind: &'static str,
+        /// The name looked up.
+        name: String,
+    },
+    /// A joint axis is zero or not finite.
+    #[error("joint '{joint}': axis {axis:?} is invalid; it must be a finite non-zero vector")]
+    InvalidAxis {
+        /// Joint name.
+        joint: String,
+        /// The given axis.
+        axis: [f64; 3],
+    },
+    /// A body's inertial data is not physically consistent.
+    #[error("body '{body}': {reason}")]
+    InvalidInertia {
+        /// Body name.
+        body: String,
+        /// What is wrong and what is allowed.
+        reason: String,
+    },
+    /// A scalar model setting is out of range.
+    #[error("{what} = {value} is invalid: {allowed}")]
+    InvalidValue {
+        /// Which setting.
+        what: String,
+        /// The given value.
+        value: f64,
+        /// What is allowed.
+        allowed: &'static str,
+    },
+    /// The inertia matrix is not positive definite at this configuration.
+    #[error("inertia matrix is not positive definite (pivot {pivot} = {value}); forward dynamics needs M > 0")]
+    SingularInertia {
+        /// Pivot index of the Cholesky factorisation that failed.
+        pivot: usize,
+        /// Value of the failing pivot.
+        value: f64,
+    },
+    /// A URDF document could not be read or uses an unsupported feature.
+    #[error("URDF {location}: {message}")]
+    Urdf {
+        /// File or element the problem is in.
+        location: String,
+        /// What is wrong and what is supported.
+        message: String,
+    },
+}
+
+/// Result alias of the dynamics crate.
+pub type Result<T> = std::result::Result<T, DynamicsError>;
+
+/// Checks the length of an argument.
+#[inline]
+pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Result<()> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(DynamicsError::DimensionMismatch {
+            what,
+            expected,
+            got,
+        })
+    }
+}
+
+/// Checks that every entry of an argument is finite.
+#[inline]
+pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(DynamicsError::NonFinite {
+            what,
+            index,
+            value: values[index],
+        }),
+    }
+}
+
+/// Checks length and finiteness of a joint-space vector.
+#[inline]
+pub(crate) fn check_vector(what: &'static str, values: &[f64], expected: usize) -> Result<()> {
+    check_len(what, values.len(), expected)?;
+    check_finite(what, values)
+}

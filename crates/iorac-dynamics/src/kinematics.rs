@@ -1,0 +1,168 @@
+//! Forward kinematics: body and frame poses, twists and spatial accelerations, frame
+//! Jacobians (translational and rotational, world axes) and `Jdot qdot`.
+
+use nalgebra::Vector3;
+
+use crate::data::Data;
+use crate::error::{check_len, check_vector, Result};
+use crate::model::{JointKind, Model};
+use crate::spatial::{axis_angle_rotation, Motion, Pose};
+
+/// Motion subspace of a joint (the twist of unit joint rate), body coordinates.
+#[inline]
+pub(crate) fn joint_motion(kind: &JointKind) -> Motion {
+    match kind {
+        JointKind::Revolute { axis } => Motion {
+            w: *axis,
+            v: Vector3::zeros(),
+        },
+        JointKind::Fixed => Motion::zero(),
+    }
+}
+
+/// Updates the pose of every body (in its parent and in the world) for configuration `q`.
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+    check_vector("q", q, model.nq())?;
+    update_placements(model, data, q);
+    Ok(())
+}
+
+/// Placement pass without argument checks (callers check).
+pub(crate) fn update_placements(model: &Model, data: &mut Data, q: &[f64]) {
+    let g = model.gravity;
+    for (i, body) in model.bodies.iter().enumerate() {
+        let local = match (&body.joint.kind, body.joint.coordinate) {
+            (JointKind::Revolute { axis }, Some(c)) => Pose {
+                rotation: body.placement.rotation * axis_angle_rotation(axis, q[c]),
+                translation: body.placement.translation,
+            },
+            _ => body.placement,
+        };
+        data.body_in_parent[i] = local;
+        data.body_in_world[i] = match body.parent {
+            Some(p) => data.body_in_world[p].compose(&local),
+            None => local,
+        };
+        data.gravity_in_body[i] = data.body_in_world[i].rotation.transpose() * g;
+    }
+}
+
+/// Body twists for joint rates `qdot` (placements must be current).
+pub(crate) fn update_velocities(model: &Model, data: &mut Data, qdot: &[f64]) {
+    for (i, body) in model.bodies.iter().enumerate() {
+        let mut v = match body.parent {
+            Some(p) => data.body_in_parent[i].motion_to_child(&data.velocity[p]),
+            None => Motion::zero(),
+        };
+        if let Some(c) = body.joint.coordinate {
+            v = v + joint_motion(&body.joint.kind) * qdot[c];
+        }
+        data.velocity[i] = v;
+    }
+}
+
+/// World pose of frame `frame` (call [`forward_kinematics`] first).
+pub fn frame_pose(model: &Model, data: &Data, frame: usize) -> Result<Pose> {
+    let f = frame_checked(model, frame)?;
+    Ok(data.body_in_world[f.body].compose(&f.placement))
+}
+
+fn frame_checked(model: &Model, frame: usize) -> Result<&crate::model::Frame> {
+    model
+        .frames
+        .get(frame)
+        .ok_or(crate::error::DynamicsError::DimensionMismatch {
+            what: "frame index",
+            expected: model.frames.len(),
+            got: frame,
+        })
+}
+
+/// Linear velocity of the origin of frame `frame` and angular velocity of the frame, both
+/// in world axes, at `(q, qdot)`. Returns `(linear, angular)`.
+pub fn frame_velocity(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qdot: &[f64],
+    frame: usize,
+) -> Result<(Vector3<f64>, Vector3<f64>)> {
+    check_vector("q", q, model.nq())?;
+    check_vector("qdot", qdot, model.nq())?;
+    let f = frame_checked(model, frame)?;
+    update_placements(model, data, q);
+    update_velocities(model, data, qdot);
+    let b = f.body;
+    let p = f.placement.translation;
+    let v = &data.velocity[b];
+    let r = &data.body_in_world[b].rotation;
+    Ok((r * (v.v + v.w.cross(&p)), r * v.w))
+}
+
+/// Frame Jacobian at `q`: a 6 x nq matrix (rows: linear velocity of the frame origin
+/// x, y, z, then angular velocity x, y, z; world axes), stored in `data` and returned.
+pub fn frame_jacobian<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    frame: usize,
+) -> Result<&'a nalgebra::DMatrix<f64>> {
+    check_vector("q", q, model.nq())?;
+    let f = frame_checked(model, frame)?;
+    update_placements(model, data, q);
+    let point = data.body_in_world[f.body].transform_point(&f.placement.translation);
+    point_jacobian_into(model, data, f.body, &point);
+    Ok(&data.jacobian)
+}
+
+/// Jacobian of a world point rigidly attached to body `body` (placements current).
+pub(crate) fn point_jacobian_into(model: &Model, data: &mut Data, body: usize, point: &Vector3<f64>) {
+    data.jacobian.fill(0.0);
+    for &c in &model.support[body] {
+        let bc = model.coordinate_body[c];
+        if let JointKind::Revolute { axis } = model.bodies[bc].joint.kind {
+            let pose = &data.body_in_world[bc];
+            let a = pose.rotation * axis;
+            let lin = a.cross(&(point - pose.translation));
+            for k in 0..3 {
+                data.jacobian[(k, c)] = lin[k];
+                data.jacobian[(k + 3, c)] = a[k];
+            }
+        }
+    }
+}
+
+/// `Jdot(q, qdot) qdot` of frame `frame`: the classical acceleration of the frame origin and
+/// the angular acceleration of the frame at zero joint acceleration (world axes).
+/// Returns `(linear, angular)`.
+pub fn frame_jdot_qdot(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qdot: &[f64],
+    frame: usize,
+) -> Result<(Vector3<f64>, Vector3<f64>)> {
+    check_vector("q", q, model.nq())?;
+    check_vector("qdot", qdot, model.nq())?;
+    check_len("qdot", qdot.len(), model.nq())?;
+    let f = frame_checked(model, frame)?;
+    update_placements(model, data, q);
+    update_velocities(model, data, qdot);
+    for (i, body) in model.bodies.iter().enumerate() {
+        let mut a = match body.parent {
+            Some(p) => data.body_in_parent[i].motion_to_child(&data.acceleration[p]),
+            None => Motion::zero(),
+        };
+        if let Some(c) = body.joint.coordinate {
+            a = a + data.velocity[i].cross_motion(&(joint_motion(&body.joint.kind) * qdot[c]));
+        }
+        data.acceleration[i] = a;
+    }
+    let b = f.body;
+    let p = f.placement.translation;
+    let v = &data.velocity[b];
+    let a = &data.acceleration[b];
+    let r = &data.body_in_world[b].rotation;
+    let lin = a.v + a.w.cross(&p) + v.w.cross(&(v.v + v.w.cross(&p)));
+    Ok((r * lin, r * a.w))
+}

@@ -1,0 +1,62 @@
+//! Rigid multibody dynamics for robust adaptive control (paper Eqs. 1-3, 15b, 16).
+//!
+//! An immutable [`Model`] (kinematic tree of revolute and fixed joints, bodies, named frames,
+//! gravity-only point weights, joint damping) and a preallocated [`Data`] workspace; the
+//! algorithms are free functions over the two and never allocate once `Data` exists:
+//!
+//! * [`inertia_matrix`] M(q) (composite-rigid-body algorithm);
+//! * [`coriolis_matrix`] C(q, qdot), Christoffel-consistent by default
+//!   ([`Factorisation::Christoffel`]), or the body-Jacobian factorisation
+//!   ([`Factorisation::BodyJacobian`]); both make `Mdot - 2C` skew;
+//! * [`generalized_gravity`] g(q), [`damping_force`];
+//! * [`inverse_dynamics`]: Slotine-Li `tau = M(q) a + C(q, qdot) v + g(q)` in O(n);
+//! * [`regressor`]: `Y(q, qdot, v, a)` with `Y pi = tau`, split into inertial and gravity
+//!   parts; `*_subset` variants give the known part (M0, C0, h0 of Eq. 3) of a body subset;
+//! * kinematics of frames ([`frame_pose`], [`frame_velocity`], [`frame_jacobian`],
+//!   [`frame_jdot_qdot`]) and generalized forces of loads ([`point_force_generalized`]).
+//!
+//! Convention: generalized forces on the left-hand side, `M qddot + C qdot + g = tau`.
+//!
+//! ```
+//! use iorac_dynamics::{inertia_matrix, BodySpec, Data, ModelBuilder, Pose, SpatialInertia};
+//! use nalgebra::{Matrix3, Vector3};
+//!
+//! // A 2-link planar arm: two 1 kg links of 0.5 m, joints about z.
+//! let link = SpatialInertia::from_com(1.0, Vector3::new(0.25, 0.0, 0.0), Matrix3::identity() * 0.02);
+//! let mut b = ModelBuilder::new();
+//! b.add_body(BodySpec::revolute("link1", None, Pose::identity(), Vector3::z(), link))?;
+//! let elbow = Pose::from_translation(Vector3::new(0.5, 0.0, 0.0));
+//! b.add_body(BodySpec::revolute("link2", Some("link1"), elbow, Vector3::z(), link))?;
+//! let model = b.build();
+//! let mut data = Data::new(&model);
+//! let m = inertia_matrix(&model, &mut data, &[0.3, 0.7])?;
+//! println!("M(q) = {m}");
+//! assert!((m[(0, 1)] - m[(1, 0)]).abs() < 1e-15);
+//! # Ok::<(), iorac_dynamics::DynamicsError>(())
+//! ```
+#![deny(missing_docs)]
+
+pub mod data;
+pub mod dynamics;
+pub mod error;
+pub mod forces;
+pub mod kinematics;
+pub mod model;
+pub mod regressor;
+pub mod spatial;
+pub mod urdf;
+
+pub use data::Data;
+pub use dynamics::{
+    bias_force, cholesky_in_place, cholesky_solve_in_place, coriolis_matrix, coriolis_matrix_subset,
+    damping_force, forward_dynamics, generalized_gravity, generalized_gravity_subset, inertia_matrix,
+    inertia_matrix_subset, inverse_dynamics, inverse_dynamics_subset, kinetic_energy, potential_energy,
+};
+pub use error::{DynamicsError, Result};
+pub use forces::{joint_torque_generalized, point_force_generalized};
+pub use kinematics::{forward_kinematics, frame_jacobian, frame_jdot_qdot, frame_pose, frame_velocity};
+pub use model::{
+    check_physical_inertia, Body, BodySpec, Frame, Joint, JointKind, Model, ModelBuilder, PointWeight,
+};
+pub use regressor::regressor;
+pub use spatial::{Factorisation, Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY, PARAMETER_SUFFIXES};

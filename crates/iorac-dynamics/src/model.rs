@@ -1,0 +1,543 @@
+//! The immutable multibody description (`Model`): kinematic tree of bodies and joints,
+//! named frames, gravity-only point weights, joint damping, and its builder.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::error::{DynamicsError, Result};
+use crate::spatial::{Pose, SpatialInertia};
+
+/// The kind of joint between a body and its parent.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum JointKind {
+    /// Rotation about a unit axis through the body frame origin, given in body (= joint)
+    /// axes; one degree of freedom. Positive angles are right-handed about the axis.
+    Revolute {
+        /// Unit axis in the body frame.
+        axis: Vector3<f64>,
+    },
+    /// No relative motion.
+    Fixed,
+}
+
+/// A joint: its name, kind and, for a moving joint, its index in `q`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// Joint name (unique).
+    pub name: String,
+    /// Kind and axis.
+    pub kind: JointKind,
+    /// Index of the joint coordinate in `q`, `None` for a fixed joint.
+    pub coordinate: Option<usize>,
+}
+
+/// A rigid body of the tree, attached to its parent by one joint.
+///
+/// The body frame is the joint frame: at `q = 0` it sits at `placement` in the parent
+/// frame, and a revolute joint rotates it about its axis through its origin:
+/// `pose_in_parent(q) = placement * Rot(axis, q)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Body {
+    /// Body name (unique).
+    pub name: String,
+    /// Index of the parent body, `None` for a body attached to the world.
+    pub parent: Option<usize>,
+    /// The joint to the parent.
+    pub joint: Joint,
+    /// Placement of the joint frame in the parent body frame (at q = 0).
+    pub placement: Pose,
+    /// Spatial inertia about the body frame origin, body axes.
+    pub inertia: SpatialInertia,
+    /// Whether the body's own weight acts (at its centre of mass). When `false` the body
+    /// still has inertia but no gravity; weight can then be placed with point weights.
+    pub gravity_enabled: bool,
+}
+
+/// A named frame fixed on a body (sensor, attachment point, load point).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    /// Frame name (unique among frames).
+    pub name: String,
+    /// Body the frame is fixed to.
+    pub body: usize,
+    /// Placement of the frame in the body frame.
+    pub placement: Pose,
+}
+
+/// A gravity-only point mass fixed at the origin of a frame: it adds weight (generalized
+/// gravity) but no inertia.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointWeight {
+    /// Frame whose origin carries the weight.
+    pub frame: usize,
+    /// Mass (kg); may be negative (e.g. a load-tetrahedron vertex).
+    pub mass: f64,
+}
+
+/// Immutable description of a multibody tree. Build it with [`ModelBuilder`] or
+/// [`crate::urdf::model_from_urdf_str`]; evaluate it with the free functions of this crate
+/// on a [`crate::Data`] workspace.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    pub(crate) bodies: Vec<Body>,
+    pub(crate) frames: Vec<Frame>,
+    pub(crate) point_weights: Vec<PointWeight>,
+    pub(crate) gravity: Vector3<f64>,
+    pub(crate) damping: Vec<f64>,
+    /// Body index of each coordinate.
+    pub(crate) coordinate_body: Vec<usize>,
+    /// For each body, the chain of coordinates from the root to the body (indices into q),
+    /// ordered root first; used by Jacobians.
+    pub(crate) support: Vec<Vec<usize>>,
+}
+
+impl Model {
+    /// Number of joint coordinates (moving joints).
+    pub fn nq(&self) -> usize {
+        self.coordinate_body.len()
+    }
+    /// Number of bodies (world excluded).
+    pub fn nbodies(&self) -> usize {
+        self.bodies.len()
+    }
+    /// The bodies, in topological order (a parent before its children).
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies
+    }
+    /// The named frames.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+    /// The gravity-only point weights.
+    pub fn point_weights(&self) -> &[PointWeight] {
+        &self.point_weights
+    }
+    /// Gravity acceleration in world coordinates (m/s^2).
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity
+    }
+    /// Viscous damping coefficient of each coordinate (N m s/rad).
+    pub fn damping(&self) -> &[f64] {
+        &self.damping
+    }
+    /// Body index of coordinate `i`.
+    pub fn coordinate_body(&self, i: usize) -> Option<usize> {
+        self.coordinate_body.get(i).copied()
+    }
+    /// Coordinates (indices into `q`) that move body `body`, root first.
+    pub fn support(&self, body: usize) -> &[usize] {
+        self.support.get(body).map(|v| v.as_slice()).unwrap_or(&[])
+    }
+    /// Name of the joint of each coordinate, in `q` order.
+    pub fn coordinate_names(&self) -> Vec<String> {
+        self.coordinate_body
+            .iter()
+            .map(|&b| self.bodies[b].joint.name.clone())
+            .collect()
+    }
+    /// Index of the body called `name`.
+    pub fn body_index(&self, name: &str) -> Result<usize> {
+        self.bodies
+            .iter()
+            .position(|b| b.name == name)
+            .ok_or_else(|| DynamicsError::UnknownName {
+                kind: "body",
+                name: name.to_string(),
+            })
+    }
+    /// Index of the frame called `name`.
+    pub fn frame_index(&self, name: &str) -> Result<usize> {
+        self.frames
+            .iter()
+            .position(|f| f.name == name)
+            .ok_or_else(|| DynamicsError::UnknownName {
+                kind: "frame",
+                name: name.to_string(),
+            })
+    }
+    /// Index of the coordinate moved by the joint called `name`.
+    pub fn coordinate_index(&self, joint: &str) -> Result<usize> {
+        self.bodies
+            .iter()
+            .find(|b| b.joint.name == joint)
+            .and_then(|b| b.joint.coordinate)
+            .ok_or_else(|| DynamicsError::UnknownName {
+                kind: "moving joint",
+                name: joint.to_string(),
+            })
+    }
+    /// Whether body `ancestor` is `body` or on its path to the world.
+    pub fn is_ancestor(&self, ancestor: usize, body: usize) -> bool {
+        let mut b = Some(body);
+        while let Some(i) = b {
+            if i == ancestor {
+                return true;
+            }
+            b = self.bodies[i].parent;
+        }
+        false
+    }
+    /// Names of the regressor columns: `<body>.<parameter>` for the ten standard
+    /// parameters of every body (see [`crate::spatial::PARAMETER_SUFFIXES`]).
+    pub fn parameter_names(&self) -> Vec<String> {
+        let mut names = Vec::with_capacity(self.bodies.len() * 10);
+        for b in &self.bodies {
+            for s in crate::spatial::PARAMETER_SUFFIXES {
+                names.push(format!("{}.{}", b.name, s));
+            }
+        }
+        names
+    }
+    /// The stacked standard parameters of all bodies (the `pi` of `Y pi`).
+    pub fn parameters(&self) -> Vec<f64> {
+        self.bodies
+            .iter()
+            .flat_map(|b| b.inertia.parameters())
+            .collect()
+    }
+    /// A copy of the model with the inertia of body `body` replaced.
+    pub fn with_body_inertia(&self, body: usize, inertia: SpatialInertia) -> Result<Model> {
+        let mut m = self.clone();
+        let n = m.bodies.len();
+        let b = m
+            .bodies
+            .get_mut(body)
+            .ok_or(DynamicsError::DimensionMismatch {
+                what: "body index",
+                expected: n,
+                got: body,
+            })?;
+        b.inertia = inertia;
+        Ok(m)
+    }
+}
+
+/// Checks that a spatial inertia is physically consistent: positive mass and a symmetric
+/// positive-definite inertia tensor about the centre of mass satisfying the triangle
+/// inequalities. `body` names the body in the error.
+pub fn check_physical_inertia(body: &str, inertia: &SpatialInertia) -> Result<()> {
+    let bad = |reason: String| DynamicsError::InvalidInertia {
+        body: body.to_string(),
+        reason,
+    };
+    let p = inertia.parameters();
+    if p.iter().any(|x| !x.is_finite()) {
+        return Err(bad("inertial values must be finite".into()));
+    }
+    if inertia.mass <= 0.0 {
+        return Err(bad(format!(
+            "mass {} kg is not positive; a body needs mass > 0",
+            inertia.mass
+        )));
+    }
+    let ic = inertia
+        .inertia_about_com()
+        .ok_or_else(|| bad("massless body".into()))?;
+    let sym = (ic - ic.transpose()).norm();
+    if sym > 1e-12 * (1.0 + ic.norm()) {
+        return Err(bad("inertia tensor is not symmetric".into()));
+    }
+    let eig = nalgebra::SymmetricEigen::new(ic).eigenvalues;
+    let (mut a, mut b, mut c) = (eig[0], eig[1], eig[2]);
+    if a > b {
+        std::mem::swap(&mut a, &mut b);
+    }
+    if b > c {
+        std::mem::swap(&mut b, &mut c);
+    }
+    if a > b {
+        std::mem::swap(&mut a, &mut b);
+    }
+    if a <= 0.0 {
+        return Err(bad(format!(
+            "inertia tensor about the centre of mass is not positive definite \
+             (principal moments {a:.6e}, {b:.6e}, {c:.6e}); all must be > 0"
+        )));
+    }
+    let tol = 1e-12 * c;
+    if a + b < c - tol {
+        return Err(bad(format!(
+            "principal moments {a:.6e}, {b:.6e}, {c:.6e} violate the triangle inequality \
+             (each must be at most the sum of the other two)"
+        )));
+    }
+    Ok(())
+}
+
+/// Description of one body for [`ModelBuilder::add_body`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct BodySpec {
+    /// Body name (unique).
+    pub name: String,
+    /// Parent body name, `None` for the world.
+    pub parent: Option<String>,
+    /// Joint name (unique).
+    pub joint_name: String,
+    /// Joint kind (a revolute axis need not be normalised; it is normalised here).
+    pub joint: JointKind,
+    /// Placement of the joint frame in the parent frame at q = 0.
+    pub placement: Pose,
+    /// Spatial inertia about the body frame origin, body axes.
+    pub inertia: SpatialInertia,
+    /// Whether the body's own weight acts.
+    pub gravity_enabled: bool,
+    /// Viscous damping of the joint (N m s/rad; ignored for a fixed joint).
+    pub damping: f64,
+}
+
+impl BodySpec {
+    /// A revolute body with default settings (gravity on, no damping).
+    pub fn revolute(
+        name: &str,
+        parent: Option<&str>,
+        placement: Pose,
+        axis: Vector3<f64>,
+        inertia: SpatialInertia,
+    ) -> Self {
+        Self {
+            name: name.to_string(),
+            parent: parent.map(str::to_string),
+            joint_name: format!("{name}_joint"),
+            joint: JointKind::Revolute { axis },
+            placement,
+            inertia,
+            gravity_enabled: true,
+            damping: 0.0,
+        }
+    }
+    /// A body rigidly fixed to its parent.
+    pub fn fixed(
+        name: &str,
+        parent: Option<&str>,
+        placement: Pose,
+        inertia: SpatialInertia,
+    ) -> Self {
+        Self {
+            joint: JointKind::Fixed,
+            ..Self::revolute(name, parent, placement, Vector3::z(), inertia)
+        }
+    }
+    /// Sets the joint name.
+    pub fn with_joint_name(mut self, name: &str) -> Self {
+        self.joint_name = name.to_string();
+        self
+    }
+    /// Sets the joint damping.
+    pub fn with_damping(mut self, damping: f64) -> Self {
+        self.damping = damping;
+        self
+    }
+    /// Switches the body's own weight on or off.
+    pub fn with_gravity(mut self, enabled: bool) -> Self {
+        self.gravity_enabled = enabled;
+        self
+    }
+}
+
+/// Builds a [`Model`] body by body (parents before children).
+#[derive(Clone, Debug)]
+pub struct ModelBuilder {
+    model: Model,
+    validate_inertia: bool,
+}
+
+impl Default for ModelBuilder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl ModelBuilder {
+    /// An empty model with gravity (0, 0, -9.81) m/s^2 and physical-inertia validation on.
+    pub fn new() -> Self {
+        Self {
+            model: Model {
+                bodies: Vec::new(),
+                frames: Vec::new(),
+                point_weights: Vec::new(),
+                gravity: Vector3::new(0.0, 0.0, -9.81),
+                damping: Vec::new(),
+                coordinate_body: Vec::new(),
+                support: Vec::new(),
+            },
+            validate_inertia: true,
+        }
+    }
+
+    /// Whether [`ModelBuilder::add_body`] rejects physically inconsistent inertias
+    /// (default `true`). Switch off to represent partial inertias, e.g. the known part of a
+    /// link whose unknown part is adapted (such parts can be indefinite on their own).
+    /// Massless bodies are always accepted.
+    pub fn validate_inertia(mut self, on: bool) -> Self {
+        self.validate_inertia = on;
+        self
+    }
+
+    /// Sets gravity (world coordinates, m/s^2).
+    pub fn gravity(mut self, gravity: Vector3<f64>) -> Self {
+        self.model.gravity = gravity;
+        self
+    }
+
+    /// Adds a body; returns its index.
+    pub fn add_body(&mut self, spec: BodySpec) -> Result<usize> {
+        let m = &mut self.model;
+        if m.bodies.iter().any(|b| b.name == spec.name) {
+            return Err(DynamicsError::DuplicateName {
+                kind: "body",
+                name: spec.name,
+            });
+        }
+        if m.bodies.iter().any(|b| b.joint.name == spec.joint_name) {
+            return Err(DynamicsError::DuplicateName {
+                kind: "joint",
+                name: spec.joint_name,
+            });
+        }
+        let parent = match &spec.parent {
+            None => None,
+            Some(p) => Some(m.bodies.iter().position(|b| &b.name == p).ok_or_else(|| {
+                DynamicsError::UnknownName {
+                    kind: "parent body",
+                    name: p.clone(),
+                }
+            })?),
+        };
+        let check3 = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+        let check33 = |v: &Matrix3<f64>| v.iter().all(|x| x.is_finite());
+        if !check3(&spec.placement.translation) || !check33(&spec.placement.rotation) {
+            return Err(DynamicsError::InvalidValue {
+                what: format!("placement of joint '{}'", spec.joint_name),
+                value: f64::NAN,
+                allowed: "finite numbers",
+            });
+        }
+        let r = &spec.placement.rotation;
+        if (r.transpose() * r - Matrix3::identity()).norm() > 1e-9 || r.determinant() < 0.0 {
+            return Err(DynamicsError::InvalidValue {
+                what: format!("rotation of the placement of joint '{}'", spec.joint_name),
+                value: r.determinant(),
+                allowed: "a proper rotation matrix (orthonormal, determinant +1)",
+            });
+        }
+        if !spec.damping.is_finite() || spec.damping < 0.0 {
+            return Err(DynamicsError::InvalidValue {
+                what: format!("damping of joint '{}'", spec.joint_name),
+                value: spec.damping,
+                allowed: "a finite number >= 0",
+            });
+        }
+        let p = spec.inertia.parameters();
+        if p.iter().any(|x| !x.is_finite()) {
+            return Err(DynamicsError::InvalidInertia {
+                body: spec.name,
+                reason: "inertial values must be finite".into(),
+            });
+        }
+        if self.validate_inertia && spec.inertia != SpatialInertia::zero() {
+            check_physical_inertia(&spec.name, &spec.inertia)?;
+        }
+        let joint = match spec.joint {
+            JointKind::Revolute { axis } => {
+                let n = axis.norm();
+                if !n.is_finite() || n < 1e-12 {
+                    return Err(DynamicsError::InvalidAxis {
+                        joint: spec.joint_name,
+                        axis: [axis.x, axis.y, axis.z],
+                    });
+                }
+                JointKind::Revolute { axis: axis / n }
+            }
+            JointKind::Fixed => JointKind::Fixed,
+        };
+        let index = m.bodies.len();
+        let coordinate = match joint {
+            JointKind::Revolute { .. } => {
+                m.coordinate_body.push(index);
+                m.damping.push(spec.damping);
+                Some(m.coordinate_body.len() - 1)
+            }
+            JointKind::Fixed => None,
+        };
+        let mut support = parent.map(|p| m.support[p].clone()).unwrap_or_default();
+        if let Some(c) = coordinate {
+            support.push(c);
+        }
+        m.support.push(support);
+        m.bodies.push(Body {
+            name: spec.name,
+            parent,
+            joint: Joint {
+                name: spec.joint_name,
+                kind: joint,
+                coordinate,
+            },
+            placement: spec.placement,
+            inertia: spec.inertia,
+            gravity_enabled: spec.gravity_enabled,
+        });
+        Ok(index)
+    }
+
+    /// Adds a named frame fixed on body `body`; returns its index.
+    pub fn add_frame(&mut self, name: &str, body: &str, placement: Pose) -> Result<usize> {
+        let m = &mut self.model;
+        if m.frames.iter().any(|f| f.name == name) {
+            return Err(DynamicsError::DuplicateName {
+                kind: "frame",
+                name: name.to_string(),
+            });
+        }
+        let b = m
+            .bodies
+            .iter()
+            .position(|x| x.name == body)
+            .ok_or_else(|| DynamicsError::UnknownName {
+                kind: "body",
+                name: body.to_string(),
+            })?;
+        m.frames.push(Frame {
+            name: name.to_string(),
+            body: b,
+            placement,
+        });
+        Ok(m.frames.len() - 1)
+    }
+
+    /// Adds a gravity-only point weight of `mass` kg at the origin of frame `frame`.
+    pub fn add_point_weight(&mut self, frame: &str, mass: f64) -> Result<usize> {
+        if !mass.is_finite() {
+            return Err(DynamicsError::InvalidValue {
+                what: format!("point weight at frame '{frame}'"),
+                value: mass,
+                allowed: "a finite mass (kg)",
+            });
+        }
+        let f = self.model.frame_index(frame)?;
+        self.model.point_weights.push(PointWeight { frame: f, mass });
+        Ok(self.model.point_weights.len() - 1)
+    }
+
+    /// Sets the viscous damping of the joint named `joint`.
+    pub fn set_damping(&mut self, joint: &str, damping: f64) -> Result<()> {
+        if !damping.is_finite() || damping < 0.0 {
+            return Err(DynamicsError::InvalidValue {
+                what: format!("damping of joint '{joint}'"),
+                value: damping,
+                allowed: "a finite number >= 0",
+            });
+        }
+        let c = self.model.coordinate_index(joint)?;
+        self.model.damping[c] = damping;
+        Ok(())
+    }
+
+    /// Index of a body already added.
+    pub fn body_index(&self, name: &str) -> Result<usize> {
+        self.model.body_index(name)
+    }
+
+    /// The model built so far.
+    pub fn build(self) -> Model {
+        self.model
+    }
+}

@@ -1,0 +1,440 @@
+//! Spatial (6D) algebra in body coordinates: motion and force vectors, rigid transforms
+//! and spatial inertias (Featherstone's notation, angular part first).
+//!
+//! All quantities are stored as pairs of 3-vectors, which is faster than 6x6 matrices for
+//! the recursive algorithms of this crate.
+
+use nalgebra::{Matrix3, Vector3};
+
+/// Skew-symmetric matrix of a 3-vector: `skew(a) * b = a x b`.
+#[inline]
+pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// Rotation matrix of angle `angle` about the unit axis `axis` (Rodrigues' formula).
+#[inline]
+pub fn axis_angle_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    let (s, c) = angle.sin_cos();
+    let k = skew(axis);
+    Matrix3::identity() + k * s + k * k * (1.0 - c)
+}
+
+/// A spatial motion vector (twist or spatial acceleration): angular part `w`, linear part
+/// `v` (velocity of the point at the origin of the frame of expression).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Motion {
+    /// Angular part.
+    pub w: Vector3<f64>,
+    /// Linear part.
+    pub v: Vector3<f64>,
+}
+
+/// A spatial force vector (wrench): moment `n` about the frame origin and force `f`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Force {
+    /// Moment about the origin of the frame of expression.
+    pub n: Vector3<f64>,
+    /// Force.
+    pub f: Vector3<f64>,
+}
+
+impl Motion {
+    /// The zero motion.
+    pub fn zero() -> Self {
+        Self::default()
+    }
+    /// Motion cross product `self x m` (the derivative of `m` in a frame moving with `self`).
+    #[inline]
+    pub fn cross_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            w: self.w.cross(&m.w),
+            v: self.w.cross(&m.v) + self.v.cross(&m.w),
+        }
+    }
+    /// Force cross product `self x* f`.
+    #[inline]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force {
+            n: self.w.cross(&f.n) + self.v.cross(&f.f),
+            f: self.w.cross(&f.f),
+        }
+    }
+    /// Power pairing `self . f`.
+    #[inline]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.w.dot(&f.n) + self.v.dot(&f.f)
+    }
+}
+
+impl std::ops::Add for Motion {
+    type Output = Motion;
+    #[inline]
+    fn add(self, o: Motion) -> Motion {
+        Motion {
+            w: self.w + o.w,
+            v: self.v + o.v,
+        }
+    }
+}
+
+impl std::ops::Mul<f64> for Motion {
+    type Output = Motion;
+    #[inline]
+    fn mul(self, s: f64) -> Motion {
+        Motion {
+            w: self.w * s,
+            v: self.v * s,
+        }
+    }
+}
+
+impl Force {
+    /// The zero force.
+    pub fn zero() -> Self {
+        Self::default()
+    }
+}
+
+impl std::ops::Add for Force {
+    type Output = Force;
+    #[inline]
+    fn add(self, o: Force) -> Force {
+        Force {
+            n: self.n + o.n,
+            f: self.f + o.f,
+        }
+    }
+}
+
+impl std::ops::AddAssign for Force {
+    #[inline]
+    fn add_assign(&mut self, o: Force) {
+        self.n += o.n;
+        self.f += o.f;
+    }
+}
+
+impl std::ops::Mul<f64> for Force {
+    type Output = Force;
+    #[inline]
+    fn mul(self, s: f64) -> Force {
+        Force {
+            n: self.n * s,
+            f: self.f * s,
+        }
+    }
+}
+
+/// A rigid placement of a child frame in a parent frame: `rotation` maps child axes to
+/// parent axes and `translation` is the child origin in parent coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// Rotation from child axes to parent axes.
+    pub rotation: Matrix3<f64>,
+    /// Child origin in parent coordinates.
+    pub translation: Vector3<f64>,
+}
+
+impl Default for Pose {
+    fn default() -> Self {
+        Self::identity()
+    }
+}
+
+impl Pose {
+    /// The identity placement.
+    pub fn identity() -> Self {
+        Self {
+            rotation: Matrix3::identity(),
+            translation: Vector3::zeros(),
+        }
+    }
+    /// A placement from a rotation and a translation.
+    pub fn new(rotation: Matrix3<f64>, translation: Vector3<f64>) -> Self {
+        Self {
+            rotation,
+            translation,
+        }
+    }
+    /// A pure translation.
+    pub fn from_translation(translation: Vector3<f64>) -> Self {
+        Self {
+            rotation: Matrix3::identity(),
+            translation,
+        }
+    }
+    /// Composition `self * other`: `other` is given in the frame of `self`.
+    #[inline]
+    pub fn compose(&self, other: &Pose) -> Pose {
+        Pose {
+            rotation: self.rotation * other.rotation,
+            translation: self.translation + self.rotation * other.translation,
+        }
+    }
+    /// Maps a point given in child coordinates to parent coordinates.
+    #[inline]
+    pub fn transform_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.translation + self.rotation * p
+    }
+    /// Expresses a parent-frame motion vector in child coordinates.
+    #[inline]
+    pub fn motion_to_child(&self, m: &Motion) -> Motion {
+        let rt = self.rotation.transpose();
+        Motion {
+            w: rt * m.w,
+            v: rt * (m.v + m.w.cross(&self.translation)),
+        }
+    }
+    /// Expresses a child-frame force vector in parent coordinates.
+    #[inline]
+    pub fn force_to_parent(&self, f: &Force) -> Force {
+        let fp = self.rotation * f.f;
+        Force {
+            n: self.rotation * f.n + self.translation.cross(&fp),
+            f: fp,
+        }
+    }
+}
+
+/// A spatial inertia about the origin of a body frame, in body axes: mass `m`, first moment
+/// `h = m c` (c = centre of mass) and rotational inertia `i_origin` about the frame origin.
+///
+/// It is linear in the ten standard inertial parameters
+/// `(m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz)` (see [`SpatialInertia::from_parameters`]).
+/// No physical-consistency check is made here: the model builder validates where asked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpatialInertia {
+    /// Mass (kg).
+    pub mass: f64,
+    /// First moment of mass `m c` (kg m), body axes.
+    pub first_moment: Vector3<f64>,
+    /// Rotational inertia about the body frame origin, body axes (kg m^2).
+    pub rotational: Matrix3<f64>,
+}
+
+impl Default for SpatialInertia {
+    fn default() -> Self {
+        Self::zero()
+    }
+}
+
+/// Number of standard inertial parameters per body.
+pub const PARAMETERS_PER_BODY: usize = 10;
+
+/// Names of the ten standard inertial parameters, in regressor order.
+pub const PARAMETER_SUFFIXES: [&str; PARAMETERS_PER_BODY] =
+    ["m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz"];
+
+impl SpatialInertia {
+    /// The zero inertia (a massless body).
+    pub fn zero() -> Self {
+        Self {
+            mass: 0.0,
+            first_moment: Vector3::zeros(),
+            rotational: Matrix3::zeros(),
+        }
+    }
+
+    /// From mass, centre of mass `com` (body coordinates) and the inertia tensor
+    /// `inertia_com` about the centre of mass in body axes (parallel-axis theorem applied).
+    pub fn from_com(mass: f64, com: Vector3<f64>, inertia_com: Matrix3<f64>) -> Self {
+        let sc = skew(&com);
+        Self {
+            mass,
+            first_moment: com * mass,
+            rotational: inertia_com - sc * sc * mass,
+        }
+    }
+
+    /// From the ten standard parameters `(m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz)`:
+    /// mass, first moment, and the inertia about the frame origin in body axes.
+    pub fn from_parameters(p: &[f64; PARAMETERS_PER_BODY]) -> Self {
+        Self {
+            mass: p[0],
+            first_moment: Vector3::new(p[1], p[2], p[3]),
+            rotational: Matrix3::new(p[4], p[5], p[7], p[5], p[6], p[8], p[7], p[8], p[9]),
+        }
+    }
+
+    /// The ten standard parameters, in the order of [`SpatialInertia::from_parameters`].
+    pub fn parameters(&self) -> [f64; PARAMETERS_PER_BODY] {
+        let i = &self.rotational;
+        let h = &self.first_moment;
+        [
+            self.mass,
+            h.x,
+            h.y,
+            h.z,
+            i[(0, 0)],
+            i[(0, 1)],
+            i[(1, 1)],
+            i[(0, 2)],
+            i[(1, 2)],
+            i[(2, 2)],
+        ]
+    }
+
+    /// The unit inertia of parameter `k` (all parameters zero except `k`, which is one).
+    pub fn basis(k: usize) -> Self {
+        let mut p = [0.0; PARAMETERS_PER_BODY];
+        if k < PARAMETERS_PER_BODY {
+            p[k] = 1.0;
+        }
+        Self::from_parameters(&p)
+    }
+
+    /// Centre of mass (body coordinates); `None` for a massless body.
+    pub fn com(&self) -> Option<Vector3<f64>> {
+        (self.mass != 0.0).then(|| self.first_moment / self.mass)
+    }
+
+    /// Rotational inertia about the centre of mass; `None` for a massless body.
+    pub fn inertia_about_com(&self) -> Option<Matrix3<f64>> {
+        self.com().map(|c| {
+            let sc = skew(&c);
+            self.rotational + sc * sc * self.mass
+        })
+    }
+
+    /// Momentum `I * m`.
+    #[inline]
+    pub fn apply(&self, m: &Motion) -> Force {
+        Force {
+            n: self.rotational * m.w + self.first_moment.cross(&m.v),
+            f: m.v * self.mass - self.first_moment.cross(&m.w),
+        }
+    }
+
+    /// The same inertia expressed in the parent frame of `pose` (about the parent origin,
+    /// in parent axes).
+    #[inline]
+    pub fn to_parent(&self, pose: &Pose) -> SpatialInertia {
+        let r = &pose.rotation;
+        let p = &pose.translation;
+        let h = r * self.first_moment;
+        let i = r * self.rotational * r.transpose();
+        let sp = skew(p);
+        let sh = skew(&h);
+        SpatialInertia {
+            mass: self.mass,
+            first_moment: h + p * self.mass,
+            rotational: i - sp * sp * self.mass - sp * sh - sh * sp,
+        }
+    }
+}
+
+impl std::ops::Add for SpatialInertia {
+    type Output = SpatialInertia;
+    fn add(self, o: SpatialInertia) -> SpatialInertia {
+        SpatialInertia {
+            mass: self.mass + o.mass,
+            first_moment: self.first_moment + o.first_moment,
+            rotational: self.rotational + o.rotational,
+        }
+    }
+}
+
+impl std::ops::AddAssign for SpatialInertia {
+    fn add_assign(&mut self, o: SpatialInertia) {
+        self.mass += o.mass;
+        self.first_moment += o.first_moment;
+        self.rotational += o.rotational;
+    }
+}
+
+/// Coriolis factorisation: which bilinear form `B(I, V) W` splits the velocity-product
+/// wrench `V x* I V` of each body. Both make `Mdot - 2C` skew and give the same `C qdot`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
+pub enum Factorisation {
+    /// The Christoffel-consistent factorisation (unique `C` with `C_ij = Gamma_ijk qdot_k`,
+    /// Christoffel symbols of the first kind). In body coordinates
+    /// `B(V) W = 1/2 [V x* (I W) + I (V x W) + W x* (I V)]`.
+    #[default]
+    Christoffel,
+    /// The classical body-Jacobian factorisation about each body frame origin,
+    /// `C = sum_b J_b^T (M_b Jdot_b + B_b J_b)` with, in body axes,
+    /// `B_b = [[S(w) I_o + I_o S(w), S(h) S(w)], [-S(w) S(h), m S(w)]]` (torque rows first,
+    /// angular columns first). For a body whose centre of mass is at its frame origin this
+    /// is `m J_v^T Jdot_v + J_w^T I Jdot_w + J_w^T S(w) I J_w`, the form used by the
+    /// authors' code for the inertial part.
+    BodyJacobian,
+}
+
+impl SpatialInertia {
+    /// The factorised velocity-product wrench `B(I, v) w` (bilinear in `v`, `w`; equal to
+    /// `v x* I v` when `w = v`).
+    #[inline]
+    pub fn coriolis_wrench(&self, factorisation: Factorisation, v: &Motion, w: &Motion) -> Force {
+        match factorisation {
+            Factorisation::Christoffel => {
+                let iw = self.apply(w);
+                let iv = self.apply(v);
+                let a = v.cross_force(&iw);
+                let b = self.apply(&v.cross_motion(w));
+                let c = w.cross_force(&iv);
+                Force {
+                    n: (a.n + b.n + c.n) * 0.5,
+                    f: (a.f + b.f + c.f) * 0.5,
+                }
+            }
+            Factorisation::BodyJacobian => {
+                let om = &v.w;
+                let h = &self.first_moment;
+                let io = &self.rotational;
+                Force {
+                    n: om.cross(&(io * w.w)) + io * om.cross(&w.w) + h.cross(&om.cross(&w.v)),
+                    f: -om.cross(&h.cross(&w.w)) + om.cross(&w.v) * self.mass,
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample_inertia() -> SpatialInertia {
+        SpatialInertia::from_com(
+            2.0,
+            Vector3::new(0.1, -0.2, 0.3),
+            Matrix3::new(0.3, 0.01, 0.02, 0.01, 0.2, -0.03, 0.02, -0.03, 0.25),
+        )
+    }
+
+    #[test]
+    fn factorisations_give_velocity_product() {
+        let i = sample_inertia();
+        let v = Motion {
+            w: Vector3::new(0.3, -1.2, 0.7),
+            v: Vector3::new(-0.4, 0.5, 2.0),
+        };
+        let exact = v.cross_force(&i.apply(&v));
+        for f in [Factorisation::Christoffel, Factorisation::BodyJacobian] {
+            let b = i.coriolis_wrench(f, &v, &v);
+            assert!((b.n - exact.n).norm() < 1e-13, "{f:?}");
+            assert!((b.f - exact.f).norm() < 1e-13, "{f:?}");
+        }
+    }
+
+    #[test]
+    fn parameters_round_trip_and_transform() {
+        let i = sample_inertia();
+        let j = SpatialInertia::from_parameters(&i.parameters());
+        assert_eq!(i, j);
+        let pose = Pose::new(
+            axis_angle_rotation(&Vector3::new(0.0, 0.6, 0.8), 0.7),
+            Vector3::new(0.2, 0.1, -0.4),
+        );
+        // momentum transforms as a force: X^T I X v = I_parent v_parent
+        let vp = Motion {
+            w: Vector3::new(0.1, 0.2, 0.3),
+            v: Vector3::new(-0.3, 0.2, 0.5),
+        };
+        let vc = pose.motion_to_child(&vp);
+        let lhs = pose.force_to_parent(&i.apply(&vc));
+        let rhs = i.to_parent(&pose).apply(&vp);
+        assert!((lhs.n - rhs.n).norm() < 1e-14 && (lhs.f - rhs.f).norm() < 1e-14);
+    }
+}

@@ -1,0 +1,1 @@
+//! URDF import (to be written).
