@@ -1,0 +1,10 @@
+//! iorac-sim: the simulator side of iorac.
+//!
+//! Model-independent building blocks: multi-harmonic signal generators and the signal
+//! catalogue (est. §3), fixed-step RK4 integration (experiments §0), a column-oriented
+//! time-series recorder with CSV output, figures of merit over sampled signals
+//! (experiments §1-2), and PNG/SVG plotting with an embedded font.
+
+pub mod error;
+pub mod signals;
+pub mod uniform;
