@@ -6,5 +6,6 @@
 //! (experiments §1-2), and PNG/SVG plotting with an embedded font.
 
 pub mod error;
+pub mod integrate;
 pub mod signals;
 pub mod uniform;
