@@ -7,5 +7,6 @@
 
 pub mod error;
 pub mod integrate;
+pub mod recorder;
 pub mod signals;
 pub mod uniform;
