@@ -28,11 +28,19 @@ fn check_include(model: &Model, include: Option<&[bool]>) -> Result<()> {
 /// Gravity wrench (left-hand side, `-weight`) on body `i` in body coordinates, including
 /// the point weights fixed on it.
 #[inline]
-pub(crate) fn gravity_wrench(model: &Model, data: &Data, i: usize, include: Option<&[bool]>) -> Force {
+pub(crate) fn gravity_wrench(
+    model: &Model,
+    data: &Data,
+    i: usize,
+    include: Option<&[bool]>,
+) -> Force {
     let mut f = Force::zero();
     let g = data.gravity_in_body[i];
     if model.bodies[i].gravity_enabled && included(include, i) {
-        f = model.bodies[i].inertia.apply(&Motion { w: nalgebra::Vector3::zeros(), v: -g });
+        f = model.bodies[i].inertia.apply(&Motion {
+            w: nalgebra::Vector3::zeros(),
+            v: -g,
+        });
     }
     for pw in &model.point_weights {
         let fr = &model.frames[pw.frame];
@@ -163,14 +171,28 @@ pub fn bias_force<'a>(
     check_state(model, q, qdot)?;
     update_placements(model, data, q);
     let zeros = std::mem::take(&mut data.zeros);
-    slotine_li_pass(model, data, qdot, qdot, zeros.as_slice(), Factorisation::Christoffel, true, true, None);
+    slotine_li_pass(
+        model,
+        data,
+        qdot,
+        qdot,
+        zeros.as_slice(),
+        Factorisation::Christoffel,
+        true,
+        true,
+        None,
+    );
     data.zeros = zeros;
     Ok(&data.tau)
 }
 
 /// Generalized gravity g(q) (left-hand side: `M qddot + C qdot + g = tau`), from the weight
 /// of every body with gravity enabled and of every point weight.
-pub fn generalized_gravity<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DVector<f64>> {
+pub fn generalized_gravity<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+) -> Result<&'a DVector<f64>> {
     generalized_gravity_subset(model, data, q, None)
 }
 
@@ -203,7 +225,11 @@ pub fn damping_force(model: &Model, qdot: &[f64], out: &mut DVector<f64>) -> Res
 }
 
 /// Inertia matrix M(q) by the composite-rigid-body algorithm.
-pub fn inertia_matrix<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMatrix<f64>> {
+pub fn inertia_matrix<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+) -> Result<&'a DMatrix<f64>> {
     inertia_matrix_subset(model, data, q, None)
 }
 
@@ -233,7 +259,9 @@ pub fn inertia_matrix_subset<'a>(
         }
     }
     for (i, body) in model.bodies.iter().enumerate() {
-        let Some(ci) = body.joint.coordinate else { continue };
+        let Some(ci) = body.joint.coordinate else {
+            continue;
+        };
         let si = joint_motion(&body.joint.kind);
         let mut f = data.composite[i].apply(&si);
         data.inertia_matrix[(ci, ci)] = si.dot(&f);
@@ -310,7 +338,8 @@ pub fn coriolis_matrix_subset<'a>(
             data.acceleration[i] = acc;
             data.force[i] = if included(include, i) {
                 let inertia = &body.inertia;
-                inertia.apply(&acc) + inertia.coriolis_wrench(factorisation, &data.velocity[i], &wel)
+                inertia.apply(&acc)
+                    + inertia.coriolis_wrench(factorisation, &data.velocity[i], &wel)
             } else {
                 Force::zero()
             };

@@ -20,11 +20,14 @@ pub fn point_force_generalized(
 ) -> Result<()> {
     check_vector("q", q, model.nq())?;
     check_len("output", out.len(), model.nq())?;
-    let f = model.frames.get(frame).ok_or(crate::error::DynamicsError::DimensionMismatch {
-        what: "frame index",
-        expected: model.frames.len(),
-        got: frame,
-    })?;
+    let f = model
+        .frames
+        .get(frame)
+        .ok_or(crate::error::DynamicsError::DimensionMismatch {
+            what: "frame index",
+            expected: model.frames.len(),
+            got: frame,
+        })?;
     update_placements(model, data, q);
     let point = data.body_in_world[f.body].transform_point(&f.placement.translation);
     point_jacobian_into(model, data, f.body, &point);

@@ -116,7 +116,12 @@ pub fn frame_jacobian<'a>(
 }
 
 /// Jacobian of a world point rigidly attached to body `body` (placements current).
-pub(crate) fn point_jacobian_into(model: &Model, data: &mut Data, body: usize, point: &Vector3<f64>) {
+pub(crate) fn point_jacobian_into(
+    model: &Model,
+    data: &mut Data,
+    body: usize,
+    point: &Vector3<f64>,
+) {
     data.jacobian.fill(0.0);
     for &c in &model.support[body] {
         let bc = model.coordinate_body[c];

@@ -48,15 +48,21 @@ pub mod urdf;
 
 pub use data::Data;
 pub use dynamics::{
-    bias_force, cholesky_in_place, cholesky_solve_in_place, coriolis_matrix, coriolis_matrix_subset,
-    damping_force, forward_dynamics, generalized_gravity, generalized_gravity_subset, inertia_matrix,
-    inertia_matrix_subset, inverse_dynamics, inverse_dynamics_subset, kinetic_energy, potential_energy,
+    bias_force, cholesky_in_place, cholesky_solve_in_place, coriolis_matrix,
+    coriolis_matrix_subset, damping_force, forward_dynamics, generalized_gravity,
+    generalized_gravity_subset, inertia_matrix, inertia_matrix_subset, inverse_dynamics,
+    inverse_dynamics_subset, kinetic_energy, potential_energy,
 };
 pub use error::{DynamicsError, Result};
 pub use forces::{joint_torque_generalized, point_force_generalized};
-pub use kinematics::{forward_kinematics, frame_jacobian, frame_jdot_qdot, frame_pose, frame_velocity};
+pub use kinematics::{
+    forward_kinematics, frame_jacobian, frame_jdot_qdot, frame_pose, frame_velocity,
+};
 pub use model::{
-    check_physical_inertia, Body, BodySpec, Frame, Joint, JointKind, Model, ModelBuilder, PointWeight,
+    check_physical_inertia, Body, BodySpec, Frame, Joint, JointKind, Model, ModelBuilder,
+    PointWeight,
 };
 pub use regressor::regressor;
-pub use spatial::{Factorisation, Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY, PARAMETER_SUFFIXES};
+pub use spatial::{
+    Factorisation, Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY, PARAMETER_SUFFIXES,
+};

@@ -513,7 +513,9 @@ impl ModelBuilder {
             });
         }
         let f = self.model.frame_index(frame)?;
-        self.model.point_weights.push(PointWeight { frame: f, mass });
+        self.model
+            .point_weights
+            .push(PointWeight { frame: f, mass });
         Ok(self.model.point_weights.len() - 1)
     }
 

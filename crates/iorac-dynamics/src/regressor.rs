@@ -38,10 +38,15 @@ pub fn regressor<'a>(
     slotine_li_pass(model, data, qdot, v, a, factorisation, false, false, None);
     // Inertial part.
     for i in 0..model.bodies.len() {
-        let (vel, wel, acc) = (data.velocity[i], data.reference_velocity[i], data.acceleration[i]);
+        let (vel, wel, acc) = (
+            data.velocity[i],
+            data.reference_velocity[i],
+            data.acceleration[i],
+        );
         for k in 0..PARAMETERS_PER_BODY {
             let unit = SpatialInertia::basis(k);
-            data.parameter_force[i][k] = unit.apply(&acc) + unit.coriolis_wrench(factorisation, &vel, &wel);
+            data.parameter_force[i][k] =
+                unit.apply(&acc) + unit.coriolis_wrench(factorisation, &vel, &wel);
         }
     }
     project_parameter_forces(model, data, true);
@@ -50,7 +55,10 @@ pub fn regressor<'a>(
         let g = data.gravity_in_body[i];
         for k in 0..PARAMETERS_PER_BODY {
             data.parameter_force[i][k] = if body.gravity_enabled {
-                SpatialInertia::basis(k).apply(&Motion { w: Vector3::zeros(), v: -g })
+                SpatialInertia::basis(k).apply(&Motion {
+                    w: Vector3::zeros(),
+                    v: -g,
+                })
             } else {
                 Force::zero()
             };

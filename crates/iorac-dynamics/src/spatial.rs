@@ -223,8 +223,9 @@ impl Default for SpatialInertia {
 pub const PARAMETERS_PER_BODY: usize = 10;
 
 /// Names of the ten standard inertial parameters, in regressor order.
-pub const PARAMETER_SUFFIXES: [&str; PARAMETERS_PER_BODY] =
-    ["m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz"];
+pub const PARAMETER_SUFFIXES: [&str; PARAMETERS_PER_BODY] = [
+    "m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz",
+];
 
 impl SpatialInertia {
     /// The zero inertia (a massless body).

@@ -1,0 +1,178 @@
+//! Property tests of the dynamics core on random chains of 1-7 revolute joints
+//! (issue acceptance item 1).
+
+mod common;
+
+use common::{build_chain, chain_and_state, max_abs};
+use iorac_dynamics::*;
+use nalgebra::{DMatrix, DVector};
+use proptest::prelude::*;
+
+const FACTORISATIONS: [Factorisation; 2] =
+    [Factorisation::Christoffel, Factorisation::BodyJacobian];
+
+fn mat(m: &DMatrix<f64>) -> DMatrix<f64> {
+    m.clone()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, .. ProptestConfig::default() })]
+
+    /// M symmetric positive definite; column j of M equals ID(q, 0, 0, e_j) - g(q).
+    #[test]
+    fn inertia_matrix_is_spd_and_matches_unit_accelerations((links, q, _qd, _v, _a) in chain_and_state()) {
+        let model = build_chain(&links);
+        let n = model.nq();
+        let mut data = Data::new(&model);
+        let m = mat(inertia_matrix(&model, &mut data, &q).unwrap());
+        let scale = 1.0 + max_abs(&m);
+        prop_assert!(max_abs(&(&m - m.transpose())) <= 1e-13 * scale);
+        let eig = m.clone().symmetric_eigen().eigenvalues;
+        prop_assert!(eig.min() > 0.0, "eigenvalues {eig}");
+        let g = generalized_gravity(&model, &mut data, &q).unwrap().clone();
+        let zero = vec![0.0; n];
+        for j in 0..n {
+            let mut e = vec![0.0; n];
+            e[j] = 1.0;
+            let tau = inverse_dynamics(&model, &mut data, &q, &zero, &zero, &e, Factorisation::Christoffel).unwrap();
+            for i in 0..n {
+                prop_assert!((tau[i] - g[i] - m[(i, j)]).abs() <= 1e-12 * scale);
+            }
+        }
+    }
+
+    /// Mdot - 2C is skew for both factorisations (Mdot by central differences along qdot,
+    /// step 1e-6: truncation error ~1e-12 |M'''|, round-off ~1e-10 |M|; tolerance 1e-7 |M|),
+    /// and C qdot = bias - g for both.
+    #[test]
+    fn coriolis_is_skew_consistent((links, q, qd, _v, _a) in chain_and_state()) {
+        let model = build_chain(&links);
+        let n = model.nq();
+        let mut data = Data::new(&model);
+        let h = 1e-6;
+        let qp: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + h * b).collect();
+        let qm: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a - h * b).collect();
+        let mp = mat(inertia_matrix(&model, &mut data, &qp).unwrap());
+        let mm = mat(inertia_matrix(&model, &mut data, &qm).unwrap());
+        let mdot = (mp - &mm) / (2.0 * h);
+        let scale = 1.0 + max_abs(&mm) * (1.0 + qd.iter().fold(0.0f64, |a, x| a.max(x.abs())));
+        let bias = bias_force(&model, &mut data, &q, &qd).unwrap().clone();
+        let g = generalized_gravity(&model, &mut data, &q).unwrap().clone();
+        let qdv = DVector::from_column_slice(&qd);
+        for f in FACTORISATIONS {
+            let c = mat(coriolis_matrix(&model, &mut data, &q, &qd, f).unwrap());
+            let n_skew = &mdot - &c * 2.0;
+            let sym = &n_skew + n_skew.transpose();
+            prop_assert!(max_abs(&sym) <= 1e-7 * scale, "{f:?}: |N + N^T| = {}", max_abs(&sym));
+            let cqd = &c * &qdv;
+            for i in 0..n {
+                prop_assert!((cqd[i] - (bias[i] - g[i])).abs() <= 1e-12 * scale, "{f:?}");
+            }
+        }
+    }
+
+    /// The Christoffel C equals the matrix built from Christoffel symbols recovered by
+    /// unit-velocity inverse-dynamics calls: Gamma_ijk from c(e_j + e_k) - c(e_j) - c(e_k).
+    #[test]
+    fn christoffel_matches_unit_velocity_calls((links, q, qd, _v, _a) in chain_and_state()) {
+        let model = build_chain(&links);
+        let n = model.nq();
+        let mut data = Data::new(&model);
+        let zero = vec![0.0; n];
+        let g = generalized_gravity(&model, &mut data, &q).unwrap().clone();
+        let mut c_of = |v: &[f64]| -> DVector<f64> {
+            inverse_dynamics(&model, &mut data, &q, v, v, &zero, Factorisation::Christoffel).unwrap() - &g
+        };
+        let unit = |j: usize| { let mut e = vec![0.0; n]; e[j] = 1.0; e };
+        let cj: Vec<DVector<f64>> = (0..n).map(|j| c_of(&unit(j))).collect();
+        let mut c_built = DMatrix::zeros(n, n);
+        for j in 0..n {
+            for k in 0..n {
+                // gamma[:, j, k] = Gamma_ijk (symmetric in j, k)
+                let gamma = if j == k {
+                    cj[j].clone()
+                } else {
+                    let mut e = unit(j);
+                    e[k] = 1.0;
+                    (c_of(&e) - &cj[j] - &cj[k]) * 0.5
+                };
+                for i in 0..n {
+                    c_built[(i, j)] += gamma[i] * qd[k];
+                }
+            }
+        }
+        let c = mat(coriolis_matrix(&model, &mut data, &q, &qd, Factorisation::Christoffel).unwrap());
+        let scale = 1.0 + max_abs(&c);
+        prop_assert!(max_abs(&(&c - &c_built)) <= 1e-11 * scale, "diff {}", max_abs(&(&c - &c_built)));
+    }
+
+    /// Y(q, qdot, v, a) pi equals the Slotine-Li inverse dynamics for random v, a, for both
+    /// factorisations; the inertial and gravity parts add up.
+    #[test]
+    fn regressor_times_parameters_is_inverse_dynamics((links, q, qd, v, a) in chain_and_state()) {
+        let model = build_chain(&links);
+        let mut data = Data::new(&model);
+        let pi = DVector::from_vec(model.parameters());
+        for f in FACTORISATIONS {
+            let tau = inverse_dynamics(&model, &mut data, &q, &qd, &v, &a, f).unwrap().clone();
+            let y = regressor(&model, &mut data, &q, &qd, &v, &a, f).unwrap().clone();
+            let yp = &y * &pi;
+            let scale = 1.0 + tau.amax();
+            prop_assert!((&yp - &tau).amax() <= 1e-12 * scale, "{f:?}: {}", (&yp - &tau).amax());
+            let g = generalized_gravity(&model, &mut data, &q).unwrap().clone();
+            let yg = data.regressor_gravity() * &pi;
+            prop_assert!((&yg - &g).amax() <= 1e-12 * scale);
+            // C v = M a + C v - M a
+            let m = mat(inertia_matrix(&model, &mut data, &q).unwrap());
+            let c = mat(coriolis_matrix(&model, &mut data, &q, &qd, f).unwrap());
+            let direct = &m * DVector::from_column_slice(&a) + &c * DVector::from_column_slice(&v) + &g;
+            prop_assert!((&direct - &tau).amax() <= 1e-11 * scale, "{f:?} matrix form");
+        }
+    }
+
+    /// Known part + unknown part: the subset algorithms add up to the full ones.
+    #[test]
+    fn subsets_add_up((links, q, qd, v, a) in chain_and_state()) {
+        let model = build_chain(&links);
+        let nb = model.nbodies();
+        let mut data = Data::new(&model);
+        let known: Vec<bool> = (0..nb).map(|i| i % 2 == 0).collect();
+        let unknown: Vec<bool> = known.iter().map(|x| !x).collect();
+        let f = Factorisation::Christoffel;
+        let full = inverse_dynamics(&model, &mut data, &q, &qd, &v, &a, f).unwrap().clone();
+        let k = inverse_dynamics_subset(&model, &mut data, &q, &qd, &v, &a, f, Some(&known)).unwrap().clone();
+        let u = inverse_dynamics_subset(&model, &mut data, &q, &qd, &v, &a, f, Some(&unknown)).unwrap().clone();
+        prop_assert!((&k + &u - &full).amax() <= 1e-12 * (1.0 + full.amax()));
+        let m = mat(inertia_matrix(&model, &mut data, &q).unwrap());
+        let mk = mat(inertia_matrix_subset(&model, &mut data, &q, Some(&known)).unwrap());
+        let mu = mat(inertia_matrix_subset(&model, &mut data, &q, Some(&unknown)).unwrap());
+        prop_assert!(max_abs(&(&mk + &mu - &m)) <= 1e-12 * (1.0 + max_abs(&m)));
+    }
+
+    /// Frame Jacobian and Jdot qdot agree with finite differences of the frame motion.
+    #[test]
+    fn frame_kinematics_match_finite_differences((links, q, qd, _v, _a) in chain_and_state()) {
+        let model = build_chain(&links);
+        let n = model.nq();
+        let mut data = Data::new(&model);
+        let frame = model.frames().len() - 1;
+        let j = frame_jacobian(&model, &mut data, &q, frame).unwrap().clone();
+        let (lin, ang) = frame_velocity(&model, &mut data, &q, &qd, frame).unwrap();
+        let jv = &j * DVector::from_column_slice(&qd);
+        for k in 0..3 {
+            prop_assert!((jv[k] - lin[k]).abs() < 1e-12 * (1.0 + lin.amax()));
+            prop_assert!((jv[k + 3] - ang[k]).abs() < 1e-12 * (1.0 + ang.amax()));
+        }
+        // d/dt (J qdot) at constant qdot = Jdot qdot: central difference along qdot.
+        let h = 1e-6;
+        let qp: Vec<f64> = (0..n).map(|i| q[i] + h * qd[i]).collect();
+        let qm: Vec<f64> = (0..n).map(|i| q[i] - h * qd[i]).collect();
+        let (lp, ap) = frame_velocity(&model, &mut data, &qp, &qd, frame).unwrap();
+        let (lm, am) = frame_velocity(&model, &mut data, &qm, &qd, frame).unwrap();
+        let (al, aa) = frame_jdot_qdot(&model, &mut data, &q, &qd, frame).unwrap();
+        let fl = (lp - lm) / (2.0 * h);
+        let fa = (ap - am) / (2.0 * h);
+        prop_assert!((fl - al).amax() < 1e-6 * (1.0 + al.amax()), "{fl} vs {al}");
+        prop_assert!((fa - aa).amax() < 1e-6 * (1.0 + aa.amax()));
+    }
+}
