@@ -7,6 +7,7 @@
 
 pub mod error;
 pub mod integrate;
+pub mod metrics;
 pub mod recorder;
 pub mod signals;
 pub mod uniform;
