@@ -1,0 +1,41 @@
+//! Estimation side of the iorac TAWE case study: the wrist kinematic identification (WKI)
+//! extended Kalman filter of spec `estimation.md` section 1 (paper Sec. IV-B, supplement
+//! Eqs. 25-27).
+//!
+//! * [`quaternion`]: Hamilton product, product matrices, the unit-form rotation matrix,
+//!   z-y-x Euler maps `Q(e)`/`E(p)` and their Jacobian, elementary rotations, the
+//!   Euler-rate matrix `T(κ)` (spec 1.1, 1.4, 1.5, 1.11);
+//! * [`ekf`]: a generic, allocation-free EKF step with input-noise and additive
+//!   auxiliary covariances (spec 1.8), validated covariances and typed errors;
+//! * [`wki`]: the 17-state WKI model with analytic Jacobians (spec 1.2-1.6), the reference
+//!   settings of 1.7 and the controller outputs of 1.11;
+//! * [`imu`]: simulated relative IMU measurements `u = [q_AB; d_AB]` (spec 1.3).
+//!
+//! ```
+//! use iorac_estimation::imu::{hand_pose, relative_measurement, ImuPose};
+//! use iorac_estimation::wki::{WkiFilter, WristGeometry};
+//! use nalgebra::{Vector3, Vector4, Vector6};
+//!
+//! let geometry = WristGeometry::reference_true();
+//! let forearm = ImuPose { position: Vector3::zeros(), orientation: Vector4::new(1.0, 0.0, 0.0, 0.0) };
+//! let mut filter = WkiFilter::with_reference_settings()?;
+//! for k in 0..250 {
+//!     let t = k as f64 * 0.004;
+//!     let kappa = Vector3::new(0.3 * t.sin(), 0.0, 0.2 * (2.0 * t).sin());
+//!     let hand = hand_pose(&forearm, &geometry, &kappa);
+//!     let u = relative_measurement(&forearm, &hand, &Vector6::zeros())?;
+//!     filter.step(&u)?;
+//! }
+//! let q1_hat = filter.wrist_angles(); // [RUD, FE, SP]
+//! assert!(q1_hat.iter().all(|v| v.is_finite()));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod ekf;
+pub mod imu;
+pub mod quaternion;
+pub mod wki;
+
+pub use ekf::{Ekf, EkfCovariances, EkfError, EkfModel, EkfOptions, ModelError};
+pub use imu::{ImuError, ImuPose};
+pub use wki::{WkiError, WkiFilter, WkiModel, WkiParameters, WkiSettings, WristGeometry};
