@@ -368,23 +368,6 @@ where
         })
     }
 
-    /// Creates a filter from run-time sized initial state and covariances, checking
-    /// dimensions and values.
-    pub fn from_dynamic(
-        model: Model,
-        x0: &DVector<f64>,
-        p0: &DMatrix<f64>,
-        q: &DMatrix<f64>,
-        r: &DMatrix<f64>,
-        q_base: &DMatrix<f64>,
-        r_base: &DMatrix<f64>,
-        options: EkfOptions,
-    ) -> Result<Self, EkfError> {
-        let x0: SVector<f64, N> = fixed_from_dynamic("initial state x0", x0)?;
-        let covariances = EkfCovariances::from_dynamic(p0, q, r, q_base, r_base)?;
-        Self::new(model, x0, covariances, options)
-    }
-
     /// One filter step of spec 1.8 with the new input `u`; returns the prior residual
     /// `y = h(x⁻, u)` (also kept, see [`Ekf::residual`]). Allocation-free. On error the
     /// state, covariance and residual are unchanged.
@@ -544,6 +527,12 @@ fn check_state<const N: usize>(x: &SVector<f64, N>) -> Result<(), EkfError> {
         Some((index, &value)) => Err(EkfError::StateNotFinite { index, value }),
         None => Ok(()),
     }
+}
+
+/// Converts a run-time sized state vector (e.g. read from a file) to the fixed size `N`,
+/// checking its length (its values are checked by [`Ekf::new`]).
+pub fn state_from_dynamic<const N: usize>(x: &DVector<f64>) -> Result<SVector<f64, N>, EkfError> {
+    fixed_from_dynamic("initial state x0", x)
 }
 
 fn fixed_from_dynamic<const R: usize, const C: usize, RD: Dim, CD: Dim, S>(

@@ -202,8 +202,9 @@ pub fn euler_jacobian(p: &Vector4<f64>) -> Result<Matrix3x4<f64>, EulerSingulari
     let d3 = p0 * p0 + p1 * p1 - p2 * p2 - p3 * p3;
     let den1 = n1 * n1 + d1 * d1;
     let den3 = n3 * n3 + d3 * d3;
-    // `!(x > 0)` also rejects NaN.
-    if cos_pitch < MIN_COS_PITCH || !(den1 > 0.0) || !(den3 > 0.0) {
+    // The negated comparisons also reject NaN.
+    let regular = cos_pitch >= MIN_COS_PITCH && den1 > 0.0 && den3 > 0.0;
+    if !regular {
         return Err(EulerSingularityError {
             map: "Euler Jacobian J_E(p)",
             pitch_deg: s.asin().to_degrees(),
@@ -232,7 +233,8 @@ pub fn euler_jacobian(p: &Vector4<f64>) -> Result<Matrix3x4<f64>, EulerSingulari
 pub fn euler_rate_matrix(e: &Vector3<f64>) -> Result<Matrix3<f64>, EulerSingularityError> {
     let (sin_roll, cos_roll) = e[0].sin_cos();
     let (sin_pitch, cos_pitch) = e[1].sin_cos();
-    if !(cos_pitch.abs() >= MIN_COS_PITCH) {
+    let regular = cos_pitch.abs() >= MIN_COS_PITCH; // false for NaN too
+    if !regular {
         return Err(EulerSingularityError {
             map: "Euler-rate matrix T(e)",
             pitch_deg: e[1].to_degrees(),
@@ -364,7 +366,8 @@ mod tests {
     fn elementary_rotation_derivatives_match_central_differences() {
         let h = 1e-6;
         for &a in &[-2.5, -0.7, 0.0, 0.3, 1.9] {
-            let pairs: [(fn(f64) -> Matrix3<f64>, fn(f64) -> Matrix3<f64>); 3] = [
+            type Elementary = fn(f64) -> Matrix3<f64>;
+            let pairs: [(Elementary, Elementary); 3] = [
                 (rotation_x, rotation_x_derivative),
                 (rotation_y, rotation_y_derivative),
                 (rotation_z, rotation_z_derivative),

@@ -831,8 +831,10 @@ mod tests {
 
     #[test]
     fn invalid_parameters_are_rejected() {
-        let mut parameters = WkiParameters::default();
-        parameters.dt = 0.0;
+        let mut parameters = WkiParameters {
+            dt: 0.0,
+            ..WkiParameters::default()
+        };
         let error = WkiModel::new(parameters).unwrap_err();
         assert!(error.to_string().contains("dt"), "{error}");
         parameters.dt = 0.004;

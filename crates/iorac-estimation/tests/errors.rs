@@ -2,7 +2,8 @@
 //! non-finite inputs and failing models during a step (spec `estimation.md` 1.8, 1.13).
 
 use iorac_estimation::ekf::{
-    CovarianceKind, Ekf, EkfCovariances, EkfError, EkfModel, EkfOptions, ModelError,
+    state_from_dynamic, CovarianceKind, Ekf, EkfCovariances, EkfError, EkfModel, EkfOptions,
+    ModelError,
 };
 use iorac_estimation::wki::{
     WkiError, WkiFilter, WkiInput, WkiModel, WkiParameters, WkiSettings, STATE_DIM,
@@ -122,7 +123,8 @@ fn non_positive_definite_p0_is_rejected_with_a_one_line_message() {
 
 #[test]
 fn each_covariance_is_checked_and_named() {
-    let cases: [(CovarianceKind, fn(&mut WkiSettings)); 4] = [
+    type Corruption = fn(&mut WkiSettings);
+    let cases: [(CovarianceKind, Corruption); 4] = [
         (CovarianceKind::Q, |s| s.covariances.q[(2, 2)] = -1e-6),
         (CovarianceKind::R, |s| s.covariances.r[(5, 5)] = -1e-6),
         (CovarianceKind::QBase, |s| {
@@ -173,50 +175,54 @@ fn each_covariance_is_checked_and_named() {
 
 #[test]
 fn dynamic_construction_checks_dimensions() {
-    let error = Ekf::<RandomWalk, 1, 1, 1>::from_dynamic(
-        RandomWalk,
-        &DVector::from_element(1, 0.0),
+    let identity = DMatrix::<f64>::identity(1, 1);
+    let error = EkfCovariances::<1, 1, 1>::from_dynamic(
         &DMatrix::identity(2, 2),
-        &DMatrix::identity(1, 1),
-        &DMatrix::identity(1, 1),
-        &DMatrix::identity(1, 1),
-        &DMatrix::identity(1, 1),
-        EkfOptions::default(),
+        &identity,
+        &identity,
+        &identity,
+        &identity,
     )
     .unwrap_err();
     assert_eq!(
         error.to_string(),
         "EKF covariance P0 has dimensions 2×2; it must be 1×1"
     );
-    let error = Ekf::<RandomWalk, 1, 1, 1>::from_dynamic(
-        RandomWalk,
-        &DVector::from_element(3, 0.0),
-        &DMatrix::identity(1, 1),
-        &DMatrix::identity(1, 1),
-        &DMatrix::identity(1, 1),
-        &DMatrix::identity(1, 1),
-        &DMatrix::identity(1, 1),
-        EkfOptions::default(),
+    let error = EkfCovariances::<1, 1, 1>::from_dynamic(
+        &identity,
+        &identity,
+        &identity,
+        &identity,
+        &DMatrix::identity(1, 3),
     )
     .unwrap_err();
     assert!(matches!(
         error,
         EkfError::DimensionMismatch {
-            what: "initial state x0",
+            what: "covariance R_base",
             ..
         }
     ));
-    assert!(Ekf::<RandomWalk, 1, 1, 1>::from_dynamic(
-        RandomWalk,
-        &DVector::from_element(1, 0.0),
-        &DMatrix::identity(1, 1),
-        &DMatrix::identity(1, 1),
+    let error = state_from_dynamic::<1>(&DVector::from_element(3, 0.0)).unwrap_err();
+    assert!(matches!(
+        error,
+        EkfError::DimensionMismatch {
+            what: "initial state x0",
+            rows: 3,
+            ..
+        }
+    ));
+    let covariances = EkfCovariances::<1, 1, 1>::from_dynamic(
+        &identity,
+        &identity,
         &DMatrix::zeros(1, 1),
         &DMatrix::zeros(1, 1),
-        &DMatrix::identity(1, 1),
-        EkfOptions::default(),
+        &identity,
     )
-    .is_ok());
+    .unwrap();
+    let x0 = state_from_dynamic::<1>(&DVector::from_element(1, 0.5)).unwrap();
+    let filter = Ekf::new(RandomWalk, x0, covariances, EkfOptions::default()).unwrap();
+    assert_eq!(filter.state()[0], 0.5);
 }
 
 /// The first input of the reference fixture.

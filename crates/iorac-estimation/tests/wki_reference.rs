@@ -49,7 +49,12 @@ fn vector(value: &Value) -> Vec<f64> {
 }
 
 fn rows(value: &Value) -> Vec<Vec<f64>> {
-    value.as_array().expect("array").iter().map(vector).collect()
+    value
+        .as_array()
+        .expect("array")
+        .iter()
+        .map(vector)
+        .collect()
 }
 
 /// Tracks the worst normalised error `|a - b| / max(|b|, s)` of one quantity.
@@ -142,7 +147,13 @@ fn run_and_compare(options: EkfOptions) {
     let mut filter = filter_for(&reference, options);
 
     let state_scale: Vec<f64> = (0..STATE_DIM)
-        .map(|i| reference.states.iter().map(|x| x[i].abs()).fold(0.0, f64::max))
+        .map(|i| {
+            reference
+                .states
+                .iter()
+                .map(|x| x[i].abs())
+                .fold(0.0, f64::max)
+        })
         .collect();
     let mut residual_scale: Vec<f64> = (0..RESIDUAL_DIM)
         .map(|i| {
@@ -164,8 +175,8 @@ fn run_and_compare(options: EkfOptions) {
     for (k, u) in reference.inputs.iter().enumerate() {
         let y = *filter.step(u).expect("reference inputs are valid");
         if k < reference.states.len() {
-            for i in 0..STATE_DIM {
-                states.compare(filter.state()[i], reference.states[k][i], state_scale[i], || {
+            for (i, &scale) in state_scale.iter().enumerate() {
+                states.compare(filter.state()[i], reference.states[k][i], scale, || {
                     format!("step {}, state {}", k + 1, i + 1)
                 });
             }
@@ -188,13 +199,10 @@ fn run_and_compare(options: EkfOptions) {
         }
     }
     assert_eq!(filter.ekf().steps(), 2500);
-    for i in 0..STATE_DIM {
-        final_state.compare(
-            filter.state()[i],
-            reference.final_state[i],
-            state_scale[i],
-            || format!("state {}", i + 1),
-        );
+    for (i, &scale) in state_scale.iter().enumerate() {
+        final_state.compare(filter.state()[i], reference.final_state[i], scale, || {
+            format!("state {}", i + 1)
+        });
         final_diagonal.compare(
             filter.covariance()[(i, i)],
             reference.final_covariance_diagonal[i],
@@ -203,7 +211,13 @@ fn run_and_compare(options: EkfOptions) {
         );
     }
     println!("options: {options:?}");
-    for worst in [&states, &residuals, &covariance, &final_state, &final_diagonal] {
+    for worst in [
+        &states,
+        &residuals,
+        &covariance,
+        &final_state,
+        &final_diagonal,
+    ] {
         worst.report();
     }
 }
@@ -232,8 +246,14 @@ fn repeated_runs_are_bit_identical() {
     };
     let (x1, p1) = run();
     let (x2, p2) = run();
-    assert!(x1.iter().zip(x2.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
-    assert!(p1.iter().zip(p2.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert!(x1
+        .iter()
+        .zip(x2.iter())
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert!(p1
+        .iter()
+        .zip(p2.iter())
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
 }
 
 #[test]
