@@ -8,6 +8,7 @@
 pub mod error;
 pub mod integrate;
 pub mod metrics;
+pub mod plot;
 pub mod recorder;
 pub mod signals;
 pub mod uniform;

@@ -893,10 +893,10 @@ mod tests {
         let mut a = [0.0; 4];
         arm.eval(0.0, &mut v, &mut r, &mut a).expect("eval");
         // At t = 0 the value is offset + scale·ΣB.
-        for j in 0..4 {
+        for (j, value) in v.iter().enumerate() {
             let sum_b: f64 = arm.cosine_amplitudes().row(j).iter().sum();
             let expected = catalogue::ARM4D_REFERENCE_OFFSET[j] + arm.scale()[j] * sum_b;
-            assert!((v[j] - expected).abs() < 1e-14);
+            assert!((value - expected).abs() < 1e-14);
         }
     }
 
