@@ -171,3 +171,25 @@ pub fn frame_jdot_qdot(
     let lin = a.v + a.w.cross(&p) + v.w.cross(&(v.v + v.w.cross(&p)));
     Ok((r * lin, r * a.w))
 }
+
+/// Jacobian of the origin of body `body` at `q` (6 x nq: linear rows first, world axes),
+/// stored in `data` and returned.
+pub fn body_origin_jacobian<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    body: usize,
+) -> Result<&'a nalgebra::DMatrix<f64>> {
+    check_vector("q", q, model.nq())?;
+    if body >= model.nbodies() {
+        return Err(crate::error::DynamicsError::DimensionMismatch {
+            what: "body index",
+            expected: model.nbodies(),
+            got: body,
+        });
+    }
+    update_placements(model, data, q);
+    let point = data.body_in_world[body].translation;
+    point_jacobian_into(model, data, body, &point);
+    Ok(&data.jacobian)
+}

@@ -11,9 +11,10 @@ use nalgebra::{DMatrix, Vector3};
 use crate::data::Data;
 use crate::dynamics::slotine_li_pass;
 use crate::error::{check_vector, Result};
-use crate::kinematics::{joint_motion, update_placements};
+use crate::kinematics::update_placements;
+use crate::model::JointKind;
 use crate::model::Model;
-use crate::spatial::{Factorisation, Force, Motion, SpatialInertia, PARAMETERS_PER_BODY};
+use crate::spatial::{skew, Factorisation, Force, Motion, PARAMETERS_PER_BODY};
 
 /// Computes the inertial part `Y_I` (with `Y_I pi = M a + C v`), the gravity part `Y_g`
 /// (`Y_g pi = g` without point weights) and their sum `Y`, all nq x 10 nbodies; returns `Y`.
@@ -38,30 +39,25 @@ pub fn regressor<'a>(
     slotine_li_pass(model, data, qdot, v, a, factorisation, false, false, None);
     // Inertial part.
     for i in 0..model.bodies.len() {
-        let (vel, wel, acc) = (
-            data.velocity[i],
-            data.reference_velocity[i],
-            data.acceleration[i],
-        );
-        for k in 0..PARAMETERS_PER_BODY {
-            let unit = SpatialInertia::basis(k);
-            data.parameter_force[i][k] =
-                unit.apply(&acc) + unit.coriolis_wrench(factorisation, &vel, &wel);
-        }
+        let (vel, wel, acc) = (data.velocity[i], data.reference_velocity[i], data.acceleration[i]);
+        data.parameter_force[i] = parameter_wrenches(factorisation, &vel, &wel, &acc);
     }
     project_parameter_forces(model, data, true);
-    // Gravity part.
+    // Gravity part: I (0, -g) = (h x (-g), -m g).
     for (i, body) in model.bodies.iter().enumerate() {
         let g = data.gravity_in_body[i];
-        for k in 0..PARAMETERS_PER_BODY {
-            data.parameter_force[i][k] = if body.gravity_enabled {
-                SpatialInertia::basis(k).apply(&Motion {
-                    w: Vector3::zeros(),
-                    v: -g,
-                })
-            } else {
-                Force::zero()
-            };
+        let pf = &mut data.parameter_force[i];
+        if body.gravity_enabled {
+            pf[0] = Force { n: Vector3::zeros(), f: -g };
+            let sg = skew(&g);
+            for k in 0..3 {
+                pf[1 + k] = Force { n: sg.column(k).into(), f: Vector3::zeros() };
+            }
+            for f in pf.iter_mut().skip(4) {
+                *f = Force::zero();
+            }
+        } else {
+            *pf = [Force::zero(); PARAMETERS_PER_BODY];
         }
     }
     project_parameter_forces(model, data, false);
@@ -70,7 +66,65 @@ pub fn regressor<'a>(
     Ok(&data.regressor)
 }
 
-/// Maps each body's per-parameter wrenches onto the joints that support the body.
+/// The wrench `I(e_k) a + B(I(e_k), v) w` of each unit standard parameter `e_k`, in closed
+/// form (the wrench is linear in the parameters).
+#[inline]
+pub(crate) fn parameter_wrenches(
+    factorisation: Factorisation,
+    v: &Motion,
+    w: &Motion,
+    a: &Motion,
+) -> [Force; PARAMETERS_PER_BODY] {
+    let mut out = [Force::zero(); PARAMETERS_PER_BODY];
+    // Wrench of the first moment h: n = N h, f = F h; of the rotational inertia E:
+    // n = E x + c x (E y) + y x (E c) pattern below.
+    let (nh, fh, mass_force, ix, iy, iz) = match factorisation {
+        Factorisation::Christoffel => {
+            // f = I u + 1/2 [v x* (I w) + w x* (I v)],  u = a + 1/2 v x w
+            let u = *a + v.cross_motion(w) * 0.5;
+            let (svw, svv, sww, swv) = (skew(&v.w), skew(&v.v), skew(&w.w), skew(&w.v));
+            let nh = -skew(&u.v) + (-svw * swv + svv * sww - sww * svv + swv * svw) * 0.5;
+            let fh = skew(&u.w) + (svw * sww + sww * svw) * 0.5;
+            let mf = u.v + (v.w.cross(&w.v) + w.w.cross(&v.v)) * 0.5;
+            // n(E) = E u_w + 1/2 [v_w x (E w_w) + w_w x (E v_w)]
+            (nh, fh, mf, u.w, w.w, v.w)
+        }
+        Factorisation::BodyJacobian => {
+            // n = I_o (a_w + om x w_w) + om x (I_o w_w) + h x (a_v + om x w_v)
+            // f = m (a_v + om x w_v) - h x a_w - om x (h x w_w)
+            let om = v.w;
+            let lin = a.v + om.cross(&w.v);
+            let nh = -skew(&lin);
+            let fh = skew(&a.w) + skew(&om) * skew(&w.w);
+            (nh, fh, lin, a.w + om.cross(&w.w), w.w, om)
+        }
+    };
+    out[0] = Force { n: Vector3::zeros(), f: mass_force };
+    for k in 0..3 {
+        out[1 + k] = Force { n: nh.column(k).into(), f: fh.column(k).into() };
+    }
+    // Symmetric basis order: Ixx, Ixy, Iyy, Ixz, Iyz, Izz.
+    const PAIRS: [(usize, usize); 6] = [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)];
+    for (k, &(r, c)) in PAIRS.iter().enumerate() {
+        let e = |x: &Vector3<f64>| {
+            let mut y = Vector3::zeros();
+            y[r] += x[c];
+            if r != c {
+                y[c] += x[r];
+            }
+            y
+        };
+        let n = match factorisation {
+            Factorisation::Christoffel => e(&ix) + (iz.cross(&e(&iy)) + iy.cross(&e(&iz))) * 0.5,
+            Factorisation::BodyJacobian => e(&ix) + iz.cross(&e(&iy)),
+        };
+        out[4 + k] = Force { n, f: Vector3::zeros() };
+    }
+    out
+}
+
+/// Maps each body's per-parameter wrenches onto the joints that support the body:
+/// `Y[c, 10 b + k] = (S_c expressed in body b) . F_b,k`.
 fn project_parameter_forces(model: &Model, data: &mut Data, inertial: bool) {
     let target = if inertial {
         &mut data.regressor_inertial
@@ -80,22 +134,20 @@ fn project_parameter_forces(model: &Model, data: &mut Data, inertial: bool) {
     target.fill(0.0);
     for b in 0..model.bodies.len() {
         let col0 = b * PARAMETERS_PER_BODY;
-        let mut forces = data.parameter_force[b];
-        let mut j = b;
-        loop {
-            let body = &model.bodies[j];
-            if let Some(c) = body.joint.coordinate {
-                let s = joint_motion(&body.joint.kind);
-                for (k, f) in forces.iter().enumerate() {
-                    target[(c, col0 + k)] = s.dot(f);
-                }
+        let pose_b = &data.body_in_world[b];
+        for &c in &model.support[b] {
+            let bc = model.coordinate_body[c];
+            let pose_c = &data.body_in_world[bc];
+            let axis = match model.bodies[bc].joint.kind {
+                JointKind::Revolute { axis } => pose_c.rotation * axis,
+                JointKind::Fixed => continue,
+            };
+            // World twist of unit joint rate about the axis through o_c, in body-b axes at o_b.
+            let vw = Motion { w: axis, v: pose_c.translation.cross(&axis) };
+            let s = pose_b.motion_to_child(&vw);
+            for (k, f) in data.parameter_force[b].iter().enumerate() {
+                target[(c, col0 + k)] = s.dot(f);
             }
-            let Some(p) = body.parent else { break };
-            let x = &data.body_in_parent[j];
-            for f in forces.iter_mut() {
-                *f = x.force_to_parent(f);
-            }
-            j = p;
         }
     }
 }

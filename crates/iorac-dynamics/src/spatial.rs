@@ -15,9 +15,21 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
 /// Rotation matrix of angle `angle` about the unit axis `axis` (Rodrigues' formula).
 #[inline]
 pub fn axis_angle_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    // R = c I + s [a]x + (1 - c) a a^T
     let (s, c) = angle.sin_cos();
-    let k = skew(axis);
-    Matrix3::identity() + k * s + k * k * (1.0 - c)
+    let t = 1.0 - c;
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    Matrix3::new(
+        c + t * x * x,
+        t * x * y - s * z,
+        t * x * z + s * y,
+        t * x * y + s * z,
+        c + t * y * y,
+        t * y * z - s * x,
+        t * x * z - s * y,
+        t * y * z + s * x,
+        c + t * z * z,
+    )
 }
 
 /// A spatial motion vector (twist or spatial acceleration): angular part `w`, linear part
@@ -314,13 +326,21 @@ impl SpatialInertia {
         let r = &pose.rotation;
         let p = &pose.translation;
         let h = r * self.first_moment;
-        let i = r * self.rotational * r.transpose();
-        let sp = skew(p);
-        let sh = skew(&h);
+        let mut i = r * self.rotational * r.transpose();
+        // Parallel axis: -m S(p)S(p) - S(p)S(h) - S(h)S(p)
+        //   = m (|p|^2 I - p p^T) + 2 (p.h) I - h p^T - p h^T
+        let m = self.mass;
+        let diag = m * p.norm_squared() + 2.0 * p.dot(&h);
+        for a in 0..3 {
+            for b in 0..3 {
+                i[(a, b)] -= m * p[a] * p[b] + h[a] * p[b] + p[a] * h[b];
+            }
+            i[(a, a)] += diag;
+        }
         SpatialInertia {
-            mass: self.mass,
-            first_moment: h + p * self.mass,
-            rotational: i - sp * sp * self.mass - sp * sh - sh * sp,
+            mass: m,
+            first_moment: h + p * m,
+            rotational: i,
         }
     }
 }
