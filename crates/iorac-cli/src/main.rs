@@ -1,1 +1,56 @@
-fn main() {}
+//! The `iorac` command-line tool: one subcommand per module, one place that reports errors.
+//!
+//! Every subcommand is a variant of [`Command`] whose arguments live in its own module,
+//! together with its `run` function. `main` dispatches and prints any error as a single
+//! line `error: ...` on stderr with exit code 1; clap itself reports usage errors (code 2).
+
+mod dynamics_cmd;
+mod error;
+mod states;
+
+use std::io::Write;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::error::CliError;
+
+/// Command line of the `iorac` binary.
+#[derive(Debug, Parser)]
+#[command(
+    name = "iorac",
+    version,
+    about = "Robust adaptive control (IO-RAC) of exoskeletons: models, simulation and reproduction"
+)]
+struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The subcommands, one module each.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Evaluate M, C, g, Slotine-Li torques and the regressor of a URDF model at given states.
+    #[command(long_about = dynamics_cmd::LONG_ABOUT)]
+    Dynamics(dynamics_cmd::DynamicsArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result: Result<(), CliError> = match &cli.command {
+        Command::Dynamics(args) => dynamics_cmd::run(args, &mut std::io::stdout().lock()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let line = e
+                .to_string()
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" ");
+            let _ = writeln!(std::io::stderr(), "error: {line}");
+            ExitCode::from(1)
+        }
+    }
+}
