@@ -1,1 +1,28 @@
-//! placeholder
+//! IO-RAC, the inverse optimal robust adaptive controller of the paper (Eqs. 14-19), with
+//! the PD and sliding-mode baselines that share its adaptive part.
+//!
+//! * [`plant`]: the controller's view of a model (Eqs. 1-3): feed-forward
+//!   `J_p^T p_hat + u_f` and the parameter Jacobian `J_p` (Eq. 15b) from
+//!   [`blocks::ParameterBlock`]s, in a skew-consistent factorisation (or the authors' form
+//!   for comparison);
+//! * [`controller::Controller`]: xi, zeta (Eq. 15a), u_b (Eq. 15c), adaptation (Eq. 14b),
+//!   motor command (Eq. 2); allocation-free `step`;
+//! * [`gains::Gains`]: the proof's conditions checked at construction;
+//! * [`monitor`]: Lyapunov function (Eq. 17) and cost integrand (Eqs. 18-19).
+#![deny(missing_docs)]
+
+pub mod blocks;
+pub mod controller;
+pub mod error;
+pub mod feedback;
+pub mod gains;
+pub mod linalg;
+pub mod monitor;
+pub mod plant;
+
+pub use blocks::ParameterBlock;
+pub use controller::{ControlOutput, Controller};
+pub use error::{ControlError, Result};
+pub use feedback::Feedback;
+pub use gains::Gains;
+pub use plant::{CoriolisMode, PlantModel, TreePlant};

@@ -1,0 +1,184 @@
+//! Eq. (3), (15b): uncertain-parameter blocks. Each block owns some entries of `p` and
+//! contributes the matching rows of the parameter Jacobian `J_p` (n_p x n_q), such that
+//! `J_p^T p + u_f = M zeta_dot + C zeta + h` (Eq. 16).
+
+use iorac_dynamics::{Model, SpatialInertia, PARAMETER_SUFFIXES};
+use nalgebra::{Matrix3, Vector3};
+
+use crate::error::{ControlError, Result};
+
+/// An uncertain-parameter block of a tree model.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParameterBlock {
+    /// The ten standard inertial parameters of a body (mass, first moment, inertia about the
+    /// body frame origin in body axes); rows are the body's regressor columns (inertial and,
+    /// if the body's weight is enabled, gravity part).
+    RigidBody {
+        /// Block name (prefix of the parameter names).
+        name: String,
+        /// Body index.
+        body: usize,
+    },
+    /// The paper's body (Eqs. 20-21): mass at the body frame origin and diagonal moments in
+    /// body axes (inertia only), weight through four gravity-only point masses at the
+    /// vertices of a load tetrahedron, the 4th being `m - (c1 + c2 + c3)`.
+    /// Parameters `[m, phi_xx, phi_yy, phi_zz, c1, c2, c3]`.
+    PaperBody {
+        /// Block name.
+        name: String,
+        /// Body index (its own inertia in the model is the known part, usually zero).
+        body: usize,
+        /// Frame indices of the four tetrahedron vertices.
+        vertices: [usize; 4],
+    },
+    /// Viscous joint damping coefficients (`h` contains `d_k qdot_k`).
+    JointDamping {
+        /// Block name.
+        name: String,
+        /// Coordinates whose damping is uncertain.
+        coordinates: Vec<usize>,
+    },
+    /// A band-limited multi-frequency Fourier linear combiner (supplement Eqs. 28-30): per
+    /// channel (a coordinate), `u(t) = sum_i p_i sin(w_i t) + p_{i+eta} cos(w_i t)` in `h`.
+    /// Parameters per channel: eta sine then eta cosine amplitudes.
+    Bmflc {
+        /// Block name.
+        name: String,
+        /// Coordinates the combiner acts on.
+        coordinates: Vec<usize>,
+        /// Angular frequencies (rad/s).
+        frequencies: Vec<f64>,
+        /// `true` (the paper's intent): regressor `[sin(w t); cos(w t)]`; `false` reproduces
+        /// the reference code's defect of evaluating it at `t = 0`, i.e. `[0; 1]`.
+        time_in_regressor: bool,
+    },
+}
+
+/// Names of the paper-body parameters, in block order.
+pub const PAPER_BODY_SUFFIXES: [&str; 7] = ["m", "phi_xx", "phi_yy", "phi_zz", "c1", "c2", "c3"];
+
+impl ParameterBlock {
+    /// Block name.
+    pub fn name(&self) -> &str {
+        match self {
+            Self::RigidBody { name, .. }
+            | Self::PaperBody { name, .. }
+            | Self::JointDamping { name, .. }
+            | Self::Bmflc { name, .. } => name,
+        }
+    }
+
+    /// Number of parameters of the block.
+    pub fn len(&self) -> usize {
+        match self {
+            Self::RigidBody { .. } => 10,
+            Self::PaperBody { .. } => 7,
+            Self::JointDamping { coordinates, .. } => coordinates.len(),
+            Self::Bmflc {
+                coordinates,
+                frequencies,
+                ..
+            } => 2 * frequencies.len() * coordinates.len(),
+        }
+    }
+
+    /// Whether the block has no parameters.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Names of the block's parameters (`<block>.<parameter>`).
+    pub fn parameter_names(&self, model: &Model) -> Vec<String> {
+        let n = self.name();
+        match self {
+            Self::RigidBody { .. } => PARAMETER_SUFFIXES.iter().map(|s| format!("{n}.{s}")).collect(),
+            Self::PaperBody { .. } => PAPER_BODY_SUFFIXES.iter().map(|s| format!("{n}.{s}")).collect(),
+            Self::JointDamping { coordinates, .. } => {
+                let joints = model.coordinate_names();
+                coordinates.iter().map(|&c| format!("{n}.{}", joints[c])).collect()
+            }
+            Self::Bmflc {
+                coordinates,
+                frequencies,
+                ..
+            } => {
+                let joints = model.coordinate_names();
+                let mut v = Vec::new();
+                for &c in coordinates {
+                    for kind in ["sin", "cos"] {
+                        for w in frequencies {
+                            v.push(format!("{n}.{}.{kind}{:.4}Hz", joints[c], w / std::f64::consts::TAU));
+                        }
+                    }
+                }
+                v
+            }
+        }
+    }
+
+    /// Checks the block against the model.
+    pub fn validate(&self, model: &Model) -> Result<()> {
+        let bad = |m: String| ControlError::Block {
+            block: self.name().to_string(),
+            message: m,
+        };
+        match self {
+            Self::RigidBody { body, .. } => {
+                if *body >= model.nbodies() {
+                    return Err(bad(format!("body index {body} out of range")));
+                }
+            }
+            Self::PaperBody { body, vertices, .. } => {
+                if *body >= model.nbodies() {
+                    return Err(bad(format!("body index {body} out of range")));
+                }
+                for &v in vertices {
+                    let Some(f) = model.frames().get(v) else {
+                        return Err(bad(format!("vertex frame index {v} out of range")));
+                    };
+                    if model.support(f.body) != model.support(*body) {
+                        return Err(bad(format!(
+                            "vertex frame '{}' does not move rigidly with body '{}'",
+                            f.name,
+                            model.bodies()[*body].name
+                        )));
+                    }
+                }
+            }
+            Self::JointDamping { coordinates, .. } | Self::Bmflc { coordinates, .. } => {
+                if let Some(c) = coordinates.iter().find(|&&c| c >= model.nq()) {
+                    return Err(bad(format!("coordinate {c} out of range (n_q = {})", model.nq())));
+                }
+                if let Self::Bmflc { frequencies, .. } = self {
+                    if frequencies.is_empty() || frequencies.iter().any(|w| !w.is_finite() || *w <= 0.0) {
+                        return Err(bad("frequencies must be finite and > 0".into()));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The inertia a paper-body or rigid-body parameter vector represents (for the reference
+    /// controller and for building plants); `None` for other blocks.
+    pub fn inertia_of(&self, p: &[f64]) -> Option<SpatialInertia> {
+        match self {
+            Self::RigidBody { .. } => {
+                let mut a = [0.0; 10];
+                a.copy_from_slice(&p[..10]);
+                Some(SpatialInertia::from_parameters(&a))
+            }
+            Self::PaperBody { .. } => Some(SpatialInertia {
+                mass: p[0],
+                first_moment: Vector3::zeros(),
+                rotational: Matrix3::from_diagonal(&Vector3::new(p[1], p[2], p[3])),
+            }),
+            _ => None,
+        }
+    }
+
+    /// The four tetrahedron vertex masses `[c1, c2, c3, m - c1 - c2 - c3]` of a paper body.
+    pub fn vertex_masses(p: &[f64]) -> [f64; 4] {
+        [p[4], p[5], p[6], p[0] - p[4] - p[5] - p[6]]
+    }
+}

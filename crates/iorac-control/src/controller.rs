@@ -1,0 +1,235 @@
+//! Eq. (14): the adaptive controller `u_c = J_p^T p_hat + u_f + u_b`,
+//! `p_hat_dot = -Gamma^-1 J_p xi` (explicit Euler at the control period), and the motor
+//! command of Eq. (2) (minimum-norm `u` with `J_u^T u = u_c`). Real-time: `step` does not
+//! allocate, lock or print.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{check_finite, check_len, ControlError, Result};
+use crate::feedback::Feedback;
+use crate::gains::Gains;
+use crate::linalg::spd_solve_in_place;
+use crate::plant::PlantModel;
+
+/// Everything one control step computes (paper notation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControlOutput {
+    /// Tracking error eps = q - r (Eq. 4).
+    pub eps: DVector<f64>,
+    /// Its rate eps_dot = qdot - rdot.
+    pub eps_dot: DVector<f64>,
+    /// xi = eps_dot + K1 eps (Eq. 15a).
+    pub xi: DVector<f64>,
+    /// zeta = rdot - K1 eps (Eq. 15a).
+    pub zeta: DVector<f64>,
+    /// zeta_dot = rddot - K1 eps_dot.
+    pub zeta_dot: DVector<f64>,
+    /// Feed-forward J_p^T p_hat + u_f (with the estimates before the update).
+    pub feedforward: DVector<f64>,
+    /// Feedback term u_b (generalized).
+    pub u_b: DVector<f64>,
+    /// Generalized control u_c (Eq. 14a).
+    pub u_c: DVector<f64>,
+    /// Motor command u (Eq. 2).
+    pub u: DVector<f64>,
+    /// Feedback part of the motor command, `J_u (J_u^T J_u)^-1 u_b`.
+    pub u_b_motor: DVector<f64>,
+    /// Parameter Jacobian J_p (n_p x n_q) of this step.
+    pub jp: DMatrix<f64>,
+}
+
+/// The IO-RAC controller (or a PD / SMC baseline sharing its adaptive part) over a plant.
+#[derive(Clone, Debug)]
+pub struct Controller<P: PlantModel> {
+    plant: P,
+    gains: Gains,
+    feedback: Feedback,
+    r_inverse: DMatrix<f64>,
+    adapt: Vec<bool>,
+    p_hat: DVector<f64>,
+    out: ControlOutput,
+    jtj: DMatrix<f64>,
+    factor: DMatrix<f64>,
+    solve: DVector<f64>,
+    update: DVector<f64>,
+}
+
+impl<P: PlantModel> Controller<P> {
+    /// Builds the controller and checks the gains (paper Appendix A) and, for SMC, its
+    /// switching gains. `p_hat0` is the initial estimate; `adapt[i]` whether p_i is adapted.
+    pub fn new(plant: P, gains: Gains, feedback: Feedback, p_hat0: &[f64], adapt: Vec<bool>) -> Result<Self> {
+        let nq = plant.nq();
+        let np = plant.np();
+        gains.validate(nq, np)?;
+        check_len("initial parameter estimate", p_hat0.len(), np)?;
+        check_finite("initial parameter estimate", p_hat0)?;
+        check_len("adaptation mask", adapt.len(), np)?;
+        if let Feedback::SlidingMode {
+            switching_gain,
+            sharpness,
+        } = &feedback
+        {
+            check_len("SMC switching gain K_S", switching_gain.len(), nq)?;
+            if switching_gain.iter().any(|k| !k.is_finite() || *k < 0.0) {
+                return Err(ControlError::Gain {
+                    condition: "K_S >= 0",
+                    detail: format!("{switching_gain:?}"),
+                });
+            }
+            if !(sharpness.is_finite() && *sharpness > 0.0) {
+                return Err(ControlError::Gain {
+                    condition: "c_S > 0",
+                    detail: format!("c_S = {sharpness}"),
+                });
+            }
+        }
+        let nu = plant.nu();
+        let r_inverse = gains.r_inverse();
+        let z = |n: usize| DVector::zeros(n);
+        Ok(Self {
+            out: ControlOutput {
+                eps: z(nq),
+                eps_dot: z(nq),
+                xi: z(nq),
+                zeta: z(nq),
+                zeta_dot: z(nq),
+                feedforward: z(nq),
+                u_b: z(nq),
+                u_c: z(nq),
+                u: z(nu),
+                u_b_motor: z(nu),
+                jp: DMatrix::zeros(np, nq),
+            },
+            plant,
+            gains,
+            feedback,
+            r_inverse,
+            adapt,
+            p_hat: DVector::from_column_slice(p_hat0),
+            jtj: DMatrix::zeros(nq, nq),
+            factor: DMatrix::zeros(nq, nq),
+            solve: z(nq),
+            update: z(np),
+        })
+    }
+
+    /// One control instant at time `t`: measured `(q, qdot)`, reference `(r, rdot, rddot)`;
+    /// `period` is the adaptation step (the control period). Order (spec arm4d.md 5): the
+    /// torque uses the current estimates, then the estimates are updated for the next step.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qdot: &[f64],
+        r: &[f64],
+        rdot: &[f64],
+        rddot: &[f64],
+        period: f64,
+    ) -> Result<&ControlOutput> {
+        let nq = self.plant.nq();
+        for (what, v) in [("q", q), ("qdot", qdot), ("r", r), ("rdot", rdot), ("rddot", rddot)] {
+            check_len(what, v.len(), nq)?;
+            check_finite(what, v)?;
+        }
+        if !t.is_finite() {
+            return Err(ControlError::NonFinite { what: "t", index: 0, value: t });
+        }
+        if !(period.is_finite() && period >= 0.0) {
+            return Err(ControlError::NonFinite {
+                what: "control period",
+                index: 0,
+                value: period,
+            });
+        }
+        let o = &mut self.out;
+        for i in 0..nq {
+            o.eps[i] = q[i] - r[i];
+            o.eps_dot[i] = qdot[i] - rdot[i];
+        }
+        let k1 = &self.gains.k1;
+        o.xi.copy_from(&o.eps_dot);
+        o.xi.gemv(1.0, k1, &o.eps, 1.0);
+        o.zeta.copy_from_slice(rdot);
+        o.zeta.gemv(-1.0, k1, &o.eps, 1.0);
+        o.zeta_dot.copy_from_slice(rddot);
+        o.zeta_dot.gemv(-1.0, k1, &o.eps_dot, 1.0);
+        self.plant.evaluate(
+            t,
+            q,
+            qdot,
+            o.zeta.as_slice(),
+            o.zeta_dot.as_slice(),
+            self.p_hat.as_slice(),
+            &mut o.feedforward,
+            &mut o.jp,
+        )?;
+        self.feedback
+            .apply(self.gains.c1, &self.r_inverse, &self.gains.k2, &o.xi, &mut o.u_b);
+        o.u_c.copy_from(&o.feedforward);
+        o.u_c += &o.u_b;
+        // Eq. (2): u = J_u (J_u^T J_u)^-1 u_c
+        let ju = self.plant.input_jacobian();
+        self.jtj.gemm(1.0, &ju.transpose(), ju, 0.0);
+        for (src, dst) in [(&o.u_c, &mut o.u), (&o.u_b, &mut o.u_b_motor)] {
+            self.solve.copy_from(src);
+            if !spd_solve_in_place(&self.jtj, &mut self.factor, &mut self.solve) {
+                return Err(ControlError::InputRank { nq });
+            }
+            dst.gemv(1.0, ju, &self.solve, 0.0);
+        }
+        check_finite("commanded torque", o.u.as_slice())?;
+        // Eq. (14b), explicit Euler: p_hat <- p_hat - period Gamma^-1 J_p xi
+        self.solve.copy_from(&o.xi);
+        self.update.gemv(1.0, &o.jp, &o.xi, 0.0);
+        let np = self.p_hat.len();
+        for i in 0..np {
+            if self.adapt[i] {
+                let mut s = 0.0;
+                for j in 0..np {
+                    if self.adapt[j] {
+                        s += self.gains.gamma_inv[(i, j)] * self.update[j];
+                    }
+                }
+                self.p_hat[i] -= period * s;
+            }
+        }
+        Ok(&self.out)
+    }
+
+    /// Current parameter estimate.
+    pub fn p_hat(&self) -> &DVector<f64> {
+        &self.p_hat
+    }
+    /// Overwrites the parameter estimate.
+    pub fn set_p_hat(&mut self, p: &[f64]) -> Result<()> {
+        check_len("parameter estimate", p.len(), self.p_hat.len())?;
+        check_finite("parameter estimate", p)?;
+        self.p_hat.copy_from_slice(p);
+        Ok(())
+    }
+    /// The last step's outputs.
+    pub fn output(&self) -> &ControlOutput {
+        &self.out
+    }
+    /// The gains.
+    pub fn gains(&self) -> &Gains {
+        &self.gains
+    }
+    /// The feedback variant.
+    pub fn feedback(&self) -> &Feedback {
+        &self.feedback
+    }
+    /// The plant view.
+    pub fn plant(&self) -> &P {
+        &self.plant
+    }
+    /// The plant view, mutably (e.g. to update state-dependent kinematics).
+    pub fn plant_mut(&mut self) -> &mut P {
+        &mut self.plant
+    }
+    /// R^-1 = J_w^T J_w + K2.
+    pub fn r_inverse(&self) -> &DMatrix<f64> {
+        &self.r_inverse
+    }
+}
