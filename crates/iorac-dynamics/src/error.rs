@@ -83,6 +83,14 @@ pub enum DynamicsError {
         /// What is wrong and what is supported.
         message: String,
     },
+    /// A TOML model description could not be read or is inconsistent.
+    #[error("model file {location}: {message}")]
+    ModelFile {
+        /// File, and the key or entry the problem is in.
+        location: String,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
 }
 
 /// Result alias of the dynamics crate.

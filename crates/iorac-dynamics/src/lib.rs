@@ -42,6 +42,7 @@ pub mod error;
 pub mod forces;
 pub mod kinematics;
 pub mod model;
+pub mod model_file;
 pub mod regressor;
 pub mod spatial;
 pub mod urdf;

@@ -1,0 +1,684 @@
+//! TOML model descriptions: builds a [`Model`] (the tree of paper Eq. 1 with its inertial
+//! data, frames, point weights and damping) from a data file, optionally starting from a
+//! URDF, so that models are data files, not code.
+//!
+//! # Schema
+//!
+//! Every table rejects unknown keys (the error names the key, the file and the line).
+//!
+//! ```toml
+//! urdf = "arm.urdf"            # optional: start from a URDF (path relative to this file)
+//! gravity = [0.0, 0.0, -9.81]  # optional, world coordinates (m/s^2); default (0, 0, -9.81)
+//! validate_inertia = true      # optional; false accepts partial or indefinite inertias
+//!
+//! [[bodies]]                   # appended after the URDF bodies, parents before children
+//! name = "link1"
+//! parent = "base"              # optional; omitted (or the URDF root link) = the world
+//! joint = "q1"                 # optional joint name; default "<name>_joint"
+//! type = "revolute"            # "revolute" | "fixed"
+//! axis = [0.0, 1.0, 0.0]       # required for (and only allowed with) "revolute"
+//! xyz = [0.0, 0.0, 0.0]        # joint-frame origin in the parent frame at q = 0 (default 0)
+//! rpy = [0.0, 0.0, 0.0]        # joint-frame rotation, R = Rz(yaw) Ry(pitch) Rx(roll)
+//! mass = 1.0                   # kg, default 0
+//! com = [0.0, 0.0, 0.0]        # centre of mass, body coordinates (default 0)
+//! inertia = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # ixx, ixy, ixz, iyy, iyz, izz (default 0)
+//! inertia_about = "com"        # "com" (URDF-like, default) or "origin" (body frame origin)
+//! gravity = true               # whether the body's own weight acts (default true)
+//! damping = 0.0                # joint viscous damping (N m s/rad), revolute only
+//!
+//! [[frames]]                   # named frames fixed on bodies
+//! name = "tool"
+//! body = "link1"
+//! xyz = [0.0, 0.0, 0.0]
+//! rpy = [0.0, 0.0, 0.0]
+//!
+//! [[point_weights]]            # gravity-only point mass at a frame origin (may be < 0)
+//! frame = "tool"
+//! mass = 0.5
+//!
+//! [[body_overrides]]           # adjust bodies imported from the URDF
+//! name = "link1"
+//! gravity = false              # optional
+//! damping = 0.1                # optional, revolute joints only
+//! ```
+//!
+//! The inertia tensor is symmetric; with `inertia_about = "com"` it is taken about the centre
+//! of mass in body axes and moved to the body origin by the parallel-axis theorem
+//! ([`SpatialInertia::from_com`]); with `"origin"` it is already the rotational inertia
+//! about the body frame origin in body axes, and `com` only sets the first moment `m c`.
+//!
+//! Sections are applied in the order URDF, `body_overrides`, `bodies`, `frames`,
+//! `point_weights`. Every problem is a [`DynamicsError::ModelFile`] whose `location` names
+//! the file and the entry (problems inside the URDF are [`DynamicsError::Urdf`] errors
+//! naming the URDF file).
+
+use std::path::Path;
+
+use nalgebra::{Matrix3, Vector3};
+use serde::Deserialize;
+
+use crate::error::{DynamicsError, Result};
+use crate::model::{BodySpec, JointKind, Model, ModelBuilder};
+use crate::spatial::{Pose, SpatialInertia};
+use crate::urdf::{model_from_urdf_file, rotation_from_rpy};
+
+/// The contents of a TOML model description (see the module documentation).
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelFile {
+    /// URDF document to start from, relative to the TOML file's directory.
+    pub urdf: Option<String>,
+    /// Gravity in world coordinates (m/s^2); default (0, 0, -9.81).
+    pub gravity: Option<[f64; 3]>,
+    /// Whether inertias must be physically consistent; default `true`.
+    pub validate_inertia: Option<bool>,
+    /// Bodies appended after the URDF bodies, parents first.
+    #[serde(default)]
+    pub bodies: Vec<BodyEntry>,
+    /// Named frames fixed on bodies.
+    #[serde(default)]
+    pub frames: Vec<FrameEntry>,
+    /// Gravity-only point masses at frame origins.
+    #[serde(default)]
+    pub point_weights: Vec<PointWeightEntry>,
+    /// Adjustments of URDF bodies.
+    #[serde(default)]
+    pub body_overrides: Vec<BodyOverride>,
+}
+
+/// The joint of a [`BodyEntry`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointType {
+    /// One rotational degree of freedom about `axis`.
+    Revolute,
+    /// Rigidly fixed to the parent.
+    Fixed,
+}
+
+/// The reference point of a [`BodyEntry`]'s inertia tensor.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InertiaAbout {
+    /// About the centre of mass, body axes (URDF convention).
+    #[default]
+    Com,
+    /// About the body frame origin, body axes.
+    Origin,
+}
+
+/// One `[[bodies]]` entry: a body, its joint to the parent and its inertial data.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyEntry {
+    /// Body name (unique).
+    pub name: String,
+    /// Parent body; `None` (or the URDF root link) attaches the body to the world.
+    pub parent: Option<String>,
+    /// Joint name; default `<name>_joint`.
+    pub joint: Option<String>,
+    /// Joint type.
+    #[serde(rename = "type")]
+    pub joint_type: JointType,
+    /// Revolute axis in the joint frame (required for revolute joints only).
+    pub axis: Option<[f64; 3]>,
+    /// Joint-frame origin in the parent frame at q = 0 (m).
+    #[serde(default)]
+    pub xyz: [f64; 3],
+    /// Joint-frame roll, pitch, yaw (rad), `R = Rz(yaw) Ry(pitch) Rx(roll)`.
+    #[serde(default)]
+    pub rpy: [f64; 3],
+    /// Mass (kg).
+    #[serde(default)]
+    pub mass: f64,
+    /// Centre of mass in body coordinates (m).
+    #[serde(default)]
+    pub com: [f64; 3],
+    /// Inertia tensor `[ixx, ixy, ixz, iyy, iyz, izz]` (kg m^2).
+    #[serde(default)]
+    pub inertia: [f64; 6],
+    /// Reference point of `inertia`.
+    #[serde(default)]
+    pub inertia_about: InertiaAbout,
+    /// Whether the body's own weight acts; default `true`.
+    pub gravity: Option<bool>,
+    /// Joint viscous damping (N m s/rad); revolute joints only.
+    pub damping: Option<f64>,
+}
+
+/// One `[[frames]]` entry: a named frame fixed on a body.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrameEntry {
+    /// Frame name (unique).
+    pub name: String,
+    /// Body the frame is fixed to.
+    pub body: String,
+    /// Frame origin in body coordinates (m).
+    #[serde(default)]
+    pub xyz: [f64; 3],
+    /// Frame roll, pitch, yaw relative to the body (rad).
+    #[serde(default)]
+    pub rpy: [f64; 3],
+}
+
+/// One `[[point_weights]]` entry: a gravity-only point mass at a frame origin.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointWeightEntry {
+    /// Frame whose origin carries the weight.
+    pub frame: String,
+    /// Mass (kg); may be negative.
+    pub mass: f64,
+}
+
+/// One `[[body_overrides]]` entry: settings changed on a body imported from the URDF.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyOverride {
+    /// Name of the URDF body (its child link).
+    pub name: String,
+    /// New setting of the body's own weight.
+    pub gravity: Option<bool>,
+    /// New joint damping (revolute joints only).
+    pub damping: Option<f64>,
+}
+
+/// Reads a TOML model description and builds its [`Model`]; a `urdf` path is relative to
+/// the file's directory. Errors name the file.
+pub fn load_model_file(path: &Path) -> Result<Model> {
+    let source = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| DynamicsError::ModelFile {
+        location: source.clone(),
+        message: format!("cannot read the file: {e}"),
+    })?;
+    let base_dir = path.parent().unwrap_or_else(|| Path::new("."));
+    model_from_toml_str(&text, &source, base_dir)
+}
+
+/// Builds the [`Model`] of a TOML model description given as text. `source` names the
+/// document in error messages; a `urdf` path is resolved relative to `base_dir`.
+pub fn model_from_toml_str(text: &str, source: &str, base_dir: &Path) -> Result<Model> {
+    let file = parse_model_file(text, source)?;
+    build_model(&file, source, base_dir)
+}
+
+/// Parses (without building) a TOML model description; errors give the file and line.
+pub fn parse_model_file(text: &str, source: &str) -> Result<ModelFile> {
+    toml::from_str::<ModelFile>(text).map_err(|e| {
+        let location = match e.span() {
+            Some(span) => {
+                let start = span.start.min(text.len());
+                let line = text[..start].matches('\n').count() + 1;
+                format!("{source}, line {line}")
+            }
+            None => source.to_string(),
+        };
+        DynamicsError::ModelFile {
+            location,
+            message: one_line(e.message()),
+        }
+    })
+}
+
+/// Builds the [`Model`] of a parsed description (see the module documentation).
+pub fn build_model(file: &ModelFile, source: &str, base_dir: &Path) -> Result<Model> {
+    let err = |location: String, message: String| DynamicsError::ModelFile {
+        location: format!("{source}, {location}"),
+        message,
+    };
+    let gravity = match file.gravity {
+        Some(g) => {
+            if g.iter().any(|x| !x.is_finite()) {
+                return Err(err(
+                    "gravity".into(),
+                    format!("{g:?} is not finite; give three finite numbers (m/s^2)"),
+                ));
+            }
+            Some(Vector3::from(g))
+        }
+        None => None,
+    };
+    let mut builder = ModelBuilder::new().validate_inertia(file.validate_inertia.unwrap_or(true));
+    let mut urdf_root: Option<String> = None;
+
+    if let Some(urdf) = &file.urdf {
+        let path = base_dir.join(urdf);
+        let imported = model_from_urdf_file(&path)?;
+        urdf_root = urdf_root_link(&path);
+        builder = builder.gravity(imported.gravity());
+        replay_urdf(&mut builder, &imported, &file.body_overrides, &err)?;
+    } else if let Some(o) = file.body_overrides.first() {
+        return Err(err(
+            format!("body_overrides '{}'", o.name),
+            "body_overrides adjust URDF bodies, but the file has no urdf key; \
+             set gravity and damping on [[bodies]] directly"
+                .into(),
+        ));
+    }
+    if let Some(g) = gravity {
+        builder = builder.gravity(g);
+    }
+
+    for (k, b) in file.bodies.iter().enumerate() {
+        let at = format!("bodies[{k}] '{}'", b.name);
+        let parent = match &b.parent {
+            None => None,
+            Some(p) if Some(p) == urdf_root.as_ref() => None,
+            Some(p) => {
+                if builder.body_index(p).is_err() {
+                    return Err(err(
+                        at,
+                        format!(
+                            "parent '{p}' is not a body defined before it (URDF bodies or \
+                             earlier [[bodies]]); omit parent to attach the body to the world"
+                        ),
+                    ));
+                }
+                Some(p.as_str())
+            }
+        };
+        let joint = match (b.joint_type, b.axis) {
+            (JointType::Revolute, Some(a)) => JointKind::Revolute {
+                axis: Vector3::from(a),
+            },
+            (JointType::Revolute, None) => {
+                return Err(err(
+                    at,
+                    "a revolute joint needs axis = [x, y, z] (joint-frame coordinates)".into(),
+                ))
+            }
+            (JointType::Fixed, None) => JointKind::Fixed,
+            (JointType::Fixed, Some(_)) => {
+                return Err(err(
+                    at,
+                    "axis is only allowed for type = \"revolute\"; remove it for a fixed joint"
+                        .into(),
+                ))
+            }
+        };
+        if b.joint_type == JointType::Fixed && b.damping.is_some() {
+            return Err(err(
+                at,
+                "damping is only allowed for type = \"revolute\"; a fixed joint does not move"
+                    .into(),
+            ));
+        }
+        let spec = BodySpec {
+            name: b.name.clone(),
+            parent: parent.map(str::to_string),
+            joint_name: b
+                .joint
+                .clone()
+                .unwrap_or_else(|| format!("{}_joint", b.name)),
+            joint,
+            placement: pose(b.xyz, b.rpy),
+            inertia: body_inertia(b),
+            gravity_enabled: b.gravity.unwrap_or(true),
+            damping: b.damping.unwrap_or(0.0),
+        };
+        builder
+            .add_body(spec)
+            .map_err(|e| err(at.clone(), e.to_string()))?;
+    }
+
+    for (k, f) in file.frames.iter().enumerate() {
+        let at = format!("frames[{k}] '{}'", f.name);
+        if builder.body_index(&f.body).is_err() {
+            return Err(err(
+                at,
+                format!(
+                    "body '{}' does not exist; frames must be fixed on a URDF body or a \
+                     [[bodies]] entry",
+                    f.body
+                ),
+            ));
+        }
+        builder
+            .add_frame(&f.name, &f.body, pose(f.xyz, f.rpy))
+            .map_err(|e| err(at, e.to_string()))?;
+    }
+
+    for (k, w) in file.point_weights.iter().enumerate() {
+        let at = format!("point_weights[{k}] (frame '{}')", w.frame);
+        builder
+            .add_point_weight(&w.frame, w.mass)
+            .map_err(|e| err(at, e.to_string()))?;
+    }
+    Ok(builder.build())
+}
+
+/// Re-adds the bodies, frames and point weights of an imported URDF model to `builder`,
+/// with the overrides applied.
+fn replay_urdf(
+    builder: &mut ModelBuilder,
+    imported: &Model,
+    overrides: &[BodyOverride],
+    err: &dyn Fn(String, String) -> DynamicsError,
+) -> Result<()> {
+    for (k, o) in overrides.iter().enumerate() {
+        let at = format!("body_overrides[{k}] '{}'", o.name);
+        let Some(body) = imported.bodies().iter().find(|b| b.name == o.name) else {
+            return Err(err(
+                at,
+                format!("the URDF has no body (child link) '{}'", o.name),
+            ));
+        };
+        if o.damping.is_some() && body.joint.coordinate.is_none() {
+            return Err(err(
+                at,
+                format!(
+                    "damping given, but the joint '{}' of body '{}' is fixed; damping applies \
+                     to revolute joints only",
+                    body.joint.name, body.name
+                ),
+            ));
+        }
+    }
+    let bodies = imported.bodies();
+    for body in bodies {
+        let mut spec = BodySpec {
+            name: body.name.clone(),
+            parent: body.parent.map(|p| bodies[p].name.clone()),
+            joint_name: body.joint.name.clone(),
+            joint: body.joint.kind,
+            placement: body.placement,
+            inertia: body.inertia,
+            gravity_enabled: body.gravity_enabled,
+            damping: body
+                .joint
+                .coordinate
+                .and_then(|c| imported.damping().get(c).copied())
+                .unwrap_or(0.0),
+        };
+        for o in overrides.iter().filter(|o| o.name == body.name) {
+            if let Some(g) = o.gravity {
+                spec.gravity_enabled = g;
+            }
+            if let Some(d) = o.damping {
+                spec.damping = d;
+            }
+        }
+        let at = format!("urdf body '{}'", body.name);
+        builder.add_body(spec).map_err(|e| err(at, e.to_string()))?;
+    }
+    for f in imported.frames() {
+        let body = &bodies[f.body].name;
+        builder
+            .add_frame(&f.name, body, f.placement)
+            .map_err(|e| err(format!("urdf frame '{}'", f.name), e.to_string()))?;
+    }
+    for w in imported.point_weights() {
+        let frame = &imported.frames()[w.frame].name;
+        builder
+            .add_point_weight(frame, w.mass)
+            .map_err(|e| err(format!("urdf point weight '{frame}'"), e.to_string()))?;
+    }
+    Ok(())
+}
+
+/// Name of the root link of a URDF file (the link that is no joint's child), which stands
+/// for the world. The file has already been imported successfully.
+fn urdf_root_link(path: &Path) -> Option<String> {
+    let robot = urdf_rs::read_file(path).ok()?;
+    robot
+        .links
+        .iter()
+        .find(|l| !robot.joints.iter().any(|j| j.child.link == l.name))
+        .map(|l| l.name.clone())
+}
+
+/// The placement of translation `xyz` and fixed-axis angles `rpy`.
+fn pose(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
+    Pose::new(
+        rotation_from_rpy(rpy[0], rpy[1], rpy[2]),
+        Vector3::from(xyz),
+    )
+}
+
+/// The spatial inertia of a body entry (about the body frame origin, body axes).
+fn body_inertia(b: &BodyEntry) -> SpatialInertia {
+    let [ixx, ixy, ixz, iyy, iyz, izz] = b.inertia;
+    let tensor = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
+    let com = Vector3::from(b.com);
+    match b.inertia_about {
+        InertiaAbout::Com => SpatialInertia::from_com(b.mass, com, tensor),
+        InertiaAbout::Origin => SpatialInertia {
+            mass: b.mass,
+            first_moment: com * b.mass,
+            rotational: tensor,
+        },
+    }
+}
+
+/// Collapses whitespace runs (including line breaks) into single spaces.
+fn one_line(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{inertia_matrix, Data};
+
+    const TWO_LINK: &str = r#"
+gravity = [0.0, 0.0, -9.81]
+
+[[bodies]]
+name = "link1"
+joint = "q1"
+type = "revolute"
+axis = [0.0, 0.0, 1.0]
+mass = 1.0
+com = [0.25, 0.0, 0.0]
+inertia = [0.02, 0.0, 0.0, 0.02, 0.0, 0.02]
+damping = 0.1
+
+[[bodies]]
+name = "link2"
+parent = "link1"
+joint = "q2"
+type = "revolute"
+axis = [0.0, 0.0, 1.0]
+xyz = [0.5, 0.0, 0.0]
+mass = 2.0
+com = [0.25, 0.0, 0.0]
+inertia = [0.03, 0.0, 0.0, 0.03, 0.0, 0.03]
+
+[[frames]]
+name = "tip"
+body = "link2"
+xyz = [0.5, 0.0, 0.0]
+
+[[point_weights]]
+frame = "tip"
+mass = 0.5
+"#;
+
+    fn build(text: &str) -> Result<Model> {
+        model_from_toml_str(text, "test.toml", Path::new("."))
+    }
+
+    fn message_of(e: DynamicsError) -> String {
+        e.to_string()
+    }
+
+    #[test]
+    fn two_link_model_matches_the_builder() -> Result<()> {
+        let model = build(TWO_LINK)?;
+        assert_eq!(model.nq(), 2);
+        assert_eq!(model.coordinate_names(), vec!["q1", "q2"]);
+        assert_eq!(model.damping(), &[0.1, 0.0]);
+        assert_eq!(model.point_weights().len(), 1);
+        assert_eq!(model.point_weights()[0].mass, 0.5);
+        let tip = model.frame_index("tip")?;
+        assert_eq!(model.frames()[tip].body, model.body_index("link2")?);
+
+        // Planar 2-link arm: closed-form inertia matrix.
+        let (m1, m2, l1, c1, c2, i1, i2) = (1.0, 2.0, 0.5, 0.25, 0.25, 0.02, 0.03);
+        let mut data = Data::new(&model);
+        let q2: f64 = 0.7;
+        let m = inertia_matrix(&model, &mut data, &[0.3, q2])?;
+        let m11 = i1 + i2 + m1 * c1 * c1 + m2 * (l1 * l1 + c2 * c2 + 2.0 * l1 * c2 * q2.cos());
+        let m12 = i2 + m2 * (c2 * c2 + l1 * c2 * q2.cos());
+        let m22 = i2 + m2 * c2 * c2;
+        assert!((m[(0, 0)] - m11).abs() < 1e-12, "{m}");
+        assert!((m[(0, 1)] - m12).abs() < 1e-12, "{m}");
+        assert!((m[(1, 1)] - m22).abs() < 1e-12, "{m}");
+        Ok(())
+    }
+
+    #[test]
+    fn unknown_key_is_an_error_naming_key_file_and_line() {
+        let text = TWO_LINK.replace("damping = 0.1", "dampnig = 0.1");
+        let e = build(&text).unwrap_err();
+        let line = text
+            .lines()
+            .position(|l| l.starts_with("dampnig"))
+            .map(|i| i + 1)
+            .unwrap();
+        let msg = message_of(e);
+        assert!(msg.contains("dampnig"), "{msg}");
+        assert!(msg.contains("test.toml"), "{msg}");
+        assert!(msg.contains(&format!("line {line}")), "{msg}");
+        assert!(!msg.contains('\n'), "{msg}");
+
+        let e = build("gravity = [0.0, 0.0, -9.81]\nfoo = 1\n").unwrap_err();
+        let msg = message_of(e);
+        assert!(msg.contains("foo") && msg.contains("line 2"), "{msg}");
+    }
+
+    #[test]
+    fn bad_parent_is_an_error_naming_the_body_and_parent() {
+        let text = TWO_LINK.replace("parent = \"link1\"", "parent = \"link7\"");
+        let msg = message_of(build(&text).unwrap_err());
+        assert!(msg.contains("test.toml"), "{msg}");
+        assert!(msg.contains("bodies[1] 'link2'"), "{msg}");
+        assert!(msg.contains("'link7'"), "{msg}");
+    }
+
+    #[test]
+    fn revolute_without_axis_and_fixed_with_damping_are_errors() {
+        let text = TWO_LINK.replacen("axis = [0.0, 0.0, 1.0]\n", "", 1);
+        let msg = message_of(build(&text).unwrap_err());
+        assert!(
+            msg.contains("bodies[0] 'link1'") && msg.contains("axis"),
+            "{msg}"
+        );
+        let text = TWO_LINK.replacen(
+            "type = \"revolute\"\naxis = [0.0, 0.0, 1.0]",
+            "type = \"fixed\"",
+            1,
+        );
+        let msg = message_of(build(&text).unwrap_err());
+        assert!(
+            msg.contains("bodies[0] 'link1'") && msg.contains("damping"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn inconsistent_inertia_is_rejected_unless_validation_is_off() -> Result<()> {
+        let text = TWO_LINK.replace(
+            "inertia = [0.02, 0.0, 0.0, 0.02, 0.0, 0.02]",
+            "inertia = [0.02, 0.5, 0.0, 0.02, 0.0, 0.02]",
+        );
+        let msg = message_of(build(&text).unwrap_err());
+        assert!(msg.contains("bodies[0] 'link1'"), "{msg}");
+        let model = build(&format!("validate_inertia = false\n{text}"))?;
+        assert_eq!(model.nbodies(), 2);
+        Ok(())
+    }
+
+    #[test]
+    fn inertia_about_com_and_about_origin_agree() -> Result<()> {
+        // A 3D body: mass m, COM c, tensor about the COM I_c; about the origin
+        // I_o = I_c + m (|c|^2 1 - c c^T).
+        let (m, c) = (1.7, Vector3::new(0.1, -0.2, 0.3));
+        let ic = Matrix3::new(0.05, 0.004, -0.003, 0.004, 0.06, 0.002, -0.003, 0.002, 0.07);
+        let io = ic + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
+        let entry = |about: &str, i: &Matrix3<f64>| {
+            format!(
+                "[[bodies]]\nname = \"a\"\ntype = \"revolute\"\naxis = [0.0, 1.0, 0.0]\n\
+                 [[bodies]]\nname = \"b\"\nparent = \"a\"\ntype = \"revolute\"\n\
+                 axis = [1.0, 0.0, 0.0]\nxyz = [0.1, 0.4, 0.0]\nrpy = [0.2, -0.3, 0.5]\n\
+                 mass = {m}\ncom = [{}, {}, {}]\ninertia = [{}, {}, {}, {}, {}, {}]\n\
+                 inertia_about = \"{about}\"\n",
+                c.x,
+                c.y,
+                c.z,
+                i[(0, 0)],
+                i[(0, 1)],
+                i[(0, 2)],
+                i[(1, 1)],
+                i[(1, 2)],
+                i[(2, 2)]
+            )
+        };
+        // Body "a" is massless: allowed with validation on.
+        let about_com = build(&entry("com", &ic))?;
+        let about_origin = build(&entry("origin", &io))?;
+        let (ia, ib) = (
+            about_com.bodies()[1].inertia,
+            about_origin.bodies()[1].inertia,
+        );
+        assert!((ia.rotational - ib.rotational).norm() < 1e-15);
+        assert!((ia.first_moment - ib.first_moment).norm() < 1e-15);
+        let q = [0.4, -1.1];
+        let mut da = Data::new(&about_com);
+        let mut db = Data::new(&about_origin);
+        let ma = inertia_matrix(&about_com, &mut da, &q)?.clone();
+        let mb = inertia_matrix(&about_origin, &mut db, &q)?;
+        assert!((&ma - mb).norm() < 1e-14 * ma.norm(), "{ma} vs {mb}");
+        assert!(ma[(1, 1)] > 0.0);
+        Ok(())
+    }
+
+    #[test]
+    fn urdf_base_with_overrides_and_appended_bodies() -> Result<()> {
+        let dir = std::env::temp_dir().join(format!("iorac-model-file-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).map_err(|e| DynamicsError::ModelFile {
+            location: dir.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let urdf = r#"<robot name="r">
+  <link name="base"/>
+  <link name="l1"><inertial><mass value="1"/><origin xyz="0.1 0 0"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 0 1"/><dynamics damping="0.2"/></joint>
+</robot>"#;
+        std::fs::write(dir.join("r.urdf"), urdf).map_err(|e| DynamicsError::ModelFile {
+            location: "r.urdf".into(),
+            message: e.to_string(),
+        })?;
+        let toml = "urdf = \"r.urdf\"\ngravity = [0.0, 0.0, -1.0]\n\
+            [[body_overrides]]\nname = \"l1\"\ngravity = false\ndamping = 0.5\n\
+            [[bodies]]\nname = \"l2\"\nparent = \"l1\"\njoint = \"j2\"\ntype = \"revolute\"\n\
+            axis = [0.0, 0.0, 1.0]\nxyz = [0.3, 0.0, 0.0]\nmass = 1.0\n\
+            inertia = [0.01, 0.0, 0.0, 0.01, 0.0, 0.01]\n\
+            [[bodies]]\nname = \"side\"\nparent = \"base\"\ntype = \"fixed\"\n";
+        let path = dir.join("m.toml");
+        std::fs::write(&path, toml).map_err(|e| DynamicsError::ModelFile {
+            location: "m.toml".into(),
+            message: e.to_string(),
+        })?;
+        let model = load_model_file(&path)?;
+        assert_eq!(model.coordinate_names(), vec!["j1", "j2"]);
+        assert_eq!(model.damping(), &[0.5, 0.0]);
+        assert!(!model.bodies()[0].gravity_enabled);
+        assert_eq!(model.gravity(), Vector3::new(0.0, 0.0, -1.0));
+        assert_eq!(
+            model.bodies()[2].parent,
+            None,
+            "URDF root link is the world"
+        );
+        assert!(model.frame_index("l1").is_ok());
+
+        let bad = toml.replace("name = \"l1\"\ngravity", "name = \"lx\"\ngravity");
+        let msg = message_of(model_from_toml_str(&bad, "m.toml", &dir).unwrap_err());
+        assert!(msg.contains("body_overrides[0] 'lx'"), "{msg}");
+        let _ = std::fs::remove_dir_all(&dir);
+        Ok(())
+    }
+}
