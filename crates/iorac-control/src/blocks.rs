@@ -91,11 +91,20 @@ impl ParameterBlock {
     pub fn parameter_names(&self, model: &Model) -> Vec<String> {
         let n = self.name();
         match self {
-            Self::RigidBody { .. } => PARAMETER_SUFFIXES.iter().map(|s| format!("{n}.{s}")).collect(),
-            Self::PaperBody { .. } => PAPER_BODY_SUFFIXES.iter().map(|s| format!("{n}.{s}")).collect(),
+            Self::RigidBody { .. } => PARAMETER_SUFFIXES
+                .iter()
+                .map(|s| format!("{n}.{s}"))
+                .collect(),
+            Self::PaperBody { .. } => PAPER_BODY_SUFFIXES
+                .iter()
+                .map(|s| format!("{n}.{s}"))
+                .collect(),
             Self::JointDamping { coordinates, .. } => {
                 let joints = model.coordinate_names();
-                coordinates.iter().map(|&c| format!("{n}.{}", joints[c])).collect()
+                coordinates
+                    .iter()
+                    .map(|&c| format!("{n}.{}", joints[c]))
+                    .collect()
             }
             Self::Bmflc {
                 coordinates,
@@ -107,7 +116,11 @@ impl ParameterBlock {
                 for &c in coordinates {
                     for kind in ["sin", "cos"] {
                         for w in frequencies {
-                            v.push(format!("{n}.{}.{kind}{:.4}Hz", joints[c], w / std::f64::consts::TAU));
+                            v.push(format!(
+                                "{n}.{}.{kind}{:.4}Hz",
+                                joints[c],
+                                w / std::f64::consts::TAU
+                            ));
                         }
                     }
                 }
@@ -147,10 +160,15 @@ impl ParameterBlock {
             }
             Self::JointDamping { coordinates, .. } | Self::Bmflc { coordinates, .. } => {
                 if let Some(c) = coordinates.iter().find(|&&c| c >= model.nq()) {
-                    return Err(bad(format!("coordinate {c} out of range (n_q = {})", model.nq())));
+                    return Err(bad(format!(
+                        "coordinate {c} out of range (n_q = {})",
+                        model.nq()
+                    )));
                 }
                 if let Self::Bmflc { frequencies, .. } = self {
-                    if frequencies.is_empty() || frequencies.iter().any(|w| !w.is_finite() || *w <= 0.0) {
+                    if frequencies.is_empty()
+                        || frequencies.iter().any(|w| !w.is_finite() || *w <= 0.0)
+                    {
                         return Err(bad("frequencies must be finite and > 0".into()));
                     }
                 }

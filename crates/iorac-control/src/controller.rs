@@ -57,7 +57,13 @@ pub struct Controller<P: PlantModel> {
 impl<P: PlantModel> Controller<P> {
     /// Builds the controller and checks the gains (paper Appendix A) and, for SMC, its
     /// switching gains. `p_hat0` is the initial estimate; `adapt[i]` whether p_i is adapted.
-    pub fn new(plant: P, gains: Gains, feedback: Feedback, p_hat0: &[f64], adapt: Vec<bool>) -> Result<Self> {
+    pub fn new(
+        plant: P,
+        gains: Gains,
+        feedback: Feedback,
+        p_hat0: &[f64],
+        adapt: Vec<bool>,
+    ) -> Result<Self> {
         let nq = plant.nq();
         let np = plant.np();
         gains.validate(nq, np)?;
@@ -128,12 +134,22 @@ impl<P: PlantModel> Controller<P> {
         period: f64,
     ) -> Result<&ControlOutput> {
         let nq = self.plant.nq();
-        for (what, v) in [("q", q), ("qdot", qdot), ("r", r), ("rdot", rdot), ("rddot", rddot)] {
+        for (what, v) in [
+            ("q", q),
+            ("qdot", qdot),
+            ("r", r),
+            ("rdot", rdot),
+            ("rddot", rddot),
+        ] {
             check_len(what, v.len(), nq)?;
             check_finite(what, v)?;
         }
         if !t.is_finite() {
-            return Err(ControlError::NonFinite { what: "t", index: 0, value: t });
+            return Err(ControlError::NonFinite {
+                what: "t",
+                index: 0,
+                value: t,
+            });
         }
         if !(period.is_finite() && period >= 0.0) {
             return Err(ControlError::NonFinite {
@@ -164,13 +180,18 @@ impl<P: PlantModel> Controller<P> {
             &mut o.feedforward,
             &mut o.jp,
         )?;
-        self.feedback
-            .apply(self.gains.c1, &self.r_inverse, &self.gains.k2, &o.xi, &mut o.u_b);
+        self.feedback.apply(
+            self.gains.c1,
+            &self.r_inverse,
+            &self.gains.k2,
+            &o.xi,
+            &mut o.u_b,
+        );
         o.u_c.copy_from(&o.feedforward);
         o.u_c += &o.u_b;
         // Eq. (2): u = J_u (J_u^T J_u)^-1 u_c
         let ju = self.plant.input_jacobian();
-        self.jtj.gemm(1.0, &ju.transpose(), ju, 0.0);
+        ju.tr_mul_to(ju, &mut self.jtj);
         for (src, dst) in [(&o.u_c, &mut o.u), (&o.u_b, &mut o.u_b_motor)] {
             self.solve.copy_from(src);
             if !spd_solve_in_place(&self.jtj, &mut self.factor, &mut self.solve) {

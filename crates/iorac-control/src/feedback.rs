@@ -23,7 +23,14 @@ pub enum Feedback {
 
 impl Feedback {
     /// Writes u_b into `out`. `r_inverse` is J_w^T J_w + K2, `k2` is K2.
-    pub(crate) fn apply(&self, c1: f64, r_inverse: &DMatrix<f64>, k2: &DMatrix<f64>, xi: &DVector<f64>, out: &mut DVector<f64>) {
+    pub(crate) fn apply(
+        &self,
+        c1: f64,
+        r_inverse: &DMatrix<f64>,
+        k2: &DMatrix<f64>,
+        xi: &DVector<f64>,
+        out: &mut DVector<f64>,
+    ) {
         match self {
             Feedback::IoRac => out.gemv(-c1, r_inverse, xi, 0.0),
             Feedback::Pd => out.gemv(-4.0 * c1, k2, xi, 0.0),

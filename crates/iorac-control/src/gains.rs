@@ -29,7 +29,10 @@ pub struct Gains {
 impl Gains {
     /// K4 = K3 K1^-1 / 2 (Appendix A, case 2; equals I/2 when K1 = K3).
     pub fn k4(&self) -> Option<DMatrix<f64>> {
-        self.k1.clone().try_inverse().map(|k1i| &self.k3 * k1i * 0.5)
+        self.k1
+            .clone()
+            .try_inverse()
+            .map(|k1i| &self.k3 * k1i * 0.5)
     }
 
     /// R^-1 = J_w^T J_w + K2.

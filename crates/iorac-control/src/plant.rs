@@ -4,8 +4,8 @@
 //! Jacobian `J_p` whose rows come from the uncertain-parameter blocks.
 
 use iorac_dynamics::{
-    body_origin_jacobian, generalized_gravity, inverse_dynamics, point_force_generalized, regressor, spatial::skew,
-    Data, Factorisation, Model, PARAMETERS_PER_BODY,
+    body_origin_jacobian, generalized_gravity, inverse_dynamics, point_force_generalized,
+    regressor, spatial::skew, Data, Factorisation, Model, PARAMETERS_PER_BODY,
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -139,10 +139,14 @@ impl TreePlant {
                     });
                 }
             }
-            if let Some(b) = blocks.iter().find(|b| matches!(b, ParameterBlock::RigidBody { .. })) {
+            if let Some(b) = blocks
+                .iter()
+                .find(|b| matches!(b, ParameterBlock::RigidBody { .. }))
+            {
                 return Err(ControlError::Block {
                     block: b.name().into(),
-                    message: "rigid-body blocks are not available with the reference factorisation".into(),
+                    message: "rigid-body blocks are not available with the reference factorisation"
+                        .into(),
                 });
             }
         }
@@ -198,7 +202,14 @@ impl TreePlant {
             if let ParameterBlock::PaperBody { vertices, .. } = b {
                 for &v in vertices {
                     // right-hand side J^T (m g) with m = 1; left-hand side is its negative
-                    point_force_generalized(&self.model, &mut self.ws.data, q, v, &g, &mut self.ws.tmp)?;
+                    point_force_generalized(
+                        &self.model,
+                        &mut self.ws.data,
+                        q,
+                        v,
+                        &g,
+                        &mut self.ws.tmp,
+                    )?;
                     let out = &mut self.ws.vertex_gravity[v];
                     for i in 0..out.len() {
                         out[i] = -self.ws.tmp[i];
@@ -268,17 +279,35 @@ impl TreePlant {
     ) -> Result<()> {
         let nq = self.model.nq();
         // u_f = M0 zeta_dot + C0 zeta + g0 + D0 qdot
-        let tau = inverse_dynamics(&self.model, &mut self.ws.data, q, qdot, zeta, zeta_dot, factorisation)?;
+        let tau = inverse_dynamics(
+            &self.model,
+            &mut self.ws.data,
+            q,
+            qdot,
+            zeta,
+            zeta_dot,
+            factorisation,
+        )?;
         feedforward.copy_from(tau);
         iorac_dynamics::damping_force(&self.model, qdot, &mut self.ws.damping)?;
         *feedforward += &self.ws.damping;
         jp.fill(0.0);
-        let needs_regressor = self
-            .blocks
-            .iter()
-            .any(|b| matches!(b, ParameterBlock::RigidBody { .. } | ParameterBlock::PaperBody { .. }));
+        let needs_regressor = self.blocks.iter().any(|b| {
+            matches!(
+                b,
+                ParameterBlock::RigidBody { .. } | ParameterBlock::PaperBody { .. }
+            )
+        });
         if needs_regressor {
-            regressor(&self.model, &mut self.ws.data, q, qdot, zeta, zeta_dot, factorisation)?;
+            regressor(
+                &self.model,
+                &mut self.ws.data,
+                q,
+                qdot,
+                zeta,
+                zeta_dot,
+                factorisation,
+            )?;
         }
         self.update_vertex_gravity(q)?;
         self.fill_common_rows(t, qdot, jp);
@@ -359,7 +388,11 @@ impl TreePlant {
         for b in 0..nb {
             body_origin_jacobian(&self.model, &mut ws.data, q, b)?;
             ws.jac[b].copy_from(ws.data.jacobian());
-            let r = ws.data.body_pose(b).map(|p| p.rotation).unwrap_or_else(Matrix3::identity);
+            let r = ws
+                .data
+                .body_pose(b)
+                .map(|p| p.rotation)
+                .unwrap_or_else(Matrix3::identity);
             ws.inertia_world[b] = r * ws.inertia_world[b] * r.transpose();
         }
         // M_hat and C_hat = C_cor + C_cen
@@ -447,7 +480,10 @@ impl TreePlant {
                 }
                 let r = {
                     body_origin_jacobian(&self.model, &mut ws.data, q, *body)?;
-                    ws.data.body_pose(*body).map(|p| p.rotation).unwrap_or_else(Matrix3::identity)
+                    ws.data
+                        .body_pose(*body)
+                        .map(|p| p.rotation)
+                        .unwrap_or_else(Matrix3::identity)
                 };
                 let jw_zeta = Vector3::new(ws.six_b[0], ws.six_b[1], ws.six_b[2]);
                 let alpha = Vector3::new(ws.six[3], ws.six[4], ws.six[5]);
@@ -476,7 +512,10 @@ impl TreePlant {
         }
         // damping blocks (p_hat compensates damping through J_p^T p_hat)
         for (blk, &off) in self.blocks.iter().zip(&self.offsets) {
-            if matches!(blk, ParameterBlock::JointDamping { .. } | ParameterBlock::Bmflc { .. }) {
+            if matches!(
+                blk,
+                ParameterBlock::JointDamping { .. } | ParameterBlock::Bmflc { .. }
+            ) {
                 for i in off..off + blk.len() {
                     for c in 0..nq {
                         feedforward[c] += jp[(i, c)] * p_hat[i];
@@ -499,7 +538,10 @@ impl PlantModel for TreePlant {
         self.input_jacobian.nrows()
     }
     fn parameter_names(&self) -> Vec<String> {
-        self.blocks.iter().flat_map(|b| b.parameter_names(&self.model)).collect()
+        self.blocks
+            .iter()
+            .flat_map(|b| b.parameter_names(&self.model))
+            .collect()
     }
     fn evaluate(
         &mut self,
@@ -523,7 +565,9 @@ impl PlantModel for TreePlant {
             });
         }
         match self.mode {
-            CoriolisMode::Exact(f) => self.evaluate_exact(t, q, qdot, zeta, zeta_dot, p_hat, f, feedforward, jp),
+            CoriolisMode::Exact(f) => {
+                self.evaluate_exact(t, q, qdot, zeta, zeta_dot, p_hat, f, feedforward, jp)
+            }
             CoriolisMode::Reference { fd_step } => {
                 self.evaluate_reference(q, qdot, zeta, zeta_dot, p_hat, fd_step, feedforward, jp)
             }
@@ -547,7 +591,10 @@ impl PlantModel for TreePlant {
                 }
                 ParameterBlock::PaperBody { body, .. } => {
                     let x = &p[off..off + 7];
-                    (*body, [x[0], 0.0, 0.0, 0.0, x[1], 0.0, x[2], 0.0, 0.0, x[3]])
+                    (
+                        *body,
+                        [x[0], 0.0, 0.0, 0.0, x[1], 0.0, x[2], 0.0, 0.0, x[3]],
+                    )
                 }
                 _ => continue,
             };
