@@ -39,7 +39,11 @@ pub fn regressor<'a>(
     slotine_li_pass(model, data, qdot, v, a, factorisation, false, false, None);
     // Inertial part.
     for i in 0..model.bodies.len() {
-        let (vel, wel, acc) = (data.velocity[i], data.reference_velocity[i], data.acceleration[i]);
+        let (vel, wel, acc) = (
+            data.velocity[i],
+            data.reference_velocity[i],
+            data.acceleration[i],
+        );
         data.parameter_force[i] = parameter_wrenches(factorisation, &vel, &wel, &acc);
     }
     project_parameter_forces(model, data, true);
@@ -48,10 +52,16 @@ pub fn regressor<'a>(
         let g = data.gravity_in_body[i];
         let pf = &mut data.parameter_force[i];
         if body.gravity_enabled {
-            pf[0] = Force { n: Vector3::zeros(), f: -g };
+            pf[0] = Force {
+                n: Vector3::zeros(),
+                f: -g,
+            };
             let sg = skew(&g);
             for k in 0..3 {
-                pf[1 + k] = Force { n: sg.column(k).into(), f: Vector3::zeros() };
+                pf[1 + k] = Force {
+                    n: sg.column(k).into(),
+                    f: Vector3::zeros(),
+                };
             }
             for f in pf.iter_mut().skip(4) {
                 *f = Force::zero();
@@ -99,9 +109,15 @@ pub(crate) fn parameter_wrenches(
             (nh, fh, lin, a.w + om.cross(&w.w), w.w, om)
         }
     };
-    out[0] = Force { n: Vector3::zeros(), f: mass_force };
+    out[0] = Force {
+        n: Vector3::zeros(),
+        f: mass_force,
+    };
     for k in 0..3 {
-        out[1 + k] = Force { n: nh.column(k).into(), f: fh.column(k).into() };
+        out[1 + k] = Force {
+            n: nh.column(k).into(),
+            f: fh.column(k).into(),
+        };
     }
     // Symmetric basis order: Ixx, Ixy, Iyy, Ixz, Iyz, Izz.
     const PAIRS: [(usize, usize); 6] = [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)];
@@ -118,7 +134,10 @@ pub(crate) fn parameter_wrenches(
             Factorisation::Christoffel => e(&ix) + (iz.cross(&e(&iy)) + iy.cross(&e(&iz))) * 0.5,
             Factorisation::BodyJacobian => e(&ix) + iz.cross(&e(&iy)),
         };
-        out[4 + k] = Force { n, f: Vector3::zeros() };
+        out[4 + k] = Force {
+            n,
+            f: Vector3::zeros(),
+        };
     }
     out
 }
@@ -143,7 +162,10 @@ fn project_parameter_forces(model: &Model, data: &mut Data, inertial: bool) {
                 JointKind::Fixed => continue,
             };
             // World twist of unit joint rate about the axis through o_c, in body-b axes at o_b.
-            let vw = Motion { w: axis, v: pose_c.translation.cross(&axis) };
+            let vw = Motion {
+                w: axis,
+                v: pose_c.translation.cross(&axis),
+            };
             let s = pose_b.motion_to_child(&vw);
             for (k, f) in data.parameter_force[b].iter().enumerate() {
                 target[(c, col0 + k)] = s.dot(f);
