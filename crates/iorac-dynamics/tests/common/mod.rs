@@ -106,8 +106,10 @@ pub fn build_chain(links: &[LinkParams]) -> Model {
     b.build()
 }
 
-pub fn chain_and_state(
-) -> impl Strategy<Value = (Vec<LinkParams>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> {
+/// A random chain with a state (q, qdot, v, a).
+pub type ChainAndState = (Vec<LinkParams>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+pub fn chain_and_state() -> impl Strategy<Value = ChainAndState> {
     (1usize..=7).prop_flat_map(|n| {
         (
             prop::collection::vec(link_strategy(), n),
