@@ -10,7 +10,7 @@
 //!   ([`Factorisation::BodyJacobian`]); both make `Mdot - 2C` skew;
 //! * [`generalized_gravity`] g(q), [`damping_force`];
 //! * [`inverse_dynamics`]: Slotine-Li `tau = M(q) a + C(q, qdot) v + g(q)` in O(n);
-//! * [`regressor`]: `Y(q, qdot, v, a)` with `Y pi = tau`, split into inertial and gravity
+//! * [`regressor()`]: `Y(q, qdot, v, a)` with `Y pi = tau`, split into inertial and gravity
 //!   parts; `*_subset` variants give the known part (M0, C0, h0 of Eq. 3) of a body subset;
 //! * kinematics of frames ([`frame_pose`], [`frame_velocity`], [`frame_jacobian`],
 //!   [`frame_jdot_qdot`]) and generalized forces of loads ([`point_force_generalized`]).
