@@ -200,3 +200,85 @@ impl ParameterBlock {
         [p[4], p[5], p[6], p[0] - p[4] - p[5] - p[6]]
     }
 }
+
+/// Turns the `[[uncertain]]` entries of a model file into parameter blocks of `model`.
+/// `bmflc_time_in_regressor` selects the paper's BMFLC (true) or the reference's time-less
+/// variant (false). Errors name the entry and what is allowed.
+pub fn blocks_from_entries(
+    model: &Model,
+    entries: &[iorac_dynamics::model_file::UncertainEntry],
+    bmflc_time_in_regressor: bool,
+) -> Result<Vec<ParameterBlock>> {
+    let mut blocks = Vec::with_capacity(entries.len());
+    for e in entries {
+        let bad = |m: String| ControlError::Block {
+            block: e.name.clone(),
+            message: m,
+        };
+        let body = || -> Result<usize> {
+            let name = e
+                .body
+                .as_deref()
+                .ok_or_else(|| bad(format!("kind '{}' needs `body`", e.kind)))?;
+            Ok(model.body_index(name)?)
+        };
+        let joints = || -> Result<Vec<usize>> {
+            let j = e
+                .joints
+                .as_ref()
+                .ok_or_else(|| bad(format!("kind '{}' needs `joints`", e.kind)))?;
+            j.iter().map(|n| Ok(model.coordinate_index(n)?)).collect()
+        };
+        let block = match e.kind.as_str() {
+            "rigid_body" => ParameterBlock::RigidBody {
+                name: e.name.clone(),
+                body: body()?,
+            },
+            "paper_body" => {
+                let v = e
+                    .vertices
+                    .as_ref()
+                    .ok_or_else(|| bad("kind 'paper_body' needs `vertices` (4 frames)".into()))?;
+                if v.len() != 4 {
+                    return Err(bad(format!(
+                        "`vertices` has {} frames, a load tetrahedron needs 4",
+                        v.len()
+                    )));
+                }
+                let mut vertices = [0; 4];
+                for (k, n) in v.iter().enumerate() {
+                    vertices[k] = model.frame_index(n)?;
+                }
+                ParameterBlock::PaperBody {
+                    name: e.name.clone(),
+                    body: body()?,
+                    vertices,
+                }
+            }
+            "joint_damping" => ParameterBlock::JointDamping {
+                name: e.name.clone(),
+                coordinates: joints()?,
+            },
+            "bmflc" => ParameterBlock::Bmflc {
+                name: e.name.clone(),
+                coordinates: joints()?,
+                frequencies: e
+                    .frequencies_hz
+                    .as_ref()
+                    .ok_or_else(|| bad("kind 'bmflc' needs `frequencies_hz`".into()))?
+                    .iter()
+                    .map(|f| f * std::f64::consts::TAU)
+                    .collect(),
+                time_in_regressor: bmflc_time_in_regressor,
+            },
+            other => {
+                return Err(bad(format!(
+                    "unknown kind '{other}'; allowed: paper_body, rigid_body, joint_damping, bmflc"
+                )))
+            }
+        };
+        block.validate(model)?;
+        blocks.push(block);
+    }
+    Ok(blocks)
+}

@@ -20,7 +20,7 @@ pub mod linalg;
 pub mod monitor;
 pub mod plant;
 
-pub use blocks::ParameterBlock;
+pub use blocks::{blocks_from_entries, ParameterBlock};
 pub use controller::{ControlOutput, Controller};
 pub use error::{ControlError, Result};
 pub use feedback::Feedback;

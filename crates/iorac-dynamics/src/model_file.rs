@@ -84,6 +84,38 @@ pub struct ModelFile {
     /// Adjustments of URDF bodies.
     #[serde(default)]
     pub body_overrides: Vec<BodyOverride>,
+    /// Groups of uncertain parameters a controller adapts (paper Eq. 3). The dynamics model
+    /// ignores them; `iorac_control::blocks::blocks_from_entries` turns them into blocks.
+    #[serde(default)]
+    pub uncertain: Vec<UncertainEntry>,
+}
+
+/// One `[[uncertain]]` entry: a group of uncertain parameters of the model (paper Eq. 3).
+///
+/// ```toml
+/// [[uncertain]]
+/// kind = "paper_body"        # "paper_body" | "rigid_body" | "joint_damping" | "bmflc"
+/// name = "forearm"           # prefix of the parameter names
+/// body = "forearm"           # paper_body, rigid_body
+/// vertices = ["t1", "t2", "t3", "t4"]   # paper_body: the load-tetrahedron vertex frames
+/// joints = ["q1", "q2"]      # joint_damping, bmflc
+/// frequencies_hz = [3.0]     # bmflc
+/// ```
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertainEntry {
+    /// Block kind.
+    pub kind: String,
+    /// Block name.
+    pub name: String,
+    /// Body carrying the parameters.
+    pub body: Option<String>,
+    /// Load-tetrahedron vertex frames.
+    pub vertices: Option<Vec<String>>,
+    /// Joints of a damping or BMFLC block.
+    pub joints: Option<Vec<String>>,
+    /// Frequencies of a BMFLC block (Hz).
+    pub frequencies_hz: Option<Vec<f64>>,
 }
 
 /// The joint of a [`BodyEntry`].
