@@ -14,6 +14,8 @@ use iorac_dynamics::{
 use nalgebra::DMatrix;
 use serde::Serialize;
 
+use iorac_control::{blocks_from_entries, CoriolisMode, PlantModel, TreePlant};
+
 use crate::error::CliError;
 use crate::states::{read_states, State};
 
@@ -26,11 +28,15 @@ INPUTS
                    one link that is no joint's child) is the fixed world; every other link is
                    a body and needs an <inertial>. Joint <dynamics damping> is read as viscous
                    damping. Gravity is (0, 0, -9.81) m/s^2 in the root frame.
+  --model FILE     instead of --urdf: a TOML model description (see models/), which may
+                   declare [[uncertain]] parameter groups (paper Eq. 3); then states that
+                   carry \"zeta\" and \"zeta_dot\" also get the parameter Jacobian J_p.
   --states FILE    JSON, either {\"states\": [STATE, ...]} or a bare [STATE, ...], with
                    STATE = {\"q\": [..], \"qdot\": [..], \"v\": [..], \"a\": [..]}; q and qdot are
                    required, v defaults to qdot and a to zeros; one entry per moving joint in
                    the order of \"joint_names\" (depth first from the root, file order among
-                   siblings). Other keys are errors. '-' reads standard input.
+                   siblings). Optional \"zeta\", \"zeta_dot\" (Eq. 15a) for J_p with --model.
+                   Other keys are errors. '-' reads standard input.
 
 OUTPUT (stdout, pretty-printed JSON)
   joint_names      moving joints, the order of q and of every row below
@@ -42,7 +48,11 @@ OUTPUT (stdout, pretty-printed JSON)
   factorisation    christoffel or body_jacobian
   states           per input state: q, qdot, v, a (as used), M (inertia matrix, list of rows),
                    C (Coriolis matrix, list of rows), C_qdot (C qdot), gravity (g(q)),
-                   tau (M a + C v + g), regressor (Y, one row per joint, Y pi = tau)
+                   tau (M a + C v + g), regressor (Y, one row per joint, Y pi = tau);
+                   with uncertain parameters and zeta: J_p (one row per uncertain
+                   parameter, one column per joint; J_p^T p + u_f = M zeta_dot + C zeta + h,
+                   Eq. 16) and u_f (the known part M0 zeta_dot + C0 zeta + h0)
+  uncertain_parameter_names  rows of J_p, when the model declares uncertain parameters
 
 CONVENTIONS
   Generalized forces on the left-hand side: M(q) qddot + C(q, qdot) qdot + g(q) = tau (plus
@@ -55,10 +65,14 @@ Errors are printed as one line 'error: ...' on stderr, with exit code 1.";
 
 /// Arguments of `iorac dynamics`.
 #[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("source").required(true).args(["urdf", "model"])))]
 pub struct DynamicsArgs {
     /// URDF file of the robot (revolute, continuous and fixed joints).
     #[arg(long, value_name = "FILE")]
-    pub urdf: PathBuf,
+    pub urdf: Option<PathBuf>,
+    /// TOML model description (models/*.toml); may declare [[uncertain]] parameters.
+    #[arg(long, value_name = "MODEL.toml")]
+    pub model: Option<PathBuf>,
     /// States to evaluate: {"states": [...]} or a bare array; '-' reads standard input.
     #[arg(long, value_name = "STATES.json")]
     pub states: PathBuf,
@@ -102,6 +116,8 @@ struct Report {
     parameters: Vec<f64>,
     damping: Vec<f64>,
     factorisation: &'static str,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    uncertain_parameter_names: Vec<String>,
     states: Vec<StateReport>,
 }
 
@@ -121,11 +137,35 @@ struct StateReport {
     gravity: Vec<f64>,
     tau: Vec<f64>,
     regressor: Vec<Vec<f64>>,
+    #[serde(rename = "J_p", skip_serializing_if = "Option::is_none")]
+    parameter_jacobian: Option<Vec<Vec<f64>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    u_f: Option<Vec<f64>>,
 }
 
 /// Runs `iorac dynamics`, writing the JSON report to `out`.
 pub fn run(args: &DynamicsArgs, out: &mut impl Write) -> Result<(), CliError> {
-    let model = model_from_urdf_file(&args.urdf)?;
+    let (model, entries) = match (&args.urdf, &args.model) {
+        (Some(urdf), _) => (model_from_urdf_file(urdf)?, Vec::new()),
+        (None, Some(path)) => load_model_with_uncertain(path)?,
+        (None, None) => return Err(CliError::input("iorac dynamics", "give --urdf or --model")),
+    };
+    let mut plant = if entries.is_empty() {
+        None
+    } else {
+        let blocks = blocks_from_entries(&model, &entries, true)
+            .map_err(|e| CliError::input(model_source(args), e.to_string()))?;
+        let nq = model.nq();
+        Some(
+            TreePlant::new(
+                model.clone(),
+                blocks,
+                CoriolisMode::Exact(args.factorisation.factorisation()),
+                DMatrix::identity(nq, nq),
+            )
+            .map_err(|e| CliError::input(model_source(args), e.to_string()))?,
+        )
+    };
     let inputs = read_states(&args.states)?;
     let source = if args.states == std::path::Path::new("-") {
         "<stdin>".to_string()
@@ -144,8 +184,8 @@ pub fn run(args: &DynamicsArgs, out: &mut impl Write) -> Result<(), CliError> {
         .into_iter()
         .enumerate()
         .map(|(i, state)| {
-            evaluate(&model, &mut data, state, factorisation)
-                .map_err(|e| CliError::input(format!("{source}: state {i}"), e.to_string()))
+            evaluate(&model, &mut data, state, factorisation, plant.as_mut())
+                .map_err(|e| CliError::input(format!("{source}: state {i}"), e))
         })
         .collect::<Result<Vec<StateReport>, CliError>>()?;
     let report = Report {
@@ -154,6 +194,7 @@ pub fn run(args: &DynamicsArgs, out: &mut impl Write) -> Result<(), CliError> {
         parameters: model.parameters(),
         damping: model.damping().to_vec(),
         factorisation: args.factorisation.name(),
+        uncertain_parameter_names: plant.as_ref().map(|p| p.parameter_names()).unwrap_or_default(),
         states: reports,
     };
     serde_json::to_writer_pretty(&mut *out, &report).map_err(|e| CliError::Output(e.into()))?;
@@ -167,10 +208,54 @@ fn evaluate(
     data: &mut Data,
     state: State,
     factorisation: Factorisation,
-) -> iorac_dynamics::Result<StateReport> {
-    let State { q, qdot, v, a } = state;
-    let inertia = rows(inertia_matrix(model, data, &q)?);
-    let coriolis = coriolis_matrix(model, data, &q, &qdot, factorisation)?.clone();
+    plant: Option<&mut TreePlant>,
+) -> Result<StateReport, String> {
+    let State { q, qdot, v, a, zeta } = state;
+    let (parameter_jacobian, u_f) = match (plant, &zeta) {
+        (Some(plant), Some((z, zd))) => {
+            let nq = q.len();
+            let np = plant.np();
+            let mut jp = DMatrix::zeros(np, nq);
+            let mut uf = nalgebra::DVector::zeros(nq);
+            plant
+                .evaluate(0.0, &q, &qdot, z, zd, &vec![0.0; np], &mut uf, &mut jp)
+                .map_err(|e| e.to_string())?;
+            (Some(rows(&jp)), Some(uf.iter().copied().collect()))
+        }
+        _ => (None, None),
+    };
+    let terms = dynamics_terms(model, data, &q, &qdot, &v, &a, factorisation).map_err(|e| e.to_string())?;
+    Ok(StateReport {
+        q,
+        qdot,
+        v,
+        a,
+        inertia_matrix: terms.0,
+        coriolis_matrix: terms.1,
+        coriolis_times_qdot: terms.2,
+        gravity: terms.3,
+        tau: terms.4,
+        regressor: terms.5,
+        parameter_jacobian,
+        u_f,
+    })
+}
+
+/// M, C, C qdot, g, tau and Y at one state.
+type Terms = (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<Vec<f64>>);
+
+fn dynamics_terms(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qdot: &[f64],
+    v: &[f64],
+    a: &[f64],
+    factorisation: Factorisation,
+) -> iorac_dynamics::Result<Terms> {
+    let (q, qdot, v, a) = (q, qdot, v, a);
+    let inertia = rows(inertia_matrix(model, data, q)?);
+    let coriolis = coriolis_matrix(model, data, q, qdot, factorisation)?.clone();
     let coriolis_times_qdot = (0..coriolis.nrows())
         .map(|i| {
             (0..coriolis.ncols())
@@ -178,27 +263,36 @@ fn evaluate(
                 .sum()
         })
         .collect();
-    let gravity = generalized_gravity(model, data, &q)?
+    let gravity = generalized_gravity(model, data, q)?
         .iter()
         .copied()
         .collect();
-    let tau = inverse_dynamics(model, data, &q, &qdot, &v, &a, factorisation)?
+    let tau = inverse_dynamics(model, data, q, qdot, v, a, factorisation)?
         .iter()
         .copied()
         .collect();
-    let regressor = rows(regressor(model, data, &q, &qdot, &v, &a, factorisation)?);
-    Ok(StateReport {
-        q,
-        qdot,
-        v,
-        a,
-        inertia_matrix: inertia,
-        coriolis_matrix: rows(&coriolis),
-        coriolis_times_qdot,
-        gravity,
-        tau,
-        regressor,
-    })
+    let regressor = rows(regressor(model, data, q, qdot, v, a, factorisation)?);
+    Ok((inertia, rows(&coriolis), coriolis_times_qdot, gravity, tau, regressor))
+}
+
+/// The model of a TOML description and its `[[uncertain]]` entries.
+fn load_model_with_uncertain(
+    path: &std::path::Path,
+) -> Result<(Model, Vec<iorac_dynamics::model_file::UncertainEntry>), CliError> {
+    let model = iorac_dynamics::model_file::load_model_file(path)?;
+    let source = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::input(&source, format!("cannot read the file: {e}")))?;
+    let file = iorac_dynamics::model_file::parse_model_file(&text, &source)?;
+    Ok((model, file.uncertain))
+}
+
+fn model_source(args: &DynamicsArgs) -> String {
+    args.model
+        .as_ref()
+        .or(args.urdf.as_ref())
+        .map(|p| p.display().to_string())
+        .unwrap_or_default()
 }
 
 /// A matrix as a list of rows.

@@ -11,7 +11,7 @@ use serde_json::Value;
 use crate::error::CliError;
 
 /// The keys a state may have.
-const STATE_KEYS: &str = "q, qdot, v, a";
+const STATE_KEYS: &str = "q, qdot, v, a, zeta, zeta_dot";
 
 /// One state as written in the file (lengths not yet checked).
 #[derive(Debug, Clone, PartialEq)]
@@ -24,6 +24,10 @@ pub struct StateInput {
     pub v: Option<Vec<f64>>,
     /// Slotine-Li reference acceleration (rad/s^2), if given.
     pub a: Option<Vec<f64>>,
+    /// Controller reference velocity zeta of Eq. (15a), if given.
+    pub zeta: Option<Vec<f64>>,
+    /// Its rate zeta_dot, if given.
+    pub zeta_dot: Option<Vec<f64>>,
 }
 
 /// A state whose vectors all have one entry per joint.
@@ -37,6 +41,8 @@ pub struct State {
     pub v: Vec<f64>,
     /// Slotine-Li reference acceleration (rad/s^2); zero when not given.
     pub a: Vec<f64>,
+    /// Controller vectors (zeta, zeta_dot) of Eq. (15a), when both are given.
+    pub zeta: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// Reads the states of file `path` (`-` reads standard input).
@@ -109,7 +115,7 @@ fn parse_state(value: &Value, location: &str) -> Result<StateInput, CliError> {
     };
     if let Some(key) = map
         .keys()
-        .find(|k| !matches!(k.as_str(), "q" | "qdot" | "v" | "a"))
+        .find(|k| !matches!(k.as_str(), "q" | "qdot" | "v" | "a" | "zeta" | "zeta_dot"))
     {
         return Err(CliError::input(
             location,
@@ -144,7 +150,7 @@ fn parse_state(value: &Value, location: &str) -> Result<StateInput, CliError> {
         vector(key)?.ok_or_else(|| {
             CliError::input(
                 location,
-                format!("missing key '{key}' (required: q, qdot; optional: v, a)"),
+                format!("missing key '{key}' (required: q, qdot; optional: v, a, zeta, zeta_dot)"),
             )
         })
     };
@@ -153,6 +159,8 @@ fn parse_state(value: &Value, location: &str) -> Result<StateInput, CliError> {
         qdot: required("qdot")?,
         v: vector("v")?,
         a: vector("a")?,
+        zeta: vector("zeta")?,
+        zeta_dot: vector("zeta_dot")?,
     })
 }
 
@@ -181,11 +189,26 @@ impl StateInput {
         check("v", &v)?;
         let a = self.a.unwrap_or_else(|| vec![0.0; n]);
         check("a", &a)?;
+        let zeta = match (self.zeta, self.zeta_dot) {
+            (Some(z), Some(zd)) => {
+                check("zeta", &z)?;
+                check("zeta_dot", &zd)?;
+                Some((z, zd))
+            }
+            (None, None) => None,
+            _ => {
+                return Err(CliError::input(
+                    location,
+                    "'zeta' and 'zeta_dot' go together: give both or neither",
+                ))
+            }
+        };
         Ok(State {
             q: self.q,
             qdot: self.qdot,
             v,
             a,
+            zeta,
         })
     }
 }
