@@ -85,6 +85,19 @@ impl Data {
         }
     }
 
+    /// Checks that this workspace was made for `model` (same numbers of bodies and
+    /// coordinates); a workspace of another model is an error, not a panic.
+    pub fn check_matches(&self, model: &Model) -> crate::error::Result<()> {
+        if self.body_in_parent.len() != model.nbodies() || self.tau.len() != model.nq() {
+            return Err(crate::error::DynamicsError::DimensionMismatch {
+                what: "Data workspace (bodies; made for another model? use Data::new(&model))",
+                expected: model.nbodies(),
+                got: self.body_in_parent.len(),
+            });
+        }
+        Ok(())
+    }
+
     /// Pose of body `body` in the world at the last evaluated configuration.
     pub fn body_pose(&self, body: usize) -> Option<&Pose> {
         self.body_in_world.get(body)

@@ -134,6 +134,7 @@ pub fn inverse_dynamics<'a>(
     a: &[f64],
     factorisation: Factorisation,
 ) -> Result<&'a DVector<f64>> {
+    data.check_matches(model)?;
     inverse_dynamics_subset(model, data, q, qdot, v, a, factorisation, None)
 }
 
@@ -151,6 +152,7 @@ pub fn inverse_dynamics_subset<'a>(
     factorisation: Factorisation,
     include: Option<&[bool]>,
 ) -> Result<&'a DVector<f64>> {
+    data.check_matches(model)?;
     check_state(model, q, qdot)?;
     check_vector("v", v, model.nq())?;
     check_vector("a", a, model.nq())?;
@@ -168,6 +170,7 @@ pub fn bias_force<'a>(
     q: &[f64],
     qdot: &[f64],
 ) -> Result<&'a DVector<f64>> {
+    data.check_matches(model)?;
     check_state(model, q, qdot)?;
     update_placements(model, data, q);
     let zeros = std::mem::take(&mut data.zeros);
@@ -193,6 +196,7 @@ pub fn generalized_gravity<'a>(
     data: &'a mut Data,
     q: &[f64],
 ) -> Result<&'a DVector<f64>> {
+    data.check_matches(model)?;
     generalized_gravity_subset(model, data, q, None)
 }
 
@@ -203,6 +207,7 @@ pub fn generalized_gravity_subset<'a>(
     q: &[f64],
     include: Option<&[bool]>,
 ) -> Result<&'a DVector<f64>> {
+    data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     check_include(model, include)?;
     update_placements(model, data, q);
@@ -230,6 +235,7 @@ pub fn inertia_matrix<'a>(
     data: &'a mut Data,
     q: &[f64],
 ) -> Result<&'a DMatrix<f64>> {
+    data.check_matches(model)?;
     inertia_matrix_subset(model, data, q, None)
 }
 
@@ -241,6 +247,7 @@ pub fn inertia_matrix_subset<'a>(
     q: &[f64],
     include: Option<&[bool]>,
 ) -> Result<&'a DMatrix<f64>> {
+    data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     check_include(model, include)?;
     update_placements(model, data, q);
@@ -288,6 +295,7 @@ pub fn coriolis_matrix<'a>(
     qdot: &[f64],
     factorisation: Factorisation,
 ) -> Result<&'a DMatrix<f64>> {
+    data.check_matches(model)?;
     coriolis_matrix_subset(model, data, q, qdot, factorisation, None)
 }
 
@@ -300,6 +308,7 @@ pub fn coriolis_matrix_subset<'a>(
     factorisation: Factorisation,
     include: Option<&[bool]>,
 ) -> Result<&'a DMatrix<f64>> {
+    data.check_matches(model)?;
     check_state(model, q, qdot)?;
     check_include(model, include)?;
     update_placements(model, data, q);
@@ -360,6 +369,7 @@ pub fn forward_dynamics<'a>(
     qdot: &[f64],
     tau: &[f64],
 ) -> Result<&'a DVector<f64>> {
+    data.check_matches(model)?;
     check_state(model, q, qdot)?;
     check_vector("tau", tau, model.nq())?;
     bias_force(model, data, q, qdot)?;
@@ -419,6 +429,7 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut DVector<f64>) {
 
 /// Kinetic energy `1/2 qdot^T M(q) qdot`.
 pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], qdot: &[f64]) -> Result<f64> {
+    data.check_matches(model)?;
     check_state(model, q, qdot)?;
     inertia_matrix(model, data, q)?;
     let mut e = 0.0;
@@ -433,6 +444,7 @@ pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], qdot: &[f64]) -
 /// Potential energy of gravity: `-sum m g . p` over the bodies with gravity enabled (at their
 /// centres of mass) and the point weights.
 pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64> {
+    data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     update_placements(model, data, q);
     let g = model.gravity;

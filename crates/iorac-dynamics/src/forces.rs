@@ -18,6 +18,7 @@ pub fn point_force_generalized(
     force: &Vector3<f64>,
     out: &mut DVector<f64>,
 ) -> Result<()> {
+    data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     check_len("output", out.len(), model.nq())?;
     let f = model

@@ -22,6 +22,7 @@ pub(crate) fn joint_motion(kind: &JointKind) -> Motion {
 
 /// Updates the pose of every body (in its parent and in the world) for configuration `q`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+    data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     update_placements(model, data, q);
     Ok(())
@@ -63,6 +64,7 @@ pub(crate) fn update_velocities(model: &Model, data: &mut Data, qdot: &[f64]) {
 
 /// World pose of frame `frame` (call [`forward_kinematics`] first).
 pub fn frame_pose(model: &Model, data: &Data, frame: usize) -> Result<Pose> {
+    data.check_matches(model)?;
     let f = frame_checked(model, frame)?;
     Ok(data.body_in_world[f.body].compose(&f.placement))
 }
@@ -87,6 +89,7 @@ pub fn frame_velocity(
     qdot: &[f64],
     frame: usize,
 ) -> Result<(Vector3<f64>, Vector3<f64>)> {
+    data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     check_vector("qdot", qdot, model.nq())?;
     let f = frame_checked(model, frame)?;
@@ -107,6 +110,7 @@ pub fn frame_jacobian<'a>(
     q: &[f64],
     frame: usize,
 ) -> Result<&'a nalgebra::DMatrix<f64>> {
+    data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     let f = frame_checked(model, frame)?;
     update_placements(model, data, q);
@@ -147,6 +151,7 @@ pub fn frame_jdot_qdot(
     qdot: &[f64],
     frame: usize,
 ) -> Result<(Vector3<f64>, Vector3<f64>)> {
+    data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     check_vector("qdot", qdot, model.nq())?;
     check_len("qdot", qdot.len(), model.nq())?;
@@ -180,6 +185,7 @@ pub fn body_origin_jacobian<'a>(
     q: &[f64],
     body: usize,
 ) -> Result<&'a nalgebra::DMatrix<f64>> {
+    data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     if body >= model.nbodies() {
         return Err(crate::error::DynamicsError::DimensionMismatch {

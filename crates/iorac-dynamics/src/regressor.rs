@@ -29,6 +29,7 @@ pub fn regressor<'a>(
     a: &[f64],
     factorisation: Factorisation,
 ) -> Result<&'a DMatrix<f64>> {
+    data.check_matches(model)?;
     let n = model.nq();
     check_vector("q", q, n)?;
     check_vector("qdot", qdot, n)?;
