@@ -38,7 +38,7 @@ pub fn regressor<'a>(
     update_placements(model, data, q);
     // Forward pass only (the torques it writes are not used).
     slotine_li_pass(model, data, qdot, v, a, factorisation, false, false, None);
-    // Inertial part.
+    // Per-parameter wrenches of the inertial part (closed form).
     for i in 0..model.bodies.len() {
         let (vel, wel, acc) = (
             data.velocity[i],
@@ -47,33 +47,7 @@ pub fn regressor<'a>(
         );
         data.parameter_force[i] = parameter_wrenches(factorisation, &vel, &wel, &acc);
     }
-    project_parameter_forces(model, data, true);
-    // Gravity part: I (0, -g) = (h x (-g), -m g).
-    for (i, body) in model.bodies.iter().enumerate() {
-        let g = data.gravity_in_body[i];
-        let pf = &mut data.parameter_force[i];
-        if body.gravity_enabled {
-            pf[0] = Force {
-                n: Vector3::zeros(),
-                f: -g,
-            };
-            let sg = skew(&g);
-            for k in 0..3 {
-                pf[1 + k] = Force {
-                    n: sg.column(k).into(),
-                    f: Vector3::zeros(),
-                };
-            }
-            for f in pf.iter_mut().skip(4) {
-                *f = Force::zero();
-            }
-        } else {
-            *pf = [Force::zero(); PARAMETERS_PER_BODY];
-        }
-    }
-    project_parameter_forces(model, data, false);
-    data.regressor.copy_from(&data.regressor_inertial);
-    data.regressor += &data.regressor_gravity;
+    project_parameter_forces(model, data);
     Ok(&data.regressor)
 }
 
@@ -144,17 +118,17 @@ pub(crate) fn parameter_wrenches(
 }
 
 /// Maps each body's per-parameter wrenches onto the joints that support the body:
-/// `Y[c, 10 b + k] = (S_c expressed in body b) . F_b,k`.
-fn project_parameter_forces(model: &Model, data: &mut Data, inertial: bool) {
-    let target = if inertial {
-        &mut data.regressor_inertial
-    } else {
-        &mut data.regressor_gravity
-    };
-    target.fill(0.0);
+/// `Y_I[c, 10 b + k] = (S_c expressed in body b) . F_b,k`; the gravity part uses the wrench
+/// `I(e_k) (0, -g_b) = (h x (-g_b), -m g_b)`, so only the mass and first-moment columns are
+/// non-zero: `Y_g[c, m] = -s_v . g_b`, `Y_g[c, h] = s_w x g_b`.
+fn project_parameter_forces(model: &Model, data: &mut Data) {
+    data.regressor_inertial.fill(0.0);
+    data.regressor_gravity.fill(0.0);
     for b in 0..model.bodies.len() {
         let col0 = b * PARAMETERS_PER_BODY;
         let pose_b = &data.body_in_world[b];
+        let g = data.gravity_in_body[b];
+        let weight = model.bodies[b].gravity_enabled;
         for &c in &model.support[b] {
             let bc = model.coordinate_body[c];
             let pose_c = &data.body_in_world[bc];
@@ -169,8 +143,17 @@ fn project_parameter_forces(model: &Model, data: &mut Data, inertial: bool) {
             };
             let s = pose_b.motion_to_child(&vw);
             for (k, f) in data.parameter_force[b].iter().enumerate() {
-                target[(c, col0 + k)] = s.dot(f);
+                data.regressor_inertial[(c, col0 + k)] = s.dot(f);
+            }
+            if weight {
+                data.regressor_gravity[(c, col0)] = -s.v.dot(&g);
+                let wg = s.w.cross(&g);
+                for k in 0..3 {
+                    data.regressor_gravity[(c, col0 + 1 + k)] = wg[k];
+                }
             }
         }
     }
+    data.regressor.copy_from(&data.regressor_inertial);
+    data.regressor += &data.regressor_gravity;
 }
