@@ -187,6 +187,12 @@ impl Model {
         }
         names
     }
+    /// Regressor columns of body `body` (ten standard parameters, see
+    /// [`Model::parameter_names`]): select them to treat the body as unknown.
+    pub fn body_parameter_columns(&self, body: usize) -> std::ops::Range<usize> {
+        let k = crate::spatial::PARAMETERS_PER_BODY;
+        body * k..(body + 1) * k
+    }
     /// The stacked standard parameters of all bodies (the `pi` of `Y pi`).
     pub fn parameters(&self) -> Vec<f64> {
         self.bodies
