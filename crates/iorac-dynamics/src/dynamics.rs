@@ -134,7 +134,6 @@ pub fn inverse_dynamics<'a>(
     a: &[f64],
     factorisation: Factorisation,
 ) -> Result<&'a DVector<f64>> {
-    data.check_matches(model)?;
     inverse_dynamics_subset(model, data, q, qdot, v, a, factorisation, None)
 }
 
@@ -196,7 +195,6 @@ pub fn generalized_gravity<'a>(
     data: &'a mut Data,
     q: &[f64],
 ) -> Result<&'a DVector<f64>> {
-    data.check_matches(model)?;
     generalized_gravity_subset(model, data, q, None)
 }
 
@@ -235,7 +233,6 @@ pub fn inertia_matrix<'a>(
     data: &'a mut Data,
     q: &[f64],
 ) -> Result<&'a DMatrix<f64>> {
-    data.check_matches(model)?;
     inertia_matrix_subset(model, data, q, None)
 }
 
@@ -295,7 +292,6 @@ pub fn coriolis_matrix<'a>(
     qdot: &[f64],
     factorisation: Factorisation,
 ) -> Result<&'a DMatrix<f64>> {
-    data.check_matches(model)?;
     coriolis_matrix_subset(model, data, q, qdot, factorisation, None)
 }
 
