@@ -10,5 +10,7 @@ pub mod integrate;
 pub mod metrics;
 pub mod plot;
 pub mod recorder;
+pub mod runner;
+pub mod scenario;
 pub mod signals;
 pub mod uniform;
