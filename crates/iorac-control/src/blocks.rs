@@ -31,6 +31,19 @@ pub enum ParameterBlock {
         /// Frame indices of the four tetrahedron vertices.
         vertices: [usize; 4],
     },
+    /// The TAWE form of the paper's body (spec tawe.md 10.3, Eqs. 20-21 with a full
+    /// tensor): mass at the body frame origin and the full symmetric inertia tensor about
+    /// that origin in body axes (inertia only), weight through four gravity-only point
+    /// masses at the vertices of a load tetrahedron, the 4th being `m - (c1 + c2 + c3)`.
+    /// Parameters `[m, I_xx, I_xy, I_xz, I_yy, I_yz, I_zz, c1, c2, c3]`.
+    PaperBodyFullInertia {
+        /// Block name.
+        name: String,
+        /// Body index (its own inertia in the model is the known part, usually zero).
+        body: usize,
+        /// Frame indices of the four tetrahedron vertices.
+        vertices: [usize; 4],
+    },
     /// Viscous joint damping coefficients (`h` contains `d_k qdot_k`).
     JointDamping {
         /// Block name.
@@ -57,12 +70,23 @@ pub enum ParameterBlock {
 /// Names of the paper-body parameters, in block order.
 pub const PAPER_BODY_SUFFIXES: [&str; 7] = ["m", "phi_xx", "phi_yy", "phi_zz", "c1", "c2", "c3"];
 
+/// Names of the full-inertia paper-body parameters, in block order (spec tawe.md 10.3).
+pub const PAPER_BODY_FULL_SUFFIXES: [&str; 10] = [
+    "m", "I_xx", "I_xy", "I_xz", "I_yy", "I_yz", "I_zz", "c1", "c2", "c3",
+];
+
+/// For each inertia entry of a full-inertia paper body (`I_xx, I_xy, I_xz, I_yy, I_yz,
+/// I_zz`), its column among the ten standard parameters
+/// `(m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz)` of the regressor.
+pub const FULL_INERTIA_STANDARD_COLUMNS: [usize; 6] = [4, 5, 7, 6, 8, 9];
+
 impl ParameterBlock {
     /// Block name.
     pub fn name(&self) -> &str {
         match self {
             Self::RigidBody { name, .. }
             | Self::PaperBody { name, .. }
+            | Self::PaperBodyFullInertia { name, .. }
             | Self::JointDamping { name, .. }
             | Self::Bmflc { name, .. } => name,
         }
@@ -73,6 +97,7 @@ impl ParameterBlock {
         match self {
             Self::RigidBody { .. } => 10,
             Self::PaperBody { .. } => 7,
+            Self::PaperBodyFullInertia { .. } => 10,
             Self::JointDamping { coordinates, .. } => coordinates.len(),
             Self::Bmflc {
                 coordinates,
@@ -96,6 +121,10 @@ impl ParameterBlock {
                 .map(|s| format!("{n}.{s}"))
                 .collect(),
             Self::PaperBody { .. } => PAPER_BODY_SUFFIXES
+                .iter()
+                .map(|s| format!("{n}.{s}"))
+                .collect(),
+            Self::PaperBodyFullInertia { .. } => PAPER_BODY_FULL_SUFFIXES
                 .iter()
                 .map(|s| format!("{n}.{s}"))
                 .collect(),
@@ -141,7 +170,8 @@ impl ParameterBlock {
                     return Err(bad(format!("body index {body} out of range")));
                 }
             }
-            Self::PaperBody { body, vertices, .. } => {
+            Self::PaperBody { body, vertices, .. }
+            | Self::PaperBodyFullInertia { body, vertices, .. } => {
                 if *body >= model.nbodies() {
                     return Err(bad(format!("body index {body} out of range")));
                 }
@@ -191,6 +221,11 @@ impl ParameterBlock {
                 first_moment: Vector3::zeros(),
                 rotational: Matrix3::from_diagonal(&Vector3::new(p[1], p[2], p[3])),
             }),
+            Self::PaperBodyFullInertia { .. } => Some(SpatialInertia {
+                mass: p[0],
+                first_moment: Vector3::zeros(),
+                rotational: Matrix3::new(p[1], p[2], p[3], p[2], p[4], p[5], p[3], p[5], p[6]),
+            }),
             _ => None,
         }
     }
@@ -198,6 +233,32 @@ impl ParameterBlock {
     /// The four tetrahedron vertex masses `[c1, c2, c3, m - c1 - c2 - c3]` of a paper body.
     pub fn vertex_masses(p: &[f64]) -> [f64; 4] {
         [p[4], p[5], p[6], p[0] - p[4] - p[5] - p[6]]
+    }
+
+    /// The four tetrahedron vertex masses `[c1, c2, c3, m - c1 - c2 - c3]` of a
+    /// full-inertia paper body (parameters in the order of [`PAPER_BODY_FULL_SUFFIXES`]).
+    pub fn full_body_vertex_masses(p: &[f64]) -> [f64; 4] {
+        [p[7], p[8], p[9], p[0] - p[7] - p[8] - p[9]]
+    }
+
+    /// Index (within the block) of the first tetrahedron parameter `c1` of a paper body
+    /// (4) or a full-inertia paper body (7); `None` for other blocks.
+    pub fn first_vertex_parameter(&self) -> Option<usize> {
+        match self {
+            Self::PaperBody { .. } => Some(4),
+            Self::PaperBodyFullInertia { .. } => Some(7),
+            _ => None,
+        }
+    }
+
+    /// The tetrahedron vertex frames of a paper body of either form; `None` otherwise.
+    pub fn tetrahedron_vertices(&self) -> Option<&[usize; 4]> {
+        match self {
+            Self::PaperBody { vertices, .. } | Self::PaperBodyFullInertia { vertices, .. } => {
+                Some(vertices)
+            }
+            _ => None,
+        }
     }
 }
 
@@ -234,11 +295,10 @@ pub fn blocks_from_entries(
                 name: e.name.clone(),
                 body: body()?,
             },
-            "paper_body" => {
-                let v = e
-                    .vertices
-                    .as_ref()
-                    .ok_or_else(|| bad("kind 'paper_body' needs `vertices` (4 frames)".into()))?;
+            "paper_body" | "paper_body_full" => {
+                let v = e.vertices.as_ref().ok_or_else(|| {
+                    bad(format!("kind '{}' needs `vertices` (4 frames)", e.kind))
+                })?;
                 if v.len() != 4 {
                     return Err(bad(format!(
                         "`vertices` has {} frames, a load tetrahedron needs 4",
@@ -249,10 +309,18 @@ pub fn blocks_from_entries(
                 for (k, n) in v.iter().enumerate() {
                     vertices[k] = model.frame_index(n)?;
                 }
-                ParameterBlock::PaperBody {
-                    name: e.name.clone(),
-                    body: body()?,
-                    vertices,
+                if e.kind == "paper_body" {
+                    ParameterBlock::PaperBody {
+                        name: e.name.clone(),
+                        body: body()?,
+                        vertices,
+                    }
+                } else {
+                    ParameterBlock::PaperBodyFullInertia {
+                        name: e.name.clone(),
+                        body: body()?,
+                        vertices,
+                    }
                 }
             }
             "joint_damping" => ParameterBlock::JointDamping {
@@ -273,7 +341,7 @@ pub fn blocks_from_entries(
             },
             other => {
                 return Err(bad(format!(
-                    "unknown kind '{other}'; allowed: paper_body, rigid_body, joint_damping, bmflc"
+                    "unknown kind '{other}'; allowed: paper_body, paper_body_full, rigid_body, joint_damping, bmflc"
                 )))
             }
         };

@@ -8,7 +8,9 @@
 //! * [`controller::Controller`]: xi, zeta (Eq. 15a), u_b (Eq. 15c), adaptation (Eq. 14b),
 //!   motor command (Eq. 2); allocation-free `step`;
 //! * [`gains::Gains`]: the proof's conditions checked at construction;
-//! * [`monitor`]: Lyapunov function (Eq. 17) and cost integrand (Eqs. 18-19).
+//! * [`monitor`]: Lyapunov function (Eq. 17) and cost integrand (Eqs. 18-19);
+//! * [`reduced::ReducedPlant`]: the plant view of a closed chain on independent coordinates
+//!   (Eq. 23, Eq. 16 through the constraint map `T`).
 #![deny(missing_docs)]
 
 pub mod blocks;
@@ -19,6 +21,7 @@ pub mod gains;
 pub mod linalg;
 pub mod monitor;
 pub mod plant;
+pub mod reduced;
 
 pub use blocks::{blocks_from_entries, ParameterBlock};
 pub use controller::{ControlOutput, Controller};
@@ -26,3 +29,4 @@ pub use error::{ControlError, Result};
 pub use feedback::Feedback;
 pub use gains::Gains;
 pub use plant::{CoriolisMode, PlantModel, TreePlant};
+pub use reduced::{DampingVelocity, ReducedPlant};

@@ -9,7 +9,7 @@ use iorac_dynamics::{
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use crate::blocks::ParameterBlock;
+use crate::blocks::{ParameterBlock, FULL_INERTIA_STANDARD_COLUMNS};
 use crate::error::{check_finite, check_len, ControlError, Result};
 
 /// Which Coriolis factorisation the controller compensates with (and builds `J_p` with).
@@ -149,6 +149,16 @@ impl TreePlant {
                         .into(),
                 });
             }
+            if let Some(b) = blocks
+                .iter()
+                .find(|b| matches!(b, ParameterBlock::PaperBodyFullInertia { .. }))
+            {
+                return Err(ControlError::Block {
+                    block: b.name().into(),
+                    message: "full-inertia paper bodies are not available with the reference factorisation; use an exact factorisation"
+                        .into(),
+                });
+            }
         }
         let nb = model.nbodies();
         let nf = model.frames().len();
@@ -199,7 +209,7 @@ impl TreePlant {
     fn update_vertex_gravity(&mut self, q: &[f64]) -> Result<()> {
         let g = self.model.gravity();
         for b in &self.blocks {
-            if let ParameterBlock::PaperBody { vertices, .. } = b {
+            if let Some(vertices) = b.tetrahedron_vertices() {
                 for &v in vertices {
                     // right-hand side J^T (m g) with m = 1; left-hand side is its negative
                     point_force_generalized(
@@ -247,12 +257,14 @@ impl TreePlant {
                         }
                     }
                 }
-                ParameterBlock::PaperBody { vertices, .. } => {
+                ParameterBlock::PaperBody { vertices, .. }
+                | ParameterBlock::PaperBodyFullInertia { vertices, .. } => {
+                    let first = b.first_vertex_parameter().unwrap_or(4);
                     let g4 = &self.ws.vertex_gravity[vertices[3]];
                     for j in 0..3 {
                         let gj = &self.ws.vertex_gravity[vertices[j]];
                         for c in 0..jp.ncols() {
-                            jp[(off + 4 + j, c)] = gj[c] - g4[c];
+                            jp[(off + first + j, c)] = gj[c] - g4[c];
                         }
                     }
                     for c in 0..jp.ncols() {
@@ -295,7 +307,9 @@ impl TreePlant {
         let needs_regressor = self.blocks.iter().any(|b| {
             matches!(
                 b,
-                ParameterBlock::RigidBody { .. } | ParameterBlock::PaperBody { .. }
+                ParameterBlock::RigidBody { .. }
+                    | ParameterBlock::PaperBody { .. }
+                    | ParameterBlock::PaperBodyFullInertia { .. }
             )
         });
         if needs_regressor {
@@ -330,6 +344,20 @@ impl TreePlant {
                     for (k, col) in [(0usize, 0usize), (1, 4), (2, 6), (3, 9)] {
                         for c in 0..nq {
                             jp[(off + k, c)] += yi[(c, col0 + col)];
+                        }
+                    }
+                }
+                ParameterBlock::PaperBodyFullInertia { body, .. } => {
+                    let col0 = body * PARAMETERS_PER_BODY;
+                    let yi = y.regressor_inertial();
+                    // m (plus the 4th-vertex weight already in the row), then the six tensor
+                    // entries I_xx, I_xy, I_xz, I_yy, I_yz, I_zz
+                    for c in 0..nq {
+                        jp[(off, c)] += yi[(c, col0)];
+                    }
+                    for (k, &col) in FULL_INERTIA_STANDARD_COLUMNS.iter().enumerate() {
+                        for c in 0..nq {
+                            jp[(off + 1 + k, c)] += yi[(c, col0 + col)];
                         }
                     }
                 }
@@ -594,6 +622,13 @@ impl PlantModel for TreePlant {
                     (
                         *body,
                         [x[0], 0.0, 0.0, 0.0, x[1], 0.0, x[2], 0.0, 0.0, x[3]],
+                    )
+                }
+                ParameterBlock::PaperBodyFullInertia { body, .. } => {
+                    let x = &p[off..off + 10];
+                    (
+                        *body,
+                        [x[0], 0.0, 0.0, 0.0, x[1], x[2], x[4], x[3], x[5], x[6]],
                     )
                 }
                 _ => continue,
