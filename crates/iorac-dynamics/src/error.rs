@@ -91,6 +91,54 @@ pub enum DynamicsError {
         /// What is wrong and what is allowed.
         message: String,
     },
+    /// A loop closure joins two frames fixed on the same body (it would constrain nothing).
+    #[error("closure '{constraint}': frames '{frame_a}' and '{frame_b}' are both fixed on body '{body}'; a loop closure must join frames on different bodies (branches)")]
+    ClosureOnOneBody {
+        /// Constraint name.
+        constraint: String,
+        /// First frame.
+        frame_a: String,
+        /// Second frame.
+        frame_b: String,
+        /// The common body.
+        body: String,
+    },
+    /// A constraint or a reduction to independent coordinates is ill-formed.
+    #[error("constraint '{constraint}': {reason}")]
+    InvalidConstraint {
+        /// Constraint (or constraint set / reduction) name.
+        constraint: String,
+        /// What is wrong and what is allowed.
+        reason: String,
+    },
+    /// The constraint Jacobian block of the dependent coordinates is singular (Eq. 23).
+    #[error("constraint Jacobian J_rho of the dependent coordinates is singular at this configuration (column {column} '{coordinate}', pivot {value:e}); choose other independent coordinates or a configuration away from the singularity")]
+    SingularConstraintJacobian {
+        /// Column of J_rho (index among the dependent coordinates) where elimination failed.
+        column: usize,
+        /// Joint name of that dependent coordinate.
+        coordinate: String,
+        /// Magnitude of the failing pivot.
+        value: f64,
+    },
+    /// The constraint rows are linearly dependent: `J M^-1 J^T` is singular.
+    #[error("constraint rows are linearly dependent at this configuration (pivot {pivot} of J M^-1 J^T = {value:e}); remove redundant constraint rows")]
+    DependentConstraints {
+        /// Pivot index of the failing Cholesky step.
+        pivot: usize,
+        /// Value of the failing pivot.
+        value: f64,
+    },
+    /// Newton's method did not bring the constraint residual below the tolerance.
+    #[error("constraints not satisfied after {iterations} Newton iterations: max |r| = {residual:e} > tolerance {tolerance:e}; start closer to a closed configuration")]
+    ConstraintNotSatisfied {
+        /// Iterations performed.
+        iterations: usize,
+        /// Final max-norm of the residual.
+        residual: f64,
+        /// Requested tolerance.
+        tolerance: f64,
+    },
 }
 
 /// Result alias of the dynamics crate.

@@ -36,6 +36,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod constraints;
 pub mod data;
 pub mod dynamics;
 pub mod error;
@@ -43,10 +44,17 @@ pub mod forces;
 pub mod kinematics;
 pub mod model;
 pub mod model_file;
+pub mod reduction;
 pub mod regressor;
 pub mod spatial;
 pub mod urdf;
 
+pub use constraints::{
+    constrained_forward_dynamics, frame_quaternion, Coincidence, ConstrainedDynamicsSettings,
+    Constraint, ConstraintData, ConstraintSet, FrameCoincidence, HalfRotationCoupling,
+    JointConstraint, JointSpaceFunction, LinearCoupling, Quaternion, Stabilisation,
+    VelocityProduct,
+};
 pub use data::Data;
 pub use dynamics::{
     bias_force, cholesky_in_place, cholesky_solve_in_place, coriolis_matrix,
@@ -63,6 +71,11 @@ pub use kinematics::{
 pub use model::{
     check_physical_inertia, Body, BodySpec, Frame, Joint, JointKind, Model, ModelBuilder,
     PointWeight,
+};
+pub use reduction::{
+    consistent_state, reduced_dynamics, reduced_input_jacobian, reduced_inverse_dynamics,
+    reduced_regressor, solve_dependent_coordinates, tangent_basis, tangent_basis_derivative,
+    NewtonReport, NewtonSettings, ReducedData, Reduction,
 };
 pub use regressor::regressor;
 pub use spatial::{
