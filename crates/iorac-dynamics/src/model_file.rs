@@ -51,14 +51,49 @@
 //! `point_weights`. Every problem is a [`DynamicsError::ModelFile`] whose `location` names
 //! the file and the entry (problems inside the URDF are [`DynamicsError::Urdf`] errors
 //! naming the URDF file).
+//!
+//! # Closed chains
+//!
+//! Loop closures, scalar joint-space constraints and the independent coordinates of the
+//! reduced model (paper Eq. 23; spec tawe.md §7.3, §9) are optional sections, read by
+//! [`load_constrained_model_file`] / [`build_constraints`] ([`load_model_file`] ignores them):
+//!
+//! ```toml
+//! [[closures]]                 # frame coincidence (crate::constraints::FrameCoincidence)
+//! name = "imu2"
+//! frame_a = "ArmIMU2Frame"     # frames on different bodies
+//! frame_b = "ExoIMU2Frame"
+//! kind = "full"                # "full" (6 rows, default) | "position" | "orientation" (3)
+//!
+//! [[joint_constraints]]        # scalar phi(q) = 0 (crate::constraints::JointConstraint)
+//! name = "wrist_sp"
+//! kind = "half_rotation_coupling"   # HalfRotationCoupling: joints (consecutive), gain
+//! joints = ["rud", "sp", "fe"]
+//! gain = 0.5
+//!
+//! [[joint_constraints]]
+//! name = "gear"
+//! kind = "linear"              # LinearCoupling: sum_k coefficients[k] q[joints[k]] = offset
+//! joints = ["q1", "q2"]
+//! coefficients = [1.0, -2.0]
+//! offset = 0.0                 # optional, default 0
+//!
+//! [reduction]
+//! independent = ["rud", "fe"]  # joint names, in q_r order
+//! ```
 
 use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 
+use crate::constraints::{
+    Coincidence, ConstraintSet, FrameCoincidence, HalfRotationCoupling, JointConstraint,
+    LinearCoupling,
+};
 use crate::error::{DynamicsError, Result};
 use crate::model::{BodySpec, JointKind, Model, ModelBuilder};
+use crate::reduction::Reduction;
 use crate::spatial::{Pose, SpatialInertia};
 use crate::urdf::{model_from_urdf_file, rotation_from_rpy};
 
@@ -88,6 +123,107 @@ pub struct ModelFile {
     /// ignores them; `iorac_control::blocks::blocks_from_entries` turns them into blocks.
     #[serde(default)]
     pub uncertain: Vec<UncertainEntry>,
+    /// Loop closures (frame coincidences, spec tawe.md §7.3); see [`build_constraints`].
+    #[serde(default)]
+    pub closures: Vec<ClosureEntry>,
+    /// Scalar joint-space constraints; see [`build_constraints`].
+    #[serde(default)]
+    pub joint_constraints: Vec<JointConstraintEntry>,
+    /// Independent coordinates of the reduced model (paper Eq. 23).
+    pub reduction: Option<ReductionEntry>,
+}
+
+/// What a `[[closures]]` entry makes coincide.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ClosureKind {
+    /// Position and orientation (6 rows).
+    #[default]
+    Full,
+    /// Origins only (3 rows).
+    Position,
+    /// Orientations only (3 rows).
+    Orientation,
+}
+
+/// One `[[closures]]` entry: frames `frame_a` and `frame_b` coincide (a
+/// [`FrameCoincidence`]).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClosureEntry {
+    /// Constraint name (unique among closures and joint constraints).
+    pub name: String,
+    /// First frame.
+    pub frame_a: String,
+    /// Second frame (on another body).
+    pub frame_b: String,
+    /// Rows: full (default), position or orientation.
+    #[serde(default)]
+    pub kind: ClosureKind,
+}
+
+/// The formula of a `[[joint_constraints]]` entry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointConstraintKind {
+    /// [`HalfRotationCoupling`] of consecutive joints (`joints`, `gain`).
+    HalfRotationCoupling,
+    /// [`LinearCoupling`] (`joints`, `coefficients`, `offset`).
+    Linear,
+}
+
+/// One `[[joint_constraints]]` entry: a scalar joint-space constraint `phi(q) = 0`.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointConstraintEntry {
+    /// Constraint name (unique among closures and joint constraints).
+    pub name: String,
+    /// Formula.
+    pub kind: JointConstraintKind,
+    /// Joints (coordinates) the formula uses.
+    pub joints: Vec<String>,
+    /// Gain `c_w` of a half-rotation coupling.
+    pub gain: Option<f64>,
+    /// Coefficients of a linear coupling (one per joint).
+    pub coefficients: Option<Vec<f64>>,
+    /// Offset of a linear coupling (default 0).
+    pub offset: Option<f64>,
+}
+
+/// The `[reduction]` table: independent coordinates of the reduced model.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReductionEntry {
+    /// Joint names of the independent coordinates, in `q_r` order.
+    pub independent: Vec<String>,
+}
+
+/// A model with its constraints and (optionally) its independent coordinates, read from a
+/// TOML model description.
+#[derive(Clone, Debug)]
+pub struct ConstrainedModel {
+    /// The tree.
+    pub model: Model,
+    /// Closures and joint-space constraints, in file order (closures first).
+    pub constraints: ConstraintSet,
+    /// Independent coordinates of `[reduction]` (indices into `q`), if given.
+    pub independent: Option<Vec<usize>>,
+}
+
+impl ConstrainedModel {
+    /// The [`Reduction`] to the independent coordinates of `[reduction]`.
+    pub fn reduction(&self) -> Result<Reduction> {
+        let independent =
+            self.independent
+                .as_deref()
+                .ok_or_else(|| DynamicsError::InvalidConstraint {
+                    constraint: "reduction".into(),
+                    reason: "the model file has no [reduction] table; add \
+                         independent = [joint names]"
+                        .into(),
+                })?;
+        Reduction::new(&self.model, self.constraints.clone(), independent)
+    }
 }
 
 /// One `[[uncertain]]` entry: a group of uncertain parameters of the model (paper Eq. 3).
@@ -486,6 +622,128 @@ fn body_inertia(b: &BodyEntry) -> SpatialInertia {
 /// Collapses whitespace runs (including line breaks) into single spaces.
 fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Reads a TOML model description with its `[[closures]]`, `[[joint_constraints]]` and
+/// `[reduction]` sections (see the module documentation).
+pub fn load_constrained_model_file(path: &Path) -> Result<ConstrainedModel> {
+    let source = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| DynamicsError::ModelFile {
+        location: source.clone(),
+        message: format!("cannot read the file: {e}"),
+    })?;
+    let base_dir = path.parent().unwrap_or_else(|| Path::new("."));
+    constrained_model_from_toml_str(&text, &source, base_dir)
+}
+
+/// [`load_constrained_model_file`] for a document given as text (`source` names it in
+/// errors; a `urdf` path is resolved relative to `base_dir`).
+pub fn constrained_model_from_toml_str(
+    text: &str,
+    source: &str,
+    base_dir: &Path,
+) -> Result<ConstrainedModel> {
+    let file = parse_model_file(text, source)?;
+    let model = build_model(&file, source, base_dir)?;
+    let (constraints, independent) = build_constraints(&file, &model, source)?;
+    Ok(ConstrainedModel {
+        model,
+        constraints,
+        independent,
+    })
+}
+
+/// The constraint set of the `[[closures]]` and `[[joint_constraints]]` sections (closures
+/// first, each in file order) and the independent coordinates of `[reduction]`, for the
+/// `model` built from the same file.
+pub fn build_constraints(
+    file: &ModelFile,
+    model: &Model,
+    source: &str,
+) -> Result<(ConstraintSet, Option<Vec<usize>>)> {
+    let err = |location: String, message: String| DynamicsError::ModelFile {
+        location: format!("{source}, {location}"),
+        message,
+    };
+    let mut set = ConstraintSet::new(model);
+    for (k, c) in file.closures.iter().enumerate() {
+        let at = format!("closures[{k}] '{}'", c.name);
+        let kind = match c.kind {
+            ClosureKind::Full => Coincidence::Full,
+            ClosureKind::Position => Coincidence::Position,
+            ClosureKind::Orientation => Coincidence::Orientation,
+        };
+        let closure = FrameCoincidence::new(model, &c.name, &c.frame_a, &c.frame_b, kind)
+            .map_err(|e| err(at.clone(), e.to_string()))?;
+        set.push(closure).map_err(|e| err(at, e.to_string()))?;
+    }
+    for (k, c) in file.joint_constraints.iter().enumerate() {
+        let at = format!("joint_constraints[{k}] '{}'", c.name);
+        let joints: Vec<&str> = c.joints.iter().map(String::as_str).collect();
+        let pushed = match c.kind {
+            JointConstraintKind::HalfRotationCoupling => {
+                if c.coefficients.is_some() || c.offset.is_some() {
+                    return Err(err(
+                        at,
+                        "coefficients and offset belong to kind = \"linear\"; a \
+                         half_rotation_coupling takes joints and gain"
+                            .into(),
+                    ));
+                }
+                let gain = c.gain.ok_or_else(|| {
+                    err(
+                        at.clone(),
+                        "a half_rotation_coupling needs gain (1/2 for two identical joints in \
+                         series)"
+                            .into(),
+                    )
+                })?;
+                HalfRotationCoupling::new(model, &joints, gain)
+                    .and_then(|f| JointConstraint::new(model, &c.name, f))
+                    .and_then(|jc| set.push(jc))
+            }
+            JointConstraintKind::Linear => {
+                if c.gain.is_some() {
+                    return Err(err(
+                        at,
+                        "gain belongs to kind = \"half_rotation_coupling\"; a linear coupling \
+                         takes joints, coefficients and offset"
+                            .into(),
+                    ));
+                }
+                let coefficients = c.coefficients.as_deref().ok_or_else(|| {
+                    err(
+                        at.clone(),
+                        "a linear coupling needs coefficients (one per joint)".into(),
+                    )
+                })?;
+                let coordinates = joints
+                    .iter()
+                    .map(|j| model.coordinate_index(j))
+                    .collect::<Result<Vec<_>>>()
+                    .map_err(|e| err(at.clone(), e.to_string()))?;
+                LinearCoupling::new(&coordinates, coefficients, c.offset.unwrap_or(0.0))
+                    .and_then(|f| JointConstraint::new(model, &c.name, f))
+                    .and_then(|jc| set.push(jc))
+            }
+        };
+        pushed.map_err(|e| err(at, e.to_string()))?;
+    }
+    let independent = match &file.reduction {
+        None => None,
+        Some(r) => {
+            let idx = r
+                .independent
+                .iter()
+                .map(|j| model.coordinate_index(j))
+                .collect::<Result<Vec<_>>>()
+                .map_err(|e| err("reduction".into(), e.to_string()))?;
+            Reduction::new(model, set.clone(), &idx)
+                .map_err(|e| err("reduction".into(), e.to_string()))?;
+            Some(idx)
+        }
+    };
+    Ok((set, independent))
 }
 
 #[cfg(test)]
