@@ -101,3 +101,29 @@ pub fn relative(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
     diff / scale
 }
+
+/// A consistent state of the closed chain: the independent coordinates `q_r` (RUD, FE) and
+/// rates `qdot_r`, the dependent ones solved by Newton from zero; returns `(q, qdot)`.
+pub fn consistent(
+    model: &Model,
+    reduction: &iorac_dynamics::Reduction,
+    rd: &mut iorac_dynamics::ReducedData,
+    q_r: [f64; 2],
+    qdot_r: [f64; 2],
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let mut q = vec![0.0; model.nq()];
+    for (k, &c) in reduction.independent().iter().enumerate() {
+        q[c] = q_r[k];
+    }
+    let mut qdot = vec![0.0; model.nq()];
+    iorac_dynamics::consistent_state(
+        model,
+        reduction,
+        rd,
+        &mut q,
+        &qdot_r,
+        &mut qdot,
+        &iorac_dynamics::NewtonSettings::default(),
+    )?;
+    Ok((q, qdot))
+}
