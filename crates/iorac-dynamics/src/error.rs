@@ -112,7 +112,7 @@ pub enum DynamicsError {
         reason: String,
     },
     /// The constraint Jacobian block of the dependent coordinates is singular (Eq. 23).
-    #[error("constraint Jacobian J_rho of the dependent coordinates is singular at this configuration (column {column} '{coordinate}', pivot {value:e}); choose other independent coordinates or a configuration away from the singularity")]
+    #[error("constraint Jacobian J_rho of the dependent coordinates is singular at this configuration (elimination breaks down at dependent coordinate {column} '{coordinate}', |pivot| = {value:e}); choose other independent coordinates or a configuration away from the singularity")]
     SingularConstraintJacobian {
         /// Column of J_rho (index among the dependent coordinates) where elimination failed.
         column: usize,
