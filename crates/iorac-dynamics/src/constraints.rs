@@ -1315,6 +1315,48 @@ impl JointSpaceFunction for HalfRotationCoupling {
 }
 
 // ---------------------------------------------------------------------------------------
+// Allocation-free products (nalgebra hands large dynamic products to a packing GEMM that
+// allocates).
+
+/// `out = a b` (shapes must agree).
+pub(crate) fn mul_into(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    debug_assert!(a.ncols() == b.nrows() && out.nrows() == a.nrows() && out.ncols() == b.ncols());
+    out.fill(0.0);
+    for j in 0..b.ncols() {
+        for k in 0..a.ncols() {
+            let bkj = b[(k, j)];
+            if bkj != 0.0 {
+                for i in 0..a.nrows() {
+                    out[(i, j)] += a[(i, k)] * bkj;
+                }
+            }
+        }
+    }
+}
+
+/// `out = a^T b` (shapes must agree); `b` and `out` may be column vectors.
+pub(crate) fn tr_mul_into<C1, C2>(
+    a: &DMatrix<f64>,
+    b: &nalgebra::Matrix<f64, nalgebra::Dyn, C1, nalgebra::VecStorage<f64, nalgebra::Dyn, C1>>,
+    out: &mut nalgebra::Matrix<
+        f64,
+        nalgebra::Dyn,
+        C2,
+        nalgebra::VecStorage<f64, nalgebra::Dyn, C2>,
+    >,
+) where
+    C1: nalgebra::Dim,
+    C2: nalgebra::Dim,
+{
+    debug_assert!(a.nrows() == b.nrows() && out.nrows() == a.ncols() && out.ncols() == b.ncols());
+    for j in 0..b.ncols() {
+        for i in 0..a.ncols() {
+            out[(i, j)] = a.column(i).dot(&b.column(j));
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
 // Constrained forward dynamics.
 
 /// Baumgarte stabilisation `rddot + alpha rdot + beta r = 0` of the constraint drift.
@@ -1405,7 +1447,7 @@ pub fn constrained_forward_dynamics<'a>(
         cholesky_solve_in_place(&cdata.mass_factor, &mut cdata.column);
         cdata.minv_jt.set_column(j, &cdata.column);
     }
-    cdata.jacobian.mul_to(&cdata.minv_jt, &mut cdata.delassus);
+    mul_into(&cdata.jacobian, &cdata.minv_jt, &mut cdata.delassus);
     // rhs = -kappa - alpha J qdot - beta r - J y
     let kappa = match settings.velocity_product {
         VelocityProduct::Exact => &cdata.velocity_product,

@@ -17,7 +17,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::constraints::{ConstraintData, ConstraintSet};
+use crate::constraints::{mul_into, tr_mul_into, ConstraintData, ConstraintSet};
 use crate::data::Data;
 use crate::dynamics::{coriolis_matrix, generalized_gravity, inertia_matrix, inverse_dynamics};
 use crate::error::{check_len, check_vector, DynamicsError, Result};
@@ -361,7 +361,7 @@ pub fn tangent_basis_derivative<'a>(
     reduction
         .constraints
         .jacobian_derivative(model, &mut rd.data, &mut rd.constraint, q, qdot)?;
-    rd.constraint.jacobian_dot.mul_to(&rd.t, &mut rd.rhs);
+    mul_into(&rd.constraint.jacobian_dot, &rd.t, &mut rd.rhs);
     lu_solve(&rd.lu, &rd.pivots, &mut rd.rhs);
     rd.tdot.fill(0.0);
     for (row, &c) in reduction.dependent.iter().enumerate() {
@@ -386,13 +386,13 @@ pub fn reduced_dynamics<'a>(
 ) -> Result<&'a ReducedData> {
     tangent_basis_derivative(model, reduction, rd, q, qdot)?;
     let m = inertia_matrix(model, &mut rd.data, q)?;
-    m.mul_to(&rd.t, &mut rd.product);
-    rd.t.tr_mul_to(&rd.product, &mut rd.mass);
-    m.mul_to(&rd.tdot, &mut rd.product2);
+    mul_into(m, &rd.t, &mut rd.product);
+    tr_mul_into(&rd.t, &rd.product, &mut rd.mass);
+    mul_into(m, &rd.tdot, &mut rd.product2);
     let c = coriolis_matrix(model, &mut rd.data, q, qdot, factorisation)?;
-    c.mul_to(&rd.t, &mut rd.product);
+    mul_into(c, &rd.t, &mut rd.product);
     rd.product += &rd.product2;
-    rd.t.tr_mul_to(&rd.product, &mut rd.coriolis);
+    tr_mul_into(&rd.t, &rd.product, &mut rd.coriolis);
     for i in 0..reduction.nr() {
         rd.coriolis_qdot[i] = reduction
             .independent
@@ -406,7 +406,7 @@ pub fn reduced_dynamics<'a>(
     for (i, d) in model.damping().iter().enumerate() {
         rd.full[i] += d * qdot[i];
     }
-    rd.t.tr_mul_to(&rd.full, &mut rd.h);
+    tr_mul_into(&rd.t, &rd.full, &mut rd.h);
     Ok(rd)
 }
 
@@ -421,7 +421,7 @@ pub fn reduced_input_jacobian(
     check_len("input Jacobian rows", input.nrows(), rd.t.nrows())?;
     check_len("reduced input Jacobian rows", out.nrows(), rd.t.ncols())?;
     check_len("reduced input Jacobian columns", out.ncols(), input.ncols())?;
-    rd.t.tr_mul_to(input, out);
+    tr_mul_into(&rd.t, input, out);
     Ok(())
 }
 
@@ -467,7 +467,7 @@ pub fn reduced_regressor<'a>(
         rd.a_full.as_slice(),
         factorisation,
     )?;
-    rd.t.tr_mul_to(y, &mut rd.regressor);
+    tr_mul_into(&rd.t, y, &mut rd.regressor);
     Ok(&rd.regressor)
 }
 
@@ -497,7 +497,7 @@ pub fn reduced_inverse_dynamics<'a>(
         rd.a_full.as_slice(),
         factorisation,
     )?;
-    rd.t.tr_mul_to(tau, &mut rd.tau);
+    tr_mul_into(&rd.t, tau, &mut rd.tau);
     Ok(&rd.tau)
 }
 
