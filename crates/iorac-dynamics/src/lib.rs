@@ -14,6 +14,12 @@
 //!   parts; `*_subset` variants give the known part (M0, C0, h0 of Eq. 3) of a body subset;
 //! * kinematics of frames ([`frame_pose`], [`frame_velocity`], [`frame_jacobian`],
 //!   [`frame_jdot_qdot`]) and generalized forces of loads ([`point_force_generalized`]).
+//! * closed chains ([`constraints`]): loop closures [`FrameCoincidence`] and scalar joint-space
+//!   constraints [`JointConstraint`] (residual, `J`, `Jdot`), constrained forward dynamics
+//!   with Lagrange multipliers and Baumgarte stabilisation ([`constrained_forward_dynamics`]);
+//! * reduction to independent coordinates ([`reduction`], paper Eq. 23): [`tangent_basis`] T,
+//!   [`reduced_dynamics`] (M_r, C_r, h_r), [`reduced_regressor`], consistent states by Newton
+//!   ([`consistent_state`]).
 //!
 //! Convention: generalized forces on the left-hand side, `M qddot + C qdot + g = tau`.
 //!

@@ -442,7 +442,7 @@ fn lift(rd: &mut ReducedData, v_r: &[f64], a_r: &[f64]) {
 
 /// Reduced regressor `Y_r = T^T Y(q, qdot, T v_r, T a_r + Tdot v_r)` (`n_r x 10 nbodies`,
 /// paper Eq. 16 on the reduced model): `Y_r pi = M_r a_r + C_r v_r + T^T g` (point weights
-/// and damping excluded, as in [`crate::regressor`]).
+/// and damping excluded, as in [`crate::regressor()`]).
 #[allow(clippy::too_many_arguments)]
 pub fn reduced_regressor<'a>(
     model: &Model,

@@ -192,7 +192,22 @@ fn compare(which: &str) -> Vec<Comparison> {
         let bias = bias_force(model, &mut data, &q, &qd).unwrap().clone();
         let cqd: Vec<f64> = (0..n).map(|i| bias[i] - g[i]).collect();
         let gfi: Vec<f64> = vector(&ev["GF_inertial"]).iter().map(|x| -x).collect();
-        record(&mut out, "C qdot", EXACT, &to_reference(&perm, &cqd), &gfi);
+        record(
+            &mut out,
+            "C qdot (bias - g)",
+            EXACT,
+            &to_reference(&perm, &cqd),
+            &gfi,
+        );
+        let c = coriolis_matrix(model, &mut data, &q, &qd, Factorisation::Christoffel).unwrap();
+        let cqd = c * nalgebra::DVector::from_column_slice(&qd);
+        record(
+            &mut out,
+            "C qdot (C matrix)",
+            EXACT,
+            &to_reference(&perm, cqd.as_slice()),
+            &gfi,
+        );
         let cols = matrix(&ev["GF_force_cols"]);
         let gref: Vec<f64> = (0..n)
             .map(|i| -(2..9).map(|j| cols[i][j]).sum::<f64>())
