@@ -17,6 +17,9 @@ pub enum CliError {
     /// The dynamics library rejected the model or a computation.
     #[error(transparent)]
     Dynamics(#[from] DynamicsError),
+    /// A scenario could not be loaded, simulated, analysed or written.
+    #[error(transparent)]
+    Run(#[from] iorac_sim::runner::RunError),
     /// Writing the results failed.
     #[error("cannot write the output: {0}")]
     Output(#[source] std::io::Error),

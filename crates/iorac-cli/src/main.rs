@@ -6,6 +6,8 @@
 
 mod dynamics_cmd;
 mod error;
+mod reproduce_cmd;
+mod run_cmd;
 mod states;
 
 use std::io::Write;
@@ -34,12 +36,20 @@ enum Command {
     /// Evaluate M, C, g, Slotine-Li torques and the regressor of a URDF model at given states.
     #[command(long_about = dynamics_cmd::LONG_ABOUT)]
     Dynamics(dynamics_cmd::DynamicsArgs),
+    /// Simulate one scenario file: time series CSV, figures of merit (summary.json), plots.
+    #[command(long_about = run_cmd::LONG_ABOUT)]
+    Run(run_cmd::RunArgs),
+    /// Run all scenarios of a directory and write REPORT.md (claims of the paper vs measured).
+    #[command(long_about = reproduce_cmd::LONG_ABOUT)]
+    Reproduce(reproduce_cmd::ReproduceArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), CliError> = match &cli.command {
         Command::Dynamics(args) => dynamics_cmd::run(args, &mut std::io::stdout().lock()),
+        Command::Run(args) => run_cmd::run(args, &mut std::io::stdout().lock()),
+        Command::Reproduce(args) => reproduce_cmd::run(args, &mut std::io::stdout().lock()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

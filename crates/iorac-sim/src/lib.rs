@@ -6,10 +6,12 @@
 //! (experiments §1-2), and PNG/SVG plotting with an embedded font.
 
 pub mod error;
+pub mod experiments;
 pub mod integrate;
 pub mod metrics;
 pub mod plot;
 pub mod recorder;
+pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod signals;
