@@ -1,30 +1,12 @@
 //! The control step allocates nothing once the controller exists (counting allocator), for
 //! every feedback variant and Coriolis mode.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use iorac_control::*;
 use iorac_dynamics::{BodySpec, Factorisation, ModelBuilder, Pose, SpatialInertia};
 use nalgebra::{DMatrix, DVector, Vector3};
 
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static ALLOCATOR: iorac_testkit::CountingAllocator = iorac_testkit::CountingAllocator;
 
 #[test]
 fn control_step_does_not_allocate() {
@@ -120,12 +102,12 @@ fn control_step_does_not_allocate() {
                 [0.5; 4],
             );
             c.step(0.0, &q, &qd, &r, &rd, &rdd, 0.004).unwrap();
-            let before = ALLOCATIONS.load(Ordering::SeqCst);
-            for k in 0..100 {
-                c.step(0.004 * k as f64, &q, &qd, &r, &rd, &rdd, 0.004)
-                    .unwrap();
-            }
-            let n = ALLOCATIONS.load(Ordering::SeqCst) - before;
+            let (n, ()) = iorac_testkit::count_allocations(|| {
+                for k in 0..100 {
+                    c.step(0.004 * k as f64, &q, &qd, &r, &rd, &rdd, 0.004)
+                        .unwrap();
+                }
+            });
             assert_eq!(n, 0, "{mode:?}: {n} allocations in 100 steps");
         }
     }
