@@ -26,10 +26,10 @@ pub struct Data {
     pub(crate) composite: Vec<SpatialInertia>,
     /// Per-body wrench of each unit inertial parameter (regressor).
     pub(crate) parameter_force: Vec<[Force; PARAMETERS_PER_BODY]>,
+    /// Gravity in each body's axes (body-frame recursions).
+    pub(crate) gravity_in_body: Vec<Vector3<f64>>,
     /// Per-body flag used by column-wise algorithms.
     pub(crate) flag: Vec<bool>,
-    /// Gravity in each body's coordinates.
-    pub(crate) gravity_in_body: Vec<Vector3<f64>>,
     /// Joint-space inertia matrix M(q).
     pub(crate) inertia_matrix: DMatrix<f64>,
     /// Coriolis matrix C(q, qdot).
@@ -98,7 +98,8 @@ impl Data {
         Ok(())
     }
 
-    /// Pose of body `body` in the world at the last evaluated configuration.
+    /// Pose of body `body` in the world at the configuration of the last call that needs
+    /// world poses ([`crate::forward_kinematics`], Jacobians, frame kinematics, regressor).
     pub fn body_pose(&self, body: usize) -> Option<&Pose> {
         self.body_in_world.get(body)
     }

@@ -9,7 +9,10 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::data::Data;
 use crate::error::{check_len, check_vector, DynamicsError, Result};
-use crate::kinematics::{joint_motion, update_placements, update_velocities};
+use crate::kinematics::{
+    joint_motion, update_gravity_in_body, update_local_placements, update_placements,
+    update_velocities,
+};
 use crate::model::Model;
 use crate::spatial::{Factorisation, Force, Motion, SpatialInertia};
 
@@ -156,7 +159,8 @@ pub fn inverse_dynamics_subset<'a>(
     check_vector("v", v, model.nq())?;
     check_vector("a", a, model.nq())?;
     check_include(model, include)?;
-    update_placements(model, data, q);
+    update_local_placements(model, data, q);
+    update_gravity_in_body(model, data);
     slotine_li_pass(model, data, qdot, v, a, factorisation, true, true, include);
     Ok(&data.tau)
 }
@@ -171,7 +175,8 @@ pub fn bias_force<'a>(
 ) -> Result<&'a DVector<f64>> {
     data.check_matches(model)?;
     check_state(model, q, qdot)?;
-    update_placements(model, data, q);
+    update_local_placements(model, data, q);
+    update_gravity_in_body(model, data);
     let zeros = std::mem::take(&mut data.zeros);
     slotine_li_pass(
         model,
@@ -208,7 +213,8 @@ pub fn generalized_gravity_subset<'a>(
     data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     check_include(model, include)?;
-    update_placements(model, data, q);
+    update_local_placements(model, data, q);
+    update_gravity_in_body(model, data);
     for i in 0..model.bodies.len() {
         data.force[i] = gravity_wrench(model, data, i, include);
     }
@@ -247,7 +253,7 @@ pub fn inertia_matrix_subset<'a>(
     data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     check_include(model, include)?;
-    update_placements(model, data, q);
+    update_local_placements(model, data, q);
     let nb = model.bodies.len();
     for i in 0..nb {
         data.composite[i] = if included(include, i) {
@@ -307,7 +313,7 @@ pub fn coriolis_matrix_subset<'a>(
     data.check_matches(model)?;
     check_state(model, q, qdot)?;
     check_include(model, include)?;
-    update_placements(model, data, q);
+    update_local_placements(model, data, q);
     update_velocities(model, data, qdot);
     let nq = model.nq();
     for j in 0..nq {

@@ -1,7 +1,7 @@
 //! Forward kinematics: body and frame poses, twists and spatial accelerations, frame
 //! Jacobians (translational and rotational, world axes) and `Jdot qdot`.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::data::Data;
 use crate::error::{check_len, check_vector, Result};
@@ -28,24 +28,62 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
     Ok(())
 }
 
-/// Placement pass without argument checks (callers check).
+/// Placement pass without argument checks (callers check): local and world poses.
 pub(crate) fn update_placements(model: &Model, data: &mut Data, q: &[f64]) {
-    let g = model.gravity;
+    update_local_placements(model, data, q);
     for (i, body) in model.bodies.iter().enumerate() {
-        let local = match (&body.joint.kind, body.joint.coordinate) {
-            (JointKind::Revolute { axis }, Some(c)) => Pose {
-                rotation: body.placement.rotation * axis_angle_rotation(axis, q[c]),
-                translation: body.placement.translation,
-            },
-            _ => body.placement,
-        };
-        data.body_in_parent[i] = local;
+        let local = data.body_in_parent[i];
         data.body_in_world[i] = match body.parent {
             Some(p) => data.body_in_world[p].compose(&local),
             None => local,
         };
-        data.gravity_in_body[i] = data.body_in_world[i].rotation.transpose() * g;
     }
+}
+
+/// Poses of the bodies in their parents only (what the body-frame recursions need); world
+/// poses are left as they were.
+pub(crate) fn update_local_placements(model: &Model, data: &mut Data, q: &[f64]) {
+    for (i, body) in model.bodies.iter().enumerate() {
+        data.body_in_parent[i] = match (&body.joint.kind, body.joint.coordinate) {
+            (JointKind::Revolute { axis }, Some(c)) => Pose {
+                rotation: rotate_about_axis(&body.placement.rotation, axis, q[c]),
+                translation: body.placement.translation,
+            },
+            _ => body.placement,
+        };
+    }
+}
+
+/// Gravity expressed in every body's axes, by recursion over the local rotations.
+pub(crate) fn update_gravity_in_body(model: &Model, data: &mut Data) {
+    for (i, body) in model.bodies.iter().enumerate() {
+        let parent = match body.parent {
+            Some(p) => data.gravity_in_body[p],
+            None => model.gravity,
+        };
+        data.gravity_in_body[i] = data.body_in_parent[i].rotation.tr_mul(&parent);
+    }
+}
+
+/// `r * Rot(axis, angle)`, with a cheap path for the coordinate axes (two columns mix).
+#[inline]
+fn rotate_about_axis(r: &Matrix3<f64>, axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    let (s, c) = angle.sin_cos();
+    let (i, j) = if *axis == Vector3::x() {
+        (1, 2)
+    } else if *axis == Vector3::y() {
+        (2, 0)
+    } else if *axis == Vector3::z() {
+        (0, 1)
+    } else {
+        return r * axis_angle_rotation(axis, angle);
+    };
+    // Rot about the k-th axis maps e_i -> c e_i + s e_j and e_j -> -s e_i + c e_j.
+    let (ci, cj) = (r.column(i).into_owned(), r.column(j).into_owned());
+    let mut out = *r;
+    out.set_column(i, &(ci * c + cj * s));
+    out.set_column(j, &(cj * c - ci * s));
+    out
 }
 
 /// Body twists for joint rates `qdot` (placements must be current).

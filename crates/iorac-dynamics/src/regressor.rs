@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, Vector3};
 use crate::data::Data;
 use crate::dynamics::slotine_li_pass;
 use crate::error::{check_vector, Result};
-use crate::kinematics::update_placements;
+use crate::kinematics::{update_gravity_in_body, update_placements};
 use crate::model::JointKind;
 use crate::model::Model;
 use crate::spatial::{skew, Factorisation, Force, Motion, PARAMETERS_PER_BODY};
@@ -36,6 +36,7 @@ pub fn regressor<'a>(
     check_vector("v", v, n)?;
     check_vector("a", a, n)?;
     update_placements(model, data, q);
+    update_gravity_in_body(model, data);
     // Forward pass only (the torques it writes are not used).
     slotine_li_pass(model, data, qdot, v, a, factorisation, false, false, None);
     // Per-parameter wrenches of the inertial part (closed form).
@@ -65,11 +66,17 @@ pub(crate) fn parameter_wrenches(
     // n = E x + c x (E y) + y x (E c) pattern below.
     let (nh, fh, mass_force, ix, iy, iz) = match factorisation {
         Factorisation::Christoffel => {
-            // f = I u + 1/2 [v x* (I w) + w x* (I v)],  u = a + 1/2 v x w
+            // f = I u + 1/2 [v x* (I w) + w x* (I v)],  u = a + 1/2 v x w.
+            // First moment: n = N h, f = F h with (S(a) S(b) = b a^T - (a.b) I)
+            //   N = S(-u_v + 1/2 (w_v x v_w + v_v x w_w)),
+            //   F = S(u_w) + 1/2 (w_w v_w^T + v_w w_w^T) - (v_w . w_w) I.
             let u = *a + v.cross_motion(w) * 0.5;
-            let (svw, svv, sww, swv) = (skew(&v.w), skew(&v.v), skew(&w.w), skew(&w.v));
-            let nh = -skew(&u.v) + (-svw * swv + svv * sww - sww * svv + swv * svw) * 0.5;
-            let fh = skew(&u.w) + (svw * sww + sww * svw) * 0.5;
+            let nh = skew(&(-u.v + (w.v.cross(&v.w) + v.v.cross(&w.w)) * 0.5));
+            let mut fh = skew(&u.w) + (w.w * v.w.transpose() + v.w * w.w.transpose()) * 0.5;
+            let d = v.w.dot(&w.w);
+            for k in 0..3 {
+                fh[(k, k)] -= d;
+            }
             let mf = u.v + (v.w.cross(&w.v) + w.w.cross(&v.v)) * 0.5;
             // n(E) = E u_w + 1/2 [v_w x (E w_w) + w_w x (E v_w)]
             (nh, fh, mf, u.w, w.w, v.w)
@@ -80,7 +87,11 @@ pub(crate) fn parameter_wrenches(
             let om = v.w;
             let lin = a.v + om.cross(&w.v);
             let nh = -skew(&lin);
-            let fh = skew(&a.w) + skew(&om) * skew(&w.w);
+            let mut fh = skew(&a.w) + w.w * om.transpose();
+            let d = om.dot(&w.w);
+            for k in 0..3 {
+                fh[(k, k)] -= d;
+            }
             (nh, fh, lin, a.w + om.cross(&w.w), w.w, om)
         }
     };
@@ -122,8 +133,9 @@ pub(crate) fn parameter_wrenches(
 /// `I(e_k) (0, -g_b) = (h x (-g_b), -m g_b)`, so only the mass and first-moment columns are
 /// non-zero: `Y_g[c, m] = -s_v . g_b`, `Y_g[c, h] = s_w x g_b`.
 fn project_parameter_forces(model: &Model, data: &mut Data) {
-    data.regressor_inertial.fill(0.0);
-    data.regressor_gravity.fill(0.0);
+    // Entries outside the sparsity pattern (coordinates not supporting a body, gravity
+    // columns of inertia entries, bodies without weight) are zero from `Data::new` and are
+    // never written, so no fill is needed.
     for b in 0..model.bodies.len() {
         let col0 = b * PARAMETERS_PER_BODY;
         let pose_b = &data.body_in_world[b];
@@ -142,18 +154,21 @@ fn project_parameter_forces(model: &Model, data: &mut Data) {
                 v: pose_c.translation.cross(&axis),
             };
             let s = pose_b.motion_to_child(&vw);
-            for (k, f) in data.parameter_force[b].iter().enumerate() {
-                data.regressor_inertial[(c, col0 + k)] = s.dot(f);
-            }
+            let mut gravity = [0.0; 4];
             if weight {
-                data.regressor_gravity[(c, col0)] = -s.v.dot(&g);
+                gravity[0] = -s.v.dot(&g);
                 let wg = s.w.cross(&g);
-                for k in 0..3 {
-                    data.regressor_gravity[(c, col0 + 1 + k)] = wg[k];
+                gravity[1..4].copy_from_slice(wg.as_slice());
+            }
+            for (k, f) in data.parameter_force[b].iter().enumerate() {
+                let yi = s.dot(f);
+                let yg = if k < 4 { gravity[k] } else { 0.0 };
+                data.regressor_inertial[(c, col0 + k)] = yi;
+                data.regressor[(c, col0 + k)] = yi + yg;
+                if k < 4 {
+                    data.regressor_gravity[(c, col0 + k)] = yg;
                 }
             }
         }
     }
-    data.regressor.copy_from(&data.regressor_inertial);
-    data.regressor += &data.regressor_gravity;
 }

@@ -257,6 +257,7 @@ fn plant_reproduces_the_spec_sanity_values_at_q0() -> Result<()> {
     let g = generalized_gravity(&plant, &mut data, &q0)?;
     assert!((-g - &f_grav_spec).amax() < 1e-9, "g(q0) = {g}");
     // End point at q0 (spec §2 notes).
+    iorac_dynamics::forward_kinematics(&plant, &mut data, &q0)?;
     let end = iorac_dynamics::frame_pose(&plant, &data, plant.frame_index("End")?)?;
     let end_spec = Vector3::new(-0.089027, 0.900209, -0.147177);
     assert!(
