@@ -181,8 +181,14 @@ impl ReducedPlant {
         self.t_map.copy_from(t_map);
         self.t_dot.copy_from(t_dot);
         self.full_input_jacobian.copy_from(full_input_jacobian);
-        self.full_input_jacobian
-            .mul_to(&self.t_map, &mut self.input_jacobian);
+        // J_u,r = J_u T (explicit loops: no allocation for any size)
+        for r in 0..self.input_jacobian.nrows() {
+            for k in 0..m {
+                self.input_jacobian[(r, k)] = (0..n)
+                    .map(|i| self.full_input_jacobian[(r, i)] * self.t_map[(i, k)])
+                    .sum();
+            }
+        }
         self.has_state = true;
         Ok(())
     }
@@ -193,6 +199,33 @@ impl ReducedPlant {
         check_len("damping velocity", qdot_full.len(), self.q_full.len())?;
         check_finite("damping velocity", qdot_full)?;
         self.external_velocity.copy_from_slice(qdot_full);
+        Ok(())
+    }
+
+    /// Replaces the full-coordinate plant view by `full` (e.g. the controller's model rebuilt
+    /// with new kinematic parameters), keeping the state. The new view must have the same
+    /// coordinates and parameters (names and order). Allocates only if the block layout
+    /// changes (then it is an error).
+    pub fn replace_full(&mut self, full: TreePlant) -> Result<()> {
+        if full.nq() != self.full.nq() || full.np() != self.full.np() {
+            return Err(ControlError::Block {
+                block: "reduced plant".into(),
+                message: format!(
+                    "replacement model has {} coordinates and {} parameters, expected {} and {}",
+                    full.nq(),
+                    full.np(),
+                    self.full.nq(),
+                    self.full.np()
+                ),
+            });
+        }
+        if full.blocks() != self.full.blocks() {
+            return Err(ControlError::Block {
+                block: "reduced plant".into(),
+                message: "replacement model has different parameter blocks".into(),
+            });
+        }
+        self.full = full;
         Ok(())
     }
 
@@ -324,9 +357,16 @@ impl PlantModel for ReducedPlant {
                 ws.jp[(row, c)] = self.external_velocity[c];
             }
         }
-        // feedforward_r = T^T u_f + J_p,r^T p_hat, J_p,r = J_p T
-        self.t_map.tr_mul_to(&ws.feedforward, &mut *feedforward);
-        ws.jp.mul_to(&self.t_map, jp);
+        // feedforward_r = T^T u_f + J_p,r^T p_hat, J_p,r = J_p T (explicit loops: nalgebra's
+        // packed products allocate for larger dynamic sizes)
+        for k in 0..m {
+            feedforward[k] = (0..n).map(|i| self.t_map[(i, k)] * ws.feedforward[i]).sum();
+        }
+        for i in 0..np {
+            for k in 0..m {
+                jp[(i, k)] = (0..n).map(|c| ws.jp[(i, c)] * self.t_map[(c, k)]).sum();
+            }
+        }
         for i in 0..np {
             let p = p_hat[i];
             if p != 0.0 {

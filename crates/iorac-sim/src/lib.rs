@@ -15,4 +15,5 @@ pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod signals;
+pub mod tawe;
 pub mod uniform;

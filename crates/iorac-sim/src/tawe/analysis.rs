@@ -1,0 +1,1 @@
+//! Experiments §2: figures of merit of the TAWE runs.

@@ -1,0 +1,1 @@
+//! The TAWE outputs: CSV, plots, summary and report section.
