@@ -15,12 +15,19 @@ fn root() -> PathBuf {
 }
 
 fn fixture() -> Value {
-    let text = std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/arm4d_model_points.json")).unwrap();
+    let text = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/arm4d_model_points.json"),
+    )
+    .unwrap();
     serde_json::from_str(&text).unwrap()
 }
 
 fn vector(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
 }
 
 fn matrix(v: &Value) -> DMatrix<f64> {
@@ -31,7 +38,11 @@ fn matrix(v: &Value) -> DMatrix<f64> {
 fn plant(mode: CoriolisMode) -> TreePlant {
     let path = root().join("models/arm4d/controller_both.toml");
     let model = load_model_file(&path).unwrap();
-    let file = parse_model_file(&std::fs::read_to_string(&path).unwrap(), "controller_both.toml").unwrap();
+    let file = parse_model_file(
+        &std::fs::read_to_string(&path).unwrap(),
+        "controller_both.toml",
+    )
+    .unwrap();
     let blocks = blocks_from_entries(&model, &file.uncertain, true).unwrap();
     TreePlant::new(model, blocks, mode, DMatrix::identity(4, 4)).unwrap()
 }
@@ -47,13 +58,22 @@ fn jp_at(plant: &mut TreePlant, point: &Value) -> DMatrix<f64> {
     let zd = vector(&point["zeta_dot"]);
     let mut ff = DVector::zeros(4);
     let mut jp = DMatrix::zeros(14, 4);
-    plant.evaluate(0.0, &q, &qd, &z, &zd, &[0.0; 14], &mut ff, &mut jp).unwrap();
+    plant
+        .evaluate(0.0, &q, &qd, &z, &zd, &[0.0; 14], &mut ff, &mut jp)
+        .unwrap();
     DMatrix::from_fn(14, 4, |i, j| jp[(ROW_OF_FIXTURE[i], j)])
 }
 
 fn rel(a: &DMatrix<f64>, b: &DMatrix<f64>, rows: &[usize]) -> f64 {
-    let scale = rows.iter().flat_map(|&r| b.row(r).iter().copied().collect::<Vec<_>>()).fold(0.0f64, |m, x| m.max(x.abs()));
-    rows.iter().flat_map(|&r| (0..4).map(move |c| (r, c))).map(|(r, c)| (a[(r, c)] - b[(r, c)]).abs()).fold(0.0, f64::max) / scale
+    let scale = rows
+        .iter()
+        .flat_map(|&r| b.row(r).iter().copied().collect::<Vec<_>>())
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    rows.iter()
+        .flat_map(|&r| (0..4).map(move |c| (r, c)))
+        .map(|(r, c)| (a[(r, c)] - b[(r, c)]).abs())
+        .fold(0.0, f64::max)
+        / scale
 }
 
 const MASS_AND_LOAD_ROWS: [usize; 8] = [0, 4, 8, 9, 10, 11, 12, 13];
@@ -137,7 +157,17 @@ fn reference_mode_reproduces_the_feedforward_torque() {
         let qd = vector(&point["qdot"]);
         let mut ff = DVector::zeros(4);
         let mut jp = DMatrix::zeros(14, 4);
-        r.evaluate(0.0, &q, &qd, &vector(&point["zeta"]), &vector(&point["zeta_dot"]), &p, &mut ff, &mut jp).unwrap();
+        r.evaluate(
+            0.0,
+            &q,
+            &qd,
+            &vector(&point["zeta"]),
+            &vector(&point["zeta_dot"]),
+            &p,
+            &mut ff,
+            &mut jp,
+        )
+        .unwrap();
         let expected = DVector::from_vec(vector(&cm["u_ff_phat"]));
         worst = worst.max((&ff - &expected).amax() / expected.amax());
     }
