@@ -15,6 +15,7 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 
 use iorac_control::{blocks_from_entries, CoriolisMode, PlantModel, TreePlant};
+use iorac_dynamics::reduction::{reduced_dynamics, ReducedData, Reduction};
 
 use crate::error::CliError;
 use crate::states::{read_states, State};
@@ -53,6 +54,14 @@ OUTPUT (stdout, pretty-printed JSON)
                    parameter, one column per joint; J_p^T p + u_f = M zeta_dot + C zeta + h,
                    Eq. 16) and u_f (the known part M0 zeta_dot + C0 zeta + h0)
   uncertain_parameter_names  rows of J_p, when the model declares uncertain parameters
+  closed chains    for a model with [[closures]] / [[joint_constraints]] and [reduction]:
+                   independent_joints, and per state constraint_residual r(q),
+                   constraint_jacobian J(q) (rows per constraint, columns per joint),
+                   T (qdot = T qdot_r, Eq. 23), Tdot, M_r = T^T M T, C_r_qdot_r
+                   (C_r = T^T C T + T^T M Tdot), h_r = T^T (g + D qdot), and
+                   reduced_joint_torque_map = T^T (column j: the reduced generalized force of
+                   a unit torque at joint j; the reduced input Jacobian of motors at joints
+                   is its actuated columns). States should be consistent (r = 0, J qdot = 0).
 
 CONVENTIONS
   Generalized forces on the left-hand side: M(q) qddot + C(q, qdot) qdot + g(q) = tau (plus
@@ -118,7 +127,26 @@ struct Report {
     factorisation: &'static str,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     uncertain_parameter_names: Vec<String>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    independent_joints: Vec<String>,
     states: Vec<StateReport>,
+}
+
+/// The closed-chain terms at one state (paper Eq. 23).
+#[derive(Debug, Serialize)]
+struct ReducedReport {
+    constraint_residual: Vec<f64>,
+    constraint_jacobian: Vec<Vec<f64>>,
+    #[serde(rename = "T")]
+    tangent_basis: Vec<Vec<f64>>,
+    #[serde(rename = "Tdot")]
+    tangent_basis_derivative: Vec<Vec<f64>>,
+    #[serde(rename = "M_r")]
+    reduced_inertia: Vec<Vec<f64>>,
+    #[serde(rename = "C_r_qdot_r")]
+    reduced_coriolis_qdot: Vec<f64>,
+    h_r: Vec<f64>,
+    reduced_joint_torque_map: Vec<Vec<f64>>,
 }
 
 /// The dynamics at one state.
@@ -141,6 +169,8 @@ struct StateReport {
     parameter_jacobian: Option<Vec<Vec<f64>>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     u_f: Option<Vec<f64>>,
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    reduced: Option<ReducedReport>,
 }
 
 /// Runs `iorac dynamics`, writing the JSON report to `out`.
@@ -166,6 +196,10 @@ pub fn run(args: &DynamicsArgs, out: &mut impl Write) -> Result<(), CliError> {
             .map_err(|e| CliError::input(model_source(args), e.to_string()))?,
         )
     };
+    let mut closed = match &args.model {
+        Some(path) => closed_chain(path)?,
+        None => None,
+    };
     let inputs = read_states(&args.states)?;
     let source = if args.states == std::path::Path::new("-") {
         "<stdin>".to_string()
@@ -184,8 +218,15 @@ pub fn run(args: &DynamicsArgs, out: &mut impl Write) -> Result<(), CliError> {
         .into_iter()
         .enumerate()
         .map(|(i, state)| {
-            evaluate(&model, &mut data, state, factorisation, plant.as_mut())
-                .map_err(|e| CliError::input(format!("{source}: state {i}"), e))
+            evaluate(
+                &model,
+                &mut data,
+                state,
+                factorisation,
+                plant.as_mut(),
+                closed.as_mut(),
+            )
+            .map_err(|e| CliError::input(format!("{source}: state {i}"), e))
         })
         .collect::<Result<Vec<StateReport>, CliError>>()?;
     let report = Report {
@@ -194,7 +235,17 @@ pub fn run(args: &DynamicsArgs, out: &mut impl Write) -> Result<(), CliError> {
         parameters: model.parameters(),
         damping: model.damping().to_vec(),
         factorisation: args.factorisation.name(),
-        uncertain_parameter_names: plant.as_ref().map(|p| p.parameter_names()).unwrap_or_default(),
+        uncertain_parameter_names: plant
+            .as_ref()
+            .map(|p| p.parameter_names())
+            .unwrap_or_default(),
+        independent_joints: closed
+            .as_ref()
+            .map(|(r, _)| {
+                let names = model.coordinate_names();
+                r.independent().iter().map(|&c| names[c].clone()).collect()
+            })
+            .unwrap_or_default(),
         states: reports,
     };
     serde_json::to_writer_pretty(&mut *out, &report).map_err(|e| CliError::Output(e.into()))?;
@@ -209,8 +260,15 @@ fn evaluate(
     state: State,
     factorisation: Factorisation,
     plant: Option<&mut TreePlant>,
+    closed: Option<&mut (Reduction, ReducedData)>,
 ) -> Result<StateReport, String> {
-    let State { q, qdot, v, a, zeta } = state;
+    let State {
+        q,
+        qdot,
+        v,
+        a,
+        zeta,
+    } = state;
     let (parameter_jacobian, u_f) = match (plant, &zeta) {
         (Some(plant), Some((z, zd))) => {
             let nq = q.len();
@@ -224,7 +282,15 @@ fn evaluate(
         }
         _ => (None, None),
     };
-    let terms = dynamics_terms(model, data, &q, &qdot, &v, &a, factorisation).map_err(|e| e.to_string())?;
+    let terms =
+        dynamics_terms(model, data, &q, &qdot, &v, &a, factorisation).map_err(|e| e.to_string())?;
+    let reduced = match closed {
+        Some((reduction, rd)) => Some(
+            reduced_terms(model, reduction, rd, &q, &qdot, factorisation)
+                .map_err(|e| e.to_string())?,
+        ),
+        None => None,
+    };
     Ok(StateReport {
         q,
         qdot,
@@ -238,11 +304,60 @@ fn evaluate(
         regressor: terms.5,
         parameter_jacobian,
         u_f,
+        reduced,
     })
 }
 
+/// Residual, Jacobian, T, Tdot, M_r, C_r qdot_r, h_r and T^T at one state.
+fn reduced_terms(
+    model: &Model,
+    reduction: &Reduction,
+    rd: &mut ReducedData,
+    q: &[f64],
+    qdot: &[f64],
+    factorisation: Factorisation,
+) -> iorac_dynamics::Result<ReducedReport> {
+    let (data, cdata) = rd.parts_mut();
+    let residual: Vec<f64> = reduction
+        .constraints()
+        .residual(model, data, cdata, q)?
+        .iter()
+        .copied()
+        .collect();
+    reduced_dynamics(model, reduction, rd, q, qdot, factorisation)?;
+    let t = rd.tangent_basis();
+    Ok(ReducedReport {
+        constraint_residual: residual,
+        constraint_jacobian: rows(rd.constraint_data().jacobian()),
+        tangent_basis: rows(t),
+        tangent_basis_derivative: rows(rd.tangent_basis_derivative()),
+        reduced_inertia: rows(rd.mass()),
+        reduced_coriolis_qdot: rd.coriolis_qdot().iter().copied().collect(),
+        h_r: rd.h().iter().copied().collect(),
+        reduced_joint_torque_map: rows(&t.transpose()),
+    })
+}
+
+/// The reduction of a model file with closures, if it declares any.
+fn closed_chain(path: &std::path::Path) -> Result<Option<(Reduction, ReducedData)>, CliError> {
+    let constrained = iorac_dynamics::model_file::load_constrained_model_file(path)?;
+    if constrained.constraints.rows() == 0 {
+        return Ok(None);
+    }
+    let reduction = constrained.reduction()?;
+    let rd = ReducedData::new(&constrained.model, &reduction);
+    Ok(Some((reduction, rd)))
+}
+
 /// M, C, C qdot, g, tau and Y at one state.
-type Terms = (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<Vec<f64>>);
+type Terms = (
+    Vec<Vec<f64>>,
+    Vec<Vec<f64>>,
+    Vec<f64>,
+    Vec<f64>,
+    Vec<f64>,
+    Vec<Vec<f64>>,
+);
 
 fn dynamics_terms(
     model: &Model,
@@ -272,7 +387,14 @@ fn dynamics_terms(
         .copied()
         .collect();
     let regressor = rows(regressor(model, data, q, qdot, v, a, factorisation)?);
-    Ok((inertia, rows(&coriolis), coriolis_times_qdot, gravity, tau, regressor))
+    Ok((
+        inertia,
+        rows(&coriolis),
+        coriolis_times_qdot,
+        gravity,
+        tau,
+        regressor,
+    ))
 }
 
 /// The model of a TOML description and its `[[uncertain]]` entries.
