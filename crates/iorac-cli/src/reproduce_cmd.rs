@@ -69,6 +69,9 @@ pub fn scenario_files(dir: &Path) -> Result<Vec<PathBuf>, CliError> {
     Ok(files)
 }
 
+/// One line of the multi-seed table: scenario, seed, (claim id, holds) per claim.
+type SeedRow = (String, u64, Vec<(String, bool)>);
+
 /// Runs `iorac reproduce`.
 pub fn run(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<(), CliError> {
     let files = scenario_files(&args.scenarios)?;
@@ -76,13 +79,13 @@ pub fn run(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<(), CliError
     let w = |e| CliError::Output(e);
     let mut sections = Vec::new();
     let mut total_wall = 0.0;
-    let mut seed_rows: Vec<(String, u64, Vec<(String, bool)>)> = Vec::new();
+    let mut seed_rows: Vec<SeedRow> = Vec::new();
     for file in &files {
         let stem = file
             .file_stem()
             .map(|s| s.to_string_lossy().to_string())
             .unwrap_or_default();
-        if !args.only.is_empty() && !args.only.iter().any(|o| *o == stem) {
+        if !args.only.is_empty() && !args.only.contains(&stem) {
             continue;
         }
         let dir = args.out.join(&stem);

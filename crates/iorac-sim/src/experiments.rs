@@ -167,6 +167,15 @@ fn paper_blocks(scenario: &Scenario) -> Result<Vec<PaperBlockInfo>, RunError> {
     Ok(out)
 }
 
+/// COM (m, in the carrying body's frame) of the `block`-th paper-body block of `scenario`
+/// for the block's 7 parameters `p` (Eq. 21: `sum_j c_j x_j / m`); `None` if there is no
+/// such block or `p` is not 7 long.
+pub fn paper_body_com(scenario: &Scenario, block: usize, p: &[f64]) -> Option<Vector3<f64>> {
+    let blocks = paper_blocks(scenario).ok()?;
+    let info = blocks.get(block)?;
+    (p.len() == 7).then(|| com(&info.vertices, p))
+}
+
 /// COM of a paper body from its 7 parameters (NaN for zero mass).
 fn com(vertices: &[Vector3<f64>; 4], p: &[f64]) -> Vector3<f64> {
     let c = [p[4], p[5], p[6], p[0] - p[4] - p[5] - p[6]];
@@ -270,16 +279,16 @@ fn tracking_panels(
 ) -> Result<(), RunError> {
     let t = v.t()?;
     let q0 = &scenario.file.initial.q;
-    for j in 0..v.nq {
+    for (j, q0j) in q0.iter().enumerate().take(v.nq) {
         let q: Vec<f64> = v
             .col(&format!("q{}", j + 1))?
             .iter()
-            .map(|x| x - q0[j])
+            .map(|x| x - q0j)
             .collect();
         let r: Vec<f64> = v
             .col(&format!("r{}", j + 1))?
             .iter()
-            .map(|x| x - q0[j])
+            .map(|x| x - q0j)
             .collect();
         let panel = Panel::new(format!("({}) joint {}", (b'a' + j as u8) as char, j + 1))
             .with_x_label("t (s)")
@@ -920,8 +929,8 @@ fn identifiability(
         }
     }
     let describe = |a: &nalgebra::DVector<f64>| -> String {
-        // sign convention: largest entry positive
-        let k = a.iamax();
+        // sign convention: first non-negligible entry positive
+        let k = a.iter().position(|x| x.abs() > 1e-6).unwrap_or(0);
         let s = if a[k] < 0.0 { -1.0 } else { 1.0 };
         a.iter()
             .enumerate()
@@ -1364,23 +1373,23 @@ fn fig4(scenario: &Scenario, runs: &[RunOutput]) -> Result<Analysis, RunError> {
         [-0.125, 0.125],
     ];
     let ub_y = [[-3.0, 2.0], [-2.0, 1.0], [-4.0, 2.0], [-2.0, 1.0]];
-    for j in 0..nq.min(4) {
+    for (j, y) in eps_y.iter().enumerate().take(nq) {
         let mut p = Panel::new(format!("({}) ε{}", (b'a' + j as u8) as char, j + 1))
             .with_x_label("t (s)")
             .with_y_label("ε (rad)")
             .with_x_range(w[0], w[1])
-            .with_y_range(eps_y[j][0], eps_y[j][1]);
+            .with_y_range(y[0], y[1]);
         for (&i, l) in order.iter().zip(labels) {
             p.add_line(l, views[i].t()?, &views[i].eps(j)?)?;
         }
         figure.add_panel(p)?;
     }
-    for j in 0..nq.min(4) {
+    for (j, y) in ub_y.iter().enumerate().take(nq) {
         let mut p = Panel::new(format!("({}) u_b{}", (b'e' + j as u8) as char, j + 1))
             .with_x_label("t (s)")
             .with_y_label("u_b (N m)")
             .with_x_range(w[0], w[1])
-            .with_y_range(ub_y[j][0], ub_y[j][1]);
+            .with_y_range(y[0], y[1]);
         for (&i, l) in order.iter().zip(labels) {
             p.add_line(l, views[i].t()?, views[i].col(&format!("u_b{}", j + 1))?)?;
         }

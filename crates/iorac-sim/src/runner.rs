@@ -38,7 +38,7 @@ pub enum RunError {
         t: f64,
         /// The control crate's error.
         #[source]
-        source: ControlError,
+        source: Box<ControlError>,
     },
     /// The plant's forward dynamics failed (e.g. a non-finite state after divergence).
     #[error("plant of run '{run}' at t = {t} s: {source}")]
@@ -49,14 +49,14 @@ pub enum RunError {
         t: f64,
         /// The dynamics crate's error.
         #[source]
-        source: DynamicsError,
+        source: Box<DynamicsError>,
     },
     /// A simulator building block failed.
     #[error(transparent)]
-    Sim(#[from] SimError),
+    Sim(Box<SimError>),
     /// The scenario is invalid.
     #[error(transparent)]
-    Scenario(#[from] ScenarioError),
+    Scenario(Box<ScenarioError>),
     /// An output could not be written or an analysis could not be computed.
     #[error("{what}: {message}")]
     Output {
@@ -65,6 +65,18 @@ pub enum RunError {
         /// What went wrong.
         message: String,
     },
+}
+
+impl From<SimError> for RunError {
+    fn from(e: SimError) -> Self {
+        RunError::Sim(Box::new(e))
+    }
+}
+
+impl From<ScenarioError> for RunError {
+    fn from(e: ScenarioError) -> Self {
+        RunError::Scenario(Box::new(e))
+    }
 }
 
 /// Something that watches the controller at every control instant (tests, monitors).
@@ -190,7 +202,7 @@ impl<'a> Simulation<'a> {
             .map_err(|source| RunError::Control {
                 run: name.clone(),
                 t: 0.0,
-                source,
+                source: Box::new(source),
             })?;
         let names = column_names(
             nq,
@@ -209,11 +221,7 @@ impl<'a> Simulation<'a> {
             0
         };
         let controls = scenario.samples / scenario.control_every;
-        let snapshots = if snapshot_every > 0 {
-            controls / snapshot_every + 1
-        } else {
-            0
-        };
+        let snapshots = controls.checked_div(snapshot_every).map_or(0, |k| k + 1);
         let identity_input = scenario.input_jacobian == DMatrix::identity(nq, nq);
         Ok(Self {
             scenario,
@@ -282,7 +290,7 @@ impl<'a> Simulation<'a> {
                 row[k..k + p.len()].copy_from_slice(p.as_slice());
                 k + p.len()
             };
-            if n % sc.control_every == 0 {
+            if n.is_multiple_of(sc.control_every) {
                 let (q, qdot) = self.x.as_slice().split_at(nq);
                 let out = self
                     .controller
@@ -290,12 +298,12 @@ impl<'a> Simulation<'a> {
                     .map_err(|source| RunError::Control {
                         run: self.name.clone(),
                         t,
-                        source,
+                        source: Box::new(source),
                     })?;
                 self.u.copy_from_slice(out.u.as_slice());
                 self.u_b.copy_from_slice(out.u_b_motor.as_slice());
                 controls += 1;
-                if self.snapshot_every > 0 && controls % self.snapshot_every == 0 {
+                if self.snapshot_every > 0 && controls.is_multiple_of(self.snapshot_every) {
                     self.regressors.times.push(t);
                     self.regressors.values.extend_from_slice(out.jp.as_slice());
                 }
@@ -308,7 +316,7 @@ impl<'a> Simulation<'a> {
             self.row[k..k + nq].copy_from_slice(&self.u);
             self.row[k + nq..k + 2 * nq].copy_from_slice(&self.u_b);
             self.recorder.push_row(&self.row)?;
-            if n % 4096 == 0 || n == total {
+            if n.is_multiple_of(4096) || n == total {
                 progress(n, total);
             }
             if n == total {
@@ -339,7 +347,7 @@ impl<'a> Simulation<'a> {
                         RunError::Plant {
                             run: name.clone(),
                             t: ts,
-                            source,
+                            source: Box::new(source),
                         }
                     })?;
                     dx.as_mut_slice()[..nq].copy_from_slice(qdot);

@@ -75,6 +75,10 @@
 //!
 //! See [`AnalysisSection`] for the analysis keys.
 
+// `ScenarioError` is returned once per scenario load (never in a loop), so its size does
+// not matter; its variants hold the sources by value for simple construction.
+#![allow(clippy::result_large_err)]
+
 use std::path::{Path, PathBuf};
 
 use iorac_control::{
@@ -805,7 +809,7 @@ impl Scenario {
         }
         let step = 1.0 / t.sim_rate_hz;
         let steps = (t.duration_s * t.sim_rate_hz).round();
-        if steps < 1.0 || steps > 1e9 {
+        if !(1.0..=1e9).contains(&steps) {
             return Err(invalid(
                 "timing.duration_s",
                 format!("{} s gives {steps} steps; allowed 1 ..= 1e9", t.duration_s),
