@@ -9,6 +9,7 @@ mod error;
 mod reproduce_cmd;
 mod run_cmd;
 mod states;
+mod tawe_cmd;
 
 use std::io::Write;
 use std::process::ExitCode;

@@ -96,6 +96,9 @@ pub fn execute(
 
 /// Runs `iorac run`, printing what was written and the claims' verdicts to `stdout`.
 pub fn run(args: &RunArgs, stdout: &mut impl Write) -> Result<(), CliError> {
+    if crate::tawe_cmd::is_tawe(&args.scenario) {
+        return crate::tawe_cmd::run(args, stdout);
+    }
     let (scenario, analysis, wall) =
         execute(&args.scenario, args.seed, &args.out, args.jobs, args.quiet)?;
     let w = |e| CliError::Output(e);

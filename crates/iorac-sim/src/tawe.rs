@@ -9,6 +9,7 @@
 //! * [`input_map`]: generalized input forces of the user and servo torques;
 //! * [`sp_coupling`]: supplemental Eq. 25 as a constraint with the filter's `c_w`;
 //! * [`control`]: the reduced IO-RAC controller with the WKI estimates;
+//! * [`instant`]: one control instant (filter step, controller state, controller step);
 //! * [`run`]: the multi-rate loop (initialisation, run, record);
 //! * [`analysis`]: figures of merit (experiments §2);
 //! * [`report`]: CSV, plots, summary and the report section.
@@ -16,6 +17,7 @@
 pub mod analysis;
 pub mod control;
 pub mod input_map;
+pub mod instant;
 pub mod plant;
 pub mod report;
 pub mod run;

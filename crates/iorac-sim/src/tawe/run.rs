@@ -21,6 +21,7 @@ use iorac_estimation::wki::{WkiCovariance, WkiError, WkiFilter, WkiState, WristG
 use nalgebra::{DVector, Vector6};
 
 use super::control::{ControlSideError, Kinematics, TaweController};
+use super::instant::{ControlInstant, ImuSample, InstantError};
 use super::plant::PlantError;
 use super::scenario::{CouplingSource, InitialState, NoiseIndexing, TaweScenario};
 use crate::error::SimError;
@@ -332,6 +333,77 @@ pub fn run_scenario(
     run_after_warmup(sc, warmup.as_ref(), progress)
 }
 
+fn instant_error(phase: &'static str, t: f64, e: InstantError) -> TaweError {
+    match e {
+        InstantError::Filter(source) => TaweError::Filter { phase, t, source },
+        InstantError::Control(source) => TaweError::Control {
+            phase,
+            t,
+            source: Box::new(source),
+        },
+    }
+}
+
+/// The controller of a run (with the filter restored from `warmup` for identified
+/// kinematics), its `J_w` fixed at the configuration `q0` (model order).
+pub fn control_instant(
+    sc: &TaweScenario,
+    warmup: Option<&WarmupResult>,
+    q0: &[f64],
+) -> Result<ControlInstant, TaweError> {
+    const PHASE: &str = "run";
+    let filter_err = |source: WkiError| TaweError::Filter {
+        phase: PHASE,
+        t: 0.0,
+        source,
+    };
+    let filter = match warmup {
+        Some(w) => {
+            let mut f = WkiFilter::new(&sc.wki).map_err(filter_err)?;
+            f.set_state(w.state, w.covariance).map_err(filter_err)?;
+            Some(f)
+        }
+        None => None,
+    };
+    let coupling = sc.file.defects.c_w;
+    let filter_step = sc.wki.parameters.dt;
+    let (geometry, c_w) = match &filter {
+        Some(f) => (
+            Some(WristGeometry {
+                mu0: f.mu0(),
+                d0: f.d0(),
+                d1: f.d1(),
+            }),
+            match coupling {
+                CouplingSource::Estimate => f.c_w(),
+                CouplingSource::FilterStep => filter_step,
+            },
+        ),
+        None => (None, 0.5),
+    };
+    let controller = TaweController::new(
+        sc.controller_model.clone(),
+        &sc.controller_source.display().to_string(),
+        sc.controller_source
+            .parent()
+            .unwrap_or_else(|| std::path::Path::new(".")),
+        sc.kinematics,
+        sc.controller.clone(),
+        geometry,
+        c_w,
+        q0,
+    )
+    .map_err(|source| TaweError::Control {
+        phase: PHASE,
+        t: 0.0,
+        source: Box::new(source),
+    })?;
+    Ok(match filter {
+        Some(f) => ControlInstant::identified(controller, f, coupling, filter_step),
+        None => ControlInstant::known(controller),
+    })
+}
+
 /// The run of a scenario from a stored initialisation (`None` for known kinematics).
 pub fn run_after_warmup(
     sc: &mut TaweScenario,
@@ -346,65 +418,15 @@ pub fn run_after_warmup(
     let mut ws = Workspace::new(n);
     let mut nb = NoiseBuffers::default();
     ws.x = initial_state(sc, PHASE)?;
-    let control_err = |t: f64| {
-        move |source: ControlSideError| TaweError::Control {
-            phase: PHASE,
-            t,
-            source: Box::new(source),
-        }
-    };
-    let filter_err = |t: f64| {
-        move |source: WkiError| TaweError::Filter {
-            phase: PHASE,
-            t,
-            source,
-        }
-    };
-    let mut filter = match warmup {
-        Some(w) => {
-            let mut f = WkiFilter::new(&sc.wki).map_err(filter_err(0.0))?;
-            f.set_state(w.state, w.covariance)
-                .map_err(filter_err(0.0))?;
-            Some(f)
-        }
-        None => None,
-    };
-    let coupling_source = sc.file.defects.c_w;
-    let filter_step = sc.wki.parameters.dt;
-    let c_w_of = move |f: &WkiFilter| match coupling_source {
-        CouplingSource::Estimate => f.c_w(),
-        CouplingSource::FilterStep => filter_step,
-    };
-    let (geometry, c_w) = match &filter {
-        Some(f) => (
-            Some(WristGeometry {
-                mu0: f.mu0(),
-                d0: f.d0(),
-                d1: f.d1(),
-            }),
-            c_w_of(f),
-        ),
-        None => (None, 0.5),
-    };
     let q0: Vec<f64> = ws.x.as_slice()[..n].to_vec();
-    let mut controller = TaweController::new(
-        sc.controller_model.clone(),
-        &sc.controller_source.display().to_string(),
-        sc.controller_source
-            .parent()
-            .unwrap_or_else(|| std::path::Path::new(".")),
-        sc.kinematics,
-        sc.controller.clone(),
-        geometry,
-        c_w,
-        &q0,
-    )
-    .map_err(control_err(0.0))?;
+    let mut instant = control_instant(sc, warmup, &q0)?;
+    let identified = instant.filter().is_some();
+    let controller = instant.controller();
     let names = controller.parameter_names();
     let np = names.len();
     let mut estimate_names = vec!["t".to_string()];
     estimate_names.extend(names.iter().map(|p| format!("p_hat.{p}")));
-    if filter.is_some() {
+    if identified {
         for s in [
             "wki.c_w",
             "wki.d0_error_mm",
@@ -424,7 +446,6 @@ pub fn run_after_warmup(
     let mut row = [0.0; RECORD_COLUMNS.len()];
     let mut est_row = vec![0.0; estimate_names.len()];
     let mut servo = [0.0; 2];
-    let mut q_ctrl = vec![0.0; n];
     let mut q_hat = [0.0; 3]; // RUD, FE, SP
     let mut qdot_hat = [0.0; 3];
     let frozen_noise = noise_at(
@@ -450,55 +471,37 @@ pub fn run_after_warmup(
         }
         if k % sc.control_every == 0 {
             let (q, qdot) = ws.x.as_slice().split_at(n);
-            q_ctrl.copy_from_slice(q);
-            if let Some(f) = filter.as_mut() {
+            let measured = if identified {
                 let noise = match sc.file.defects.noise {
                     NoiseIndexing::Running => noise_at(sc, t, &mut nb)?,
                     NoiseIndexing::Frozen => frozen_noise,
                 };
-                let (u, omega) = sc
-                    .plant
-                    .imu_measurement(q, qdot, &noise)
-                    .map_err(|source| TaweError::Plant {
-                        phase: PHASE,
-                        t,
-                        source: Box::new(source),
-                    })?;
-                f.step(&u).map_err(filter_err(t))?;
-                let angles = f.wrist_angles();
-                let rates = f.wrist_rates(&omega).map_err(filter_err(t))?;
-                q_hat = [angles[0], angles[1], angles[2]];
-                qdot_hat = [rates[0], rates[1], rates[2]];
-                q_ctrl[wrist.rud] = q_hat[0];
-                q_ctrl[wrist.fe] = q_hat[1];
-                q_ctrl[wrist.sp] = q_hat[2];
-                controller.set_coupling(c_w_of(f));
-                let g = WristGeometry {
-                    mu0: f.mu0(),
-                    d0: f.d0(),
-                    d1: f.d1(),
-                };
-                controller.set_geometry(&g).map_err(control_err(t))?;
-            } else {
-                q_hat = [q[wrist.rud], q[wrist.fe], q[wrist.sp]];
-                qdot_hat = [qdot[wrist.rud], qdot[wrist.fe], qdot[wrist.sp]];
-            }
-            servo = controller
-                .step(
-                    t,
-                    &q_ctrl,
-                    [qdot_hat[0], qdot_hat[1]],
-                    &ws.r,
-                    &ws.rdot,
-                    &ws.rddot,
-                    period,
-                    Some(qdot),
+                Some(
+                    sc.plant
+                        .imu_measurement(q, qdot, &noise)
+                        .map_err(|source| TaweError::Plant {
+                            phase: PHASE,
+                            t,
+                            source: Box::new(source),
+                        })?,
                 )
-                .map_err(control_err(t))?;
+            } else {
+                None
+            };
+            let imu = measured.as_ref().map(|(u, omega)| ImuSample {
+                input: u,
+                body_rate: omega,
+            });
+            servo = instant
+                .step(t, q, qdot, imu, &ws.r, &ws.rdot, &ws.rddot, period)
+                .map_err(|e| instant_error(PHASE, t, e))?;
+            q_hat = instant.wrist_angles();
+            qdot_hat = instant.wrist_rates();
             if controls.is_multiple_of(every) {
                 est_row[0] = t;
-                est_row[1..1 + np].copy_from_slice(controller.controller().p_hat().as_slice());
-                if let Some(f) = &filter {
+                est_row[1..1 + np]
+                    .copy_from_slice(instant.controller().controller().p_hat().as_slice());
+                if let Some(f) = instant.filter() {
                     let qual = WkiQuality::of(f, t);
                     est_row[1 + np] = qual.c_w;
                     est_row[2 + np] = qual.d0_error_mm;
@@ -556,12 +559,17 @@ pub fn run_after_warmup(
         estimates,
         parameter_names: names,
         wki_after_warmup: warmup.map(|w| w.quality),
-        wki_after_run: filter
-            .as_ref()
+        wki_after_run: instant
+            .filter()
             .map(|f| WkiQuality::of(f, sc.time_of(total))),
         max_residual,
         max_residual_after_1s: max_residual_late,
-        geometry_rebuilds: controller.rebuilds(),
-        final_estimates: controller.controller().p_hat().as_slice().to_vec(),
+        geometry_rebuilds: instant.controller().rebuilds(),
+        final_estimates: instant
+            .controller()
+            .controller()
+            .p_hat()
+            .as_slice()
+            .to_vec(),
     })
 }
