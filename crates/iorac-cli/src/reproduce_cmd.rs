@@ -152,8 +152,12 @@ pub fn run(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<(), CliError
                 writeln!(stdout, "  [{verdict}] {}", c.id).map_err(w)?;
             }
         }
-        writeln!(stdout, "TAWE scenarios: wall {wall:.1} s on {} thread(s)", args.jobs.max(1))
-            .map_err(w)?;
+        writeln!(
+            stdout,
+            "TAWE scenarios: wall {wall:.1} s on {} thread(s)",
+            args.jobs.max(1)
+        )
+        .map_err(w)?;
         let overview = crate::tawe_cmd::overview(&outcomes);
         sections.extend(outcomes.into_iter().map(|o| o.section));
         sections.extend(overview);
