@@ -291,7 +291,7 @@ fn bad_states_give_one_line_errors() {
         Some(
             r#"{"states": [{"q": [0, 0, 0], "qdot": [0, 0, 0]}, {"q": [0, 0, 0], "qd": [0, 0, 0]}]}"#,
         ),
-        &["<stdin>: state 1: unknown key 'qd' (allowed: q, qdot, v, a)"],
+        &["<stdin>: state 1: unknown key 'qd' (allowed: q, qdot, v, a, zeta, zeta_dot)"],
     );
     bad_run(
         &args,
