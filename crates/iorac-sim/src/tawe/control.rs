@@ -23,8 +23,8 @@ use iorac_control::{
 };
 use iorac_dynamics::model_file::{build_constraints, build_model, ModelFile};
 use iorac_dynamics::{
-    tangent_basis, tangent_basis_derivative, Coincidence, ConstraintSet, DynamicsError,
-    Factorisation, FrameCoincidence, JointConstraint, Model, ReducedData, Reduction,
+    tangent_basis, Coincidence, ConstraintSet, DynamicsError, Factorisation, FrameCoincidence,
+    JointConstraint, Model, ReducedData, Reduction,
 };
 use iorac_estimation::quaternion::{angle_between, euler_from_quaternion};
 use iorac_estimation::wki::WristGeometry;
@@ -142,6 +142,114 @@ pub struct TaweController {
     motor_jacobian: DMatrix<f64>,
     qdot_full: Vec<f64>,
     q_r: [f64; 2],
+    rate: MapRate,
+}
+
+/// Workspace of `Tdot = [0; -J_rho^-1 Jdot T]` (spec tawe.md §9) after `T` was evaluated:
+/// reuses the constraint Jacobian of that evaluation instead of computing it again.
+#[derive(Clone, Debug)]
+struct MapRate {
+    lu: DMatrix<f64>,
+    rhs: DMatrix<f64>,
+    pivots: Vec<usize>,
+    t_dot: DMatrix<f64>,
+}
+
+impl MapRate {
+    fn new(n: usize, nd: usize, nr: usize) -> Self {
+        Self {
+            lu: DMatrix::zeros(nd, nd),
+            rhs: DMatrix::zeros(nd, nr),
+            pivots: vec![0; nd],
+            t_dot: DMatrix::zeros(n, nr),
+        }
+    }
+
+    /// `Tdot` at `(q, qdot)`; `rd` must hold `T(q)` and `J(q)` of [`tangent_basis`].
+    // Index loops are the natural form of the elimination.
+    #[allow(clippy::needless_range_loop)]
+    fn evaluate(
+        &mut self,
+        model: &Model,
+        reduction: &Reduction,
+        rd: &mut ReducedData,
+        q: &[f64],
+        qdot: &[f64],
+    ) -> Result<(), DynamicsError> {
+        {
+            let (data, cdata) = rd.parts_mut();
+            reduction
+                .constraints()
+                .jacobian_derivative(model, data, cdata, q, qdot)?;
+        }
+        let dep = reduction.dependent();
+        let nd = dep.len();
+        let nr = reduction.nr();
+        let t = rd.tangent_basis();
+        let cd = rd.constraint_data();
+        let j = cd.jacobian();
+        let jd = cd.jacobian_derivative();
+        for row in 0..nd {
+            for (col, &c) in dep.iter().enumerate() {
+                self.lu[(row, col)] = j[(row, c)];
+            }
+            for k in 0..nr {
+                self.rhs[(row, k)] = (0..model.nq()).map(|c| jd[(row, c)] * t[(c, k)]).sum();
+            }
+        }
+        // LU with partial pivoting of J_rho, then X = J_rho^-1 (Jdot T).
+        let scale = self.lu.amax().max(f64::MIN_POSITIVE);
+        for col in 0..nd {
+            let (mut best, mut pivot) = (0.0, col);
+            for row in col..nd {
+                if self.lu[(row, col)].abs() > best {
+                    best = self.lu[(row, col)].abs();
+                    pivot = row;
+                }
+            }
+            if best <= 1e-12 * scale {
+                return Err(DynamicsError::SingularConstraintJacobian {
+                    column: col,
+                    coordinate: model
+                        .coordinate_body(dep[col])
+                        .map(|b| model.bodies()[b].joint.name.clone())
+                        .unwrap_or_default(),
+                    value: best,
+                });
+            }
+            self.pivots[col] = pivot;
+            if pivot != col {
+                self.lu.swap_rows(col, pivot);
+                self.rhs.swap_rows(col, pivot);
+            }
+            for row in col + 1..nd {
+                let f = self.lu[(row, col)] / self.lu[(col, col)];
+                self.lu[(row, col)] = f;
+                for k in col + 1..nd {
+                    self.lu[(row, k)] -= f * self.lu[(col, k)];
+                }
+                for k in 0..nr {
+                    self.rhs[(row, k)] -= f * self.rhs[(col, k)];
+                }
+            }
+        }
+        for k in 0..nr {
+            for row in (0..nd).rev() {
+                let mut x = self.rhs[(row, k)];
+                for c in row + 1..nd {
+                    x -= self.lu[(row, c)] * self.rhs[(c, k)];
+                }
+                self.rhs[(row, k)] = x / self.lu[(row, row)];
+            }
+        }
+        self.t_dot.fill(0.0);
+        for (row, &c) in dep.iter().enumerate() {
+            for k in 0..nr {
+                self.t_dot[(c, k)] = -self.rhs[(row, k)];
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The parameter blocks of the TAWE controller on `model`.
@@ -317,6 +425,7 @@ impl TaweController {
             motor_jacobian,
             qdot_full: vec![0.0; n],
             q_r: [0.0; 2],
+            rate: MapRate::new(n, parts.reduction.dependent().len(), 2),
             parts,
         })
     }
@@ -448,12 +557,13 @@ impl TaweController {
                 self.qdot_full[i] = t_map[(i, 0)] * qdot_r[0] + t_map[(i, 1)] * qdot_r[1];
             }
         }
-        tangent_basis_derivative(&p.model, &p.reduction, &mut p.rd, q_full, &self.qdot_full)?;
+        self.rate
+            .evaluate(&p.model, &p.reduction, &mut p.rd, q_full, &self.qdot_full)?;
         let plant = self.controller.plant_mut();
         plant.set_state(
             q_full,
             p.rd.tangent_basis(),
-            p.rd.tangent_basis_derivative(),
+            &self.rate.t_dot,
             &self.motor_jacobian,
         )?;
         if let Some(v) = damping_velocity {

@@ -163,6 +163,10 @@ impl ControlInstant {
     pub fn controller(&self) -> &TaweController {
         &self.controller
     }
+    /// The controller, mutably (e.g. to set a geometry directly).
+    pub fn controller_mut(&mut self) -> &mut TaweController {
+        &mut self.controller
+    }
     /// The filter (identified kinematics).
     pub fn filter(&self) -> Option<&WkiFilter> {
         self.filter.as_ref()
