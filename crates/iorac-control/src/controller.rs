@@ -8,7 +8,6 @@ use nalgebra::{DMatrix, DVector};
 use crate::error::{check_finite, check_len, ControlError, Result};
 use crate::feedback::Feedback;
 use crate::gains::Gains;
-use crate::linalg::spd_solve_in_place;
 use crate::plant::PlantModel;
 
 /// Everything one control step computes (paper notation).
@@ -48,7 +47,8 @@ pub struct Controller<P: PlantModel> {
     adapt: Vec<bool>,
     p_hat: DVector<f64>,
     out: ControlOutput,
-    jtj: DMatrix<f64>,
+    factored_input: DMatrix<f64>,
+    factor_valid: bool,
     factor: DMatrix<f64>,
     solve: DVector<f64>,
     update: DVector<f64>,
@@ -112,7 +112,8 @@ impl<P: PlantModel> Controller<P> {
             r_inverse,
             adapt,
             p_hat: DVector::from_column_slice(p_hat0),
-            jtj: DMatrix::zeros(nq, nq),
+            factored_input: DMatrix::zeros(nu, nq),
+            factor_valid: false,
             factor: DMatrix::zeros(nq, nq),
             solve: z(nq),
             update: z(np),
@@ -189,19 +190,25 @@ impl<P: PlantModel> Controller<P> {
         );
         o.u_c.copy_from(&o.feedforward);
         o.u_c += &o.u_b;
-        // Eq. (2): u = J_u (J_u^T J_u)^-1 u_c
+        // Eq. (2): u = J_u (J_u^T J_u)^-1 u_c; the Cholesky factor of J_u^T J_u is kept
+        // while J_u does not change (a constant J_u is factorised once).
         let ju = self.plant.input_jacobian();
-        ju.tr_mul_to(ju, &mut self.jtj);
-        for (src, dst) in [(&o.u_c, &mut o.u), (&o.u_b, &mut o.u_b_motor)] {
-            self.solve.copy_from(src);
-            if !spd_solve_in_place(&self.jtj, &mut self.factor, &mut self.solve) {
+        if !self.factor_valid || ju != &self.factored_input {
+            self.factored_input.copy_from(ju);
+            ju.tr_mul_to(ju, &mut self.factor);
+            if iorac_dynamics::cholesky_in_place(&mut self.factor).is_err() {
+                self.factor_valid = false;
                 return Err(ControlError::InputRank { nq });
             }
+            self.factor_valid = true;
+        }
+        for (src, dst) in [(&o.u_c, &mut o.u), (&o.u_b, &mut o.u_b_motor)] {
+            self.solve.copy_from(src);
+            iorac_dynamics::cholesky_solve_in_place(&self.factor, &mut self.solve);
             dst.gemv(1.0, ju, &self.solve, 0.0);
         }
         check_finite("commanded torque", o.u.as_slice())?;
         // Eq. (14b), explicit Euler: p_hat <- p_hat - period Gamma^-1 J_p xi
-        self.solve.copy_from(&o.xi);
         self.update.gemv(1.0, &o.jp, &o.xi, 0.0);
         let np = self.p_hat.len();
         for i in 0..np {

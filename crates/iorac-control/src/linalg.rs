@@ -1,7 +1,6 @@
-//! Small dense linear-algebra helpers: positive-definiteness checks and allocation-free
-//! symmetric solves.
+//! Small dense linear-algebra helpers: symmetry and positive-definiteness checks.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 /// Smallest eigenvalue of the symmetric part of `m` and its asymmetry `|m - m^T| / |m|`.
 pub fn symmetric_check(m: &DMatrix<f64>) -> (f64, f64) {
@@ -17,15 +16,4 @@ pub fn is_spd(m: &DMatrix<f64>) -> bool {
         let (e, a) = symmetric_check(m);
         e > 0.0 && a <= 1e-12
     }
-}
-
-/// Solves `A x = b` for symmetric positive-definite `A` using the workspace `l` (same size
-/// as `A`) for the factor; `b` is overwritten with `x`. Returns false if `A` is not PD.
-pub fn spd_solve_in_place(a: &DMatrix<f64>, l: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
-    l.copy_from(a);
-    if iorac_dynamics::cholesky_in_place(l).is_err() {
-        return false;
-    }
-    iorac_dynamics::cholesky_solve_in_place(l, b);
-    true
 }

@@ -4,8 +4,8 @@
 //! Jacobian `J_p` whose rows come from the uncertain-parameter blocks.
 
 use iorac_dynamics::{
-    body_origin_jacobian, generalized_gravity, inverse_dynamics, point_force_generalized,
-    regressor, spatial::skew, Data, Factorisation, Model, PARAMETERS_PER_BODY,
+    body_origin_jacobian, generalized_gravity, inverse_dynamics, regressor, regressor_subset,
+    spatial::skew, Data, Factorisation, JointKind, Model, PARAMETERS_PER_BODY,
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -70,6 +70,8 @@ pub struct TreePlant {
     np: usize,
     mode: CoriolisMode,
     input_jacobian: DMatrix<f64>,
+    /// Bodies whose regressor columns the blocks use.
+    regressor_bodies: Vec<bool>,
     ws: Workspace,
 }
 
@@ -178,6 +180,15 @@ impl TreePlant {
             six: DVector::zeros(6),
             six_b: DVector::zeros(6),
         };
+        let mut regressor_bodies = vec![false; nb];
+        for b in &blocks {
+            if let ParameterBlock::RigidBody { body, .. }
+            | ParameterBlock::PaperBody { body, .. }
+            | ParameterBlock::PaperBodyFullInertia { body, .. } = b
+            {
+                regressor_bodies[*body] = true;
+            }
+        }
         Ok(Self {
             model,
             blocks,
@@ -185,6 +196,7 @@ impl TreePlant {
             np,
             mode,
             input_jacobian,
+            regressor_bodies,
             ws,
         })
     }
@@ -206,28 +218,38 @@ impl TreePlant {
         self.mode
     }
 
-    fn update_vertex_gravity(&mut self, q: &[f64]) -> Result<()> {
+    /// Generalized weight (left-hand side) of a unit mass at every tetrahedron vertex:
+    /// `G_c = -(a_c x (x - o_c)) . g` for each joint c supporting the vertex. World poses in
+    /// the workspace must be current (the regressor and the body Jacobians update them).
+    fn update_vertex_gravity(&mut self) {
         let g = self.model.gravity();
+        let ws = &mut self.ws;
         for b in &self.blocks {
-            if let Some(vertices) = b.tetrahedron_vertices() {
-                for &v in vertices {
-                    // right-hand side J^T (m g) with m = 1; left-hand side is its negative
-                    point_force_generalized(
-                        &self.model,
-                        &mut self.ws.data,
-                        q,
-                        v,
-                        &g,
-                        &mut self.ws.tmp,
-                    )?;
-                    let out = &mut self.ws.vertex_gravity[v];
-                    for i in 0..out.len() {
-                        out[i] = -self.ws.tmp[i];
-                    }
+            let Some(vertices) = b.tetrahedron_vertices() else {
+                continue;
+            };
+            for &v in vertices {
+                let frame = &self.model.frames()[v];
+                let out = &mut ws.vertex_gravity[v];
+                out.fill(0.0);
+                let Some(pose) = ws.data.body_pose(frame.body) else {
+                    continue;
+                };
+                let x = pose.transform_point(&frame.placement.translation);
+                for &c in self.model.support(frame.body) {
+                    let Some(bc) = self.model.coordinate_body(c) else {
+                        continue;
+                    };
+                    let (JointKind::Revolute { axis }, Some(pc)) =
+                        (self.model.bodies()[bc].joint.kind, ws.data.body_pose(bc))
+                    else {
+                        continue;
+                    };
+                    let a = pc.rotation * axis;
+                    out[c] = -a.cross(&(x - pc.translation)).dot(&g);
                 }
             }
         }
-        Ok(())
     }
 
     /// Rows of the blocks that do not depend on the Coriolis form (damping, BMFLC, load
@@ -313,7 +335,7 @@ impl TreePlant {
             )
         });
         if needs_regressor {
-            regressor(
+            regressor_subset(
                 &self.model,
                 &mut self.ws.data,
                 q,
@@ -321,9 +343,10 @@ impl TreePlant {
                 zeta,
                 zeta_dot,
                 factorisation,
+                Some(&self.regressor_bodies),
             )?;
+            self.update_vertex_gravity();
         }
-        self.update_vertex_gravity(q)?;
         self.fill_common_rows(t, qdot, jp);
         let y = &self.ws.data;
         for (b, &off) in self.blocks.iter().zip(&self.offsets) {
@@ -474,7 +497,8 @@ impl TreePlant {
         iorac_dynamics::damping_force(&self.model, qdot, &mut ws.damping)?;
         *feedforward += &ws.damping;
         jp.fill(0.0);
-        self.update_vertex_gravity(q)?;
+        // world poses are those of the last body Jacobian, at q
+        self.update_vertex_gravity();
         self.fill_common_rows(0.0, qdot, jp);
         let ws = &mut self.ws;
         for (blk, &off) in self.blocks.iter().zip(&self.offsets) {

@@ -26,6 +26,8 @@ pub struct Data {
     pub(crate) composite: Vec<SpatialInertia>,
     /// Per-body wrench of each unit inertial parameter (regressor).
     pub(crate) parameter_force: Vec<[Force; PARAMETERS_PER_BODY]>,
+    /// Whether the regressor columns of each body hold values (see `regressor_subset`).
+    pub(crate) regressor_written: Vec<bool>,
     /// Gravity in each body's axes (body-frame recursions).
     pub(crate) gravity_in_body: Vec<Vector3<f64>>,
     /// Per-body flag used by column-wise algorithms.
@@ -71,6 +73,7 @@ impl Data {
             parameter_force: vec![[Force::zero(); PARAMETERS_PER_BODY]; nb],
             flag: vec![false; nb],
             gravity_in_body: vec![Vector3::zeros(); nb],
+            regressor_written: vec![false; nb],
             inertia_matrix: DMatrix::zeros(nq, nq),
             coriolis_matrix: DMatrix::zeros(nq, nq),
             tau: DVector::zeros(nq),

@@ -29,18 +29,41 @@ pub fn regressor<'a>(
     a: &[f64],
     factorisation: Factorisation,
 ) -> Result<&'a DMatrix<f64>> {
+    regressor_subset(model, data, q, qdot, v, a, factorisation, None)
+}
+
+/// [`regressor()`] restricted to the columns of the bodies with `include[b] == true` (the
+/// unknown bodies of Eq. 3); the columns of the other bodies are zero. Cheaper when few
+/// bodies are unknown.
+#[allow(clippy::too_many_arguments)]
+pub fn regressor_subset<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    qdot: &[f64],
+    v: &[f64],
+    a: &[f64],
+    factorisation: Factorisation,
+    include: Option<&[bool]>,
+) -> Result<&'a DMatrix<f64>> {
     data.check_matches(model)?;
     let n = model.nq();
     check_vector("q", q, n)?;
     check_vector("qdot", qdot, n)?;
     check_vector("v", v, n)?;
     check_vector("a", a, n)?;
+    if let Some(m) = include {
+        crate::error::check_len("body selection", m.len(), model.nbodies())?;
+    }
     update_placements(model, data, q);
     update_gravity_in_body(model, data);
     // Forward pass only (the torques it writes are not used).
     slotine_li_pass(model, data, qdot, v, a, factorisation, false, false, None);
     // Per-parameter wrenches of the inertial part (closed form).
     for i in 0..model.bodies.len() {
+        if include.is_some_and(|m| !m[i]) {
+            continue;
+        }
         let (vel, wel, acc) = (
             data.velocity[i],
             data.reference_velocity[i],
@@ -48,7 +71,7 @@ pub fn regressor<'a>(
         );
         data.parameter_force[i] = parameter_wrenches(factorisation, &vel, &wel, &acc);
     }
-    project_parameter_forces(model, data);
+    project_parameter_forces(model, data, include);
     Ok(&data.regressor)
 }
 
@@ -132,12 +155,26 @@ pub(crate) fn parameter_wrenches(
 /// `Y_I[c, 10 b + k] = (S_c expressed in body b) . F_b,k`; the gravity part uses the wrench
 /// `I(e_k) (0, -g_b) = (h x (-g_b), -m g_b)`, so only the mass and first-moment columns are
 /// non-zero: `Y_g[c, m] = -s_v . g_b`, `Y_g[c, h] = s_w x g_b`.
-fn project_parameter_forces(model: &Model, data: &mut Data) {
+fn project_parameter_forces(model: &Model, data: &mut Data, include: Option<&[bool]>) {
     // Entries outside the sparsity pattern (coordinates not supporting a body, gravity
     // columns of inertia entries, bodies without weight) are zero from `Data::new` and are
-    // never written, so no fill is needed.
+    // never written, so no fill is needed; columns of excluded bodies are zeroed once.
     for b in 0..model.bodies.len() {
         let col0 = b * PARAMETERS_PER_BODY;
+        if include.is_some_and(|m| !m[b]) {
+            if data.regressor_written[b] {
+                for &c in &model.support[b] {
+                    for k in 0..PARAMETERS_PER_BODY {
+                        data.regressor_inertial[(c, col0 + k)] = 0.0;
+                        data.regressor_gravity[(c, col0 + k)] = 0.0;
+                        data.regressor[(c, col0 + k)] = 0.0;
+                    }
+                }
+                data.regressor_written[b] = false;
+            }
+            continue;
+        }
+        data.regressor_written[b] = true;
         let pose_b = &data.body_in_world[b];
         let g = data.gravity_in_body[b];
         let weight = model.bodies[b].gravity_enabled;

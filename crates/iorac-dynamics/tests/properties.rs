@@ -143,6 +143,17 @@ proptest! {
         let k = inverse_dynamics_subset(&model, &mut data, &q, &qd, &v, &a, f, Some(&known)).unwrap().clone();
         let u = inverse_dynamics_subset(&model, &mut data, &q, &qd, &v, &a, f, Some(&unknown)).unwrap().clone();
         prop_assert!((&k + &u - &full).amax() <= 1e-12 * (1.0 + full.amax()));
+        // Regressor of a subset: the selected columns, zeros elsewhere (also after a full call).
+        let y = mat(regressor(&model, &mut data, &q, &qd, &v, &a, f).unwrap());
+        let yu = mat(regressor_subset(&model, &mut data, &q, &qd, &v, &a, f, Some(&unknown)).unwrap());
+        for b in 0..nb {
+            for col in model.body_parameter_columns(b) {
+                for r in 0..model.nq() {
+                    let expected = if unknown[b] { y[(r, col)] } else { 0.0 };
+                    prop_assert!(yu[(r, col)] == expected);
+                }
+            }
+        }
         let m = mat(inertia_matrix(&model, &mut data, &q).unwrap());
         let mk = mat(inertia_matrix_subset(&model, &mut data, &q, Some(&known)).unwrap());
         let mu = mat(inertia_matrix_subset(&model, &mut data, &q, Some(&unknown)).unwrap());
