@@ -13,6 +13,7 @@ use iorac_sim::experiments::Claim;
 use iorac_sim::report::ReportSection;
 use iorac_sim::tawe::analysis::TaweSummary;
 use iorac_sim::tawe::report::{execute, fig6_overview, report_section};
+use iorac_sim::tawe::run::WarmupCache;
 
 use crate::error::CliError;
 use crate::run_cmd::{progress_bar, RunArgs};
@@ -46,6 +47,7 @@ fn one(
     out: &Path,
     output_dir: &str,
     quiet: bool,
+    cache: &WarmupCache,
 ) -> Result<TaweOutcome, CliError> {
     let start = Instant::now();
     let label = path
@@ -59,7 +61,7 @@ fn one(
             b.set_position(done as u64);
         }
     };
-    let (sc, summary, analysis) = execute(path, seed, out, &mut report)
+    let (sc, summary, analysis) = execute(path, seed, out, cache, &mut report)
         .map_err(|message| CliError::input(path.display().to_string(), message))?;
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -76,7 +78,14 @@ fn one(
 
 /// `iorac run` of a TAWE scenario.
 pub fn run(args: &RunArgs, stdout: &mut impl Write) -> Result<(), CliError> {
-    let o = one(&args.scenario, args.seed, &args.out, ".", args.quiet)?;
+    let o = one(
+        &args.scenario,
+        args.seed,
+        &args.out,
+        ".",
+        args.quiet,
+        &WarmupCache::new(),
+    )?;
     let w = CliError::Output;
     writeln!(
         stdout,
@@ -110,6 +119,7 @@ pub fn reproduce(
     quiet: bool,
 ) -> Result<Vec<TaweOutcome>, CliError> {
     let count = files.len();
+    let cache = WarmupCache::new();
     let jobs = jobs.clamp(1, count.max(1));
     let next = std::sync::atomic::AtomicUsize::new(0);
     let slots: std::sync::Mutex<Vec<Option<Result<TaweOutcome, CliError>>>> =
@@ -126,7 +136,14 @@ pub fn reproduce(
                     .map(|s| s.to_string_lossy().to_string())
                     .unwrap_or_default();
                 // One progress bar per thread would interleave; only sequential runs show one.
-                let r = one(&files[i], seed, &out.join(&stem), &stem, quiet || jobs > 1);
+                let r = one(
+                    &files[i],
+                    seed,
+                    &out.join(&stem),
+                    &stem,
+                    quiet || jobs > 1,
+                    &cache,
+                );
                 if let Ok(mut guard) = slots.lock() {
                     guard[i] = Some(r);
                 }

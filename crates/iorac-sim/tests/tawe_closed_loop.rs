@@ -7,7 +7,9 @@
 use std::path::PathBuf;
 
 use iorac_sim::tawe::analysis::{summarize, TaweSummary};
-use iorac_sim::tawe::run::{control_instant, run_after_warmup, warm_up, WarmupResult};
+use iorac_sim::tawe::run::{
+    control_instant, run_after_warmup, run_scenario_cached, warm_up, WarmupCache, WarmupResult,
+};
 use iorac_sim::tawe::{run_scenario, TaweScenario};
 
 fn scenario(name: &str) -> TaweScenario {
@@ -137,4 +139,22 @@ fn runs_are_deterministic() {
     assert_eq!(a.samples, b.samples);
     assert_eq!(a.estimates, b.estimates);
     assert_eq!(a.final_estimates, b.final_estimates);
+    // A shared initialisation gives the same run as a fresh one, also for a second scenario
+    // that reuses it.
+    let cache = WarmupCache::new();
+    let cached = |name: &str| {
+        let mut sc = scenario(name);
+        sc.samples = 2501;
+        sc.warmup_samples = 1001;
+        run_scenario_cached(&mut sc, &cache, &mut |_, _| {}).unwrap()
+    };
+    let c = cached("fig6f");
+    assert_eq!(c.samples, a.samples);
+    let e1 = cached("fig6e");
+    let mut sc = scenario("fig6e");
+    sc.samples = 2501;
+    sc.warmup_samples = 1001;
+    let e2 = run_scenario(&mut sc, &mut |_, _| {}).unwrap();
+    assert_eq!(e1.samples, e2.samples);
+    assert_eq!(e1.wki_after_warmup, e2.wki_after_warmup);
 }

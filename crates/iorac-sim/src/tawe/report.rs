@@ -15,7 +15,7 @@ use std::path::Path;
 use serde_json::json;
 
 use super::analysis::{summarize, TaweSummary, JOINTS};
-use super::run::{run_scenario, TaweRecord};
+use super::run::{run_scenario_cached, TaweRecord, WarmupCache};
 use super::scenario::TaweScenario;
 use crate::error::SimError;
 use crate::experiments::{num, Analysis, Claim, FigureOut, Table};
@@ -470,14 +470,18 @@ pub fn report_section(
 }
 
 /// Loads, runs, analyses and writes one TAWE scenario into `dir`.
+/// The WKI initialisation is taken from `cache` when another scenario of the process
+/// already computed the same one.
 pub fn execute(
     path: &Path,
     seed: Option<u64>,
     dir: &Path,
+    cache: &WarmupCache,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<(TaweScenario, TaweSummary, Analysis), String> {
     let mut sc = TaweScenario::load(path, seed).map_err(|e| e.to_string())?;
-    let record = run_scenario(&mut sc, progress).map_err(|e| format!("{}: {e}", path.display()))?;
+    let record = run_scenario_cached(&mut sc, cache, progress)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     let (sum, analysis) = analyse(&sc, &record).map_err(|e| e.to_string())?;
     write_outputs(&sc, &record, &analysis, dir).map_err(|e| e.to_string())?;
     Ok((sc, sum, analysis))
@@ -566,6 +570,24 @@ pub fn fig6_overview(summaries: &[TaweSummary]) -> Option<ReportSection> {
             });
         }
     }
+    // The reference configuration (defects D1-D4 on), if run: (f_ref) / (e_ref).
+    if let (Some(er), Some(fr)) = (find("fig6e_reference"), find("fig6f_reference")) {
+        if let (Some(ber), Some(bfr)) = (band(er), band(fr)) {
+            for (s, b, label) in [
+                (er, ber, format!("(e_ref)/(e) = {}", num(ber / be))),
+                (fr, bfr, format!("(f_ref)/(e_ref) = {}", num(bfr / ber))),
+            ] {
+                let t = s.tremor.as_ref();
+                ratio_rows.push(vec![
+                    s.name.clone(),
+                    num(t.map_or(f64::NAN, |x| x.final_rms_rad[0]) * 1e3),
+                    num(t.map_or(f64::NAN, |x| x.final_rms_rad[1]) * 1e3),
+                    num(b * 1e3),
+                    label,
+                ]);
+            }
+        }
+    }
     let mut tables = vec![Table {
         title: "Tremor-band (2-7 Hz) RMS of ε on the last 40 s of each 120 s run (mrad)".into(),
         header: ["run", "RUD", "FE", "both joints", "ratio"]
@@ -621,6 +643,43 @@ pub fn fig6_overview(summaries: &[TaweSummary]) -> Option<ReportSection> {
             format!("{} [{}, {}]", num(f.0), num(f.1), num(f.2)),
         ]);
     }
+    let mut wki_rows = Vec::new();
+    for s in summaries.iter().filter(|s| s.kinematics == "identified") {
+        for (label, q) in [
+            ("initialisation", &s.wki_after_warmup),
+            ("run", &s.wki_after_run),
+        ] {
+            if let Some(q) = q {
+                wki_rows.push(vec![
+                    format!("{} (end of {label})", s.name),
+                    num(q.mu0_angle_error_deg),
+                    format!(
+                        "{} / {} / {}",
+                        num(q.mu0_euler_error_deg[0]),
+                        num(q.mu0_euler_error_deg[1]),
+                        num(q.mu0_euler_error_deg[2])
+                    ),
+                    num(q.d0_error_mm),
+                    num(q.d1_error_mm),
+                    num(q.c_w),
+                ]);
+            }
+        }
+    }
+    tables.push(Table {
+        title: "WKI errors at the end of the initialisation and of each run (true c_w of the simulated wrist ≈ 0.5)".into(),
+        header: [
+            "run",
+            "mu0 angle error (deg)",
+            "mu0 Euler error roll / pitch / yaw (deg)",
+            "|d0 error| (mm)",
+            "|d1 error| (mm)",
+            "c_w",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: wki_rows,
+    });
     tables.push(Table {
         title: "Wrist damping estimates: final [min, max] over the run (true 0.1 N m s/rad; no leakage or projection in the adaptive laws)".into(),
         header: ["run", "b_RUD", "b_FE"].map(String::from).to_vec(),
@@ -632,7 +691,7 @@ pub fn fig6_overview(summaries: &[TaweSummary]) -> Option<ReportSection> {
         scenario_file: std::path::PathBuf::from("scenarios/fig6*.toml"),
         output_dir: String::new(),
         figures: Vec::new(),
-        settings: "the runs fig6d, fig6e, fig6f, fig6f_grid11 and fig6f_timeless share the signal seed, so (e) and (f) see the same tremor draw".into(),
+        settings: "the runs fig6d, fig6e, fig6f, fig6f_grid11, fig6f_timeless and the reference-configuration runs share the signal seed, so every tremor run sees the same tremor draw".into(),
         claims,
         tables,
         wall_time_s: None,

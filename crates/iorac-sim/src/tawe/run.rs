@@ -67,6 +67,12 @@ pub enum TaweError {
     /// A simulator building block failed.
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// A shared initialisation failed in another scenario of the same process.
+    #[error("initialisation (shared): {message}")]
+    Cached {
+        /// The original error.
+        message: String,
+    },
 }
 
 /// Column names of the per-sample record.
@@ -328,6 +334,89 @@ pub fn run_scenario(
 ) -> Result<TaweRecord, TaweError> {
     let warmup = match sc.kinematics {
         Kinematics::Identified => Some(warm_up(sc)?),
+        Kinematics::Known => None,
+    };
+    run_after_warmup(sc, warmup.as_ref(), progress)
+}
+
+/// Initialisations shared between scenarios of one process (e.g. `iorac reproduce`): the
+/// WKI initialisation depends only on the plant, the timing, the initial state, the
+/// reference and noise signals and the filter settings, so scenarios that agree on these
+/// (Fig. 6 d, e, f and variants) compute it once. Thread-safe; a scenario that asks while
+/// another thread computes the same initialisation waits for it.
+#[derive(Debug, Default)]
+pub struct WarmupCache {
+    entries: std::sync::Mutex<Vec<(String, WarmupCell)>>,
+}
+
+type WarmupCell = std::sync::Arc<std::sync::OnceLock<Result<WarmupResult, String>>>;
+
+impl WarmupCache {
+    /// An empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// What the initialisation of `sc` depends on.
+    fn key(sc: &TaweScenario) -> String {
+        let f = &sc.file;
+        format!(
+            "{}|{:?}|{:?}|{}|{}|{}|{}|{}|{:?}|{:?}|{:?}",
+            sc.plant_source.display(),
+            f.initial.state,
+            f.defects.velocity_product,
+            f.timing.sim_rate_hz,
+            f.timing.control_rate_hz,
+            sc.warmup_samples,
+            f.timing.warmup_noise_offset_s,
+            f.signals.seed,
+            f.signals.noise,
+            sc.wki,
+            sc.signals.reference,
+        )
+    }
+
+    /// The initialisation of `sc`, computed at most once per key.
+    pub fn warm_up(&self, sc: &mut TaweScenario) -> Result<WarmupResult, TaweError> {
+        let key = Self::key(sc);
+        let cell = {
+            let mut entries = match self.entries.lock() {
+                Ok(g) => g,
+                Err(p) => p.into_inner(),
+            };
+            match entries.iter().find(|(k, _)| *k == key) {
+                Some((_, c)) => c.clone(),
+                None => {
+                    let c = WarmupCell::default();
+                    entries.push((key, c.clone()));
+                    c
+                }
+            }
+        };
+        let mut failure = None;
+        let r = cell.get_or_init(|| match warm_up(sc) {
+            Ok(w) => Ok(w),
+            Err(e) => {
+                let text = e.to_string();
+                failure = Some(e);
+                Err(text)
+            }
+        });
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        r.clone().map_err(|message| TaweError::Cached { message })
+    }
+}
+
+/// [`run_scenario`] with the initialisation taken from (or stored in) `cache`.
+pub fn run_scenario_cached(
+    sc: &mut TaweScenario,
+    cache: &WarmupCache,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<TaweRecord, TaweError> {
+    let warmup = match sc.kinematics {
+        Kinematics::Identified => Some(cache.warm_up(sc)?),
         Kinematics::Known => None,
     };
     run_after_warmup(sc, warmup.as_ref(), progress)

@@ -502,6 +502,8 @@ pub struct TaweScenario {
     pub path: PathBuf,
     /// The true plant.
     pub plant: TawePlant,
+    /// The plant model's path (resolved).
+    pub plant_source: PathBuf,
     /// The controller's model description.
     pub controller_model: ModelFile,
     /// The controller model's path (as given, resolved).
@@ -799,6 +801,7 @@ impl TaweScenario {
         Ok(Self {
             path: path.to_path_buf(),
             plant,
+            plant_source: plant_path,
             controller_model,
             controller_source,
             signals,
