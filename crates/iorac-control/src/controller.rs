@@ -49,6 +49,8 @@ pub struct Controller<P: PlantModel> {
     out: ControlOutput,
     factored_input: DMatrix<f64>,
     factor_valid: bool,
+    input_is_identity: bool,
+    gamma_inv_diagonal: bool,
     factor: DMatrix<f64>,
     solve: DVector<f64>,
     update: DVector<f64>,
@@ -91,6 +93,8 @@ impl<P: PlantModel> Controller<P> {
         }
         let nu = plant.nu();
         let r_inverse = gains.r_inverse();
+        let gamma_inv_diagonal =
+            (0..np).all(|i| (0..np).all(|j| i == j || gains.gamma_inv[(i, j)] == 0.0));
         let z = |n: usize| DVector::zeros(n);
         Ok(Self {
             out: ControlOutput {
@@ -114,6 +118,8 @@ impl<P: PlantModel> Controller<P> {
             p_hat: DVector::from_column_slice(p_hat0),
             factored_input: DMatrix::zeros(nu, nq),
             factor_valid: false,
+            input_is_identity: false,
+            gamma_inv_diagonal,
             factor: DMatrix::zeros(nq, nq),
             solve: z(nq),
             update: z(np),
@@ -190,10 +196,11 @@ impl<P: PlantModel> Controller<P> {
         );
         o.u_c.copy_from(&o.feedforward);
         o.u_c += &o.u_b;
-        // Eq. (2): u = J_u (J_u^T J_u)^-1 u_c; the Cholesky factor of J_u^T J_u is kept
-        // while J_u does not change (a constant J_u is factorised once).
+        // Eq. (2): u = J_u (J_u^T J_u)^-1 u_c. The Cholesky factor of J_u^T J_u is kept while
+        // J_u does not change (a constant J_u is factorised once; J_u = I needs no solve).
         let ju = self.plant.input_jacobian();
-        if !self.factor_valid || ju != &self.factored_input {
+        let constant = self.plant.input_jacobian_is_constant();
+        if !self.factor_valid || (!constant && ju != &self.factored_input) {
             self.factored_input.copy_from(ju);
             ju.tr_mul_to(ju, &mut self.factor);
             if iorac_dynamics::cholesky_in_place(&mut self.factor).is_err() {
@@ -201,25 +208,39 @@ impl<P: PlantModel> Controller<P> {
                 return Err(ControlError::InputRank { nq });
             }
             self.factor_valid = true;
+            self.input_is_identity = ju.is_square() && ju == &DMatrix::<f64>::identity(nq, nq);
         }
-        for (src, dst) in [(&o.u_c, &mut o.u), (&o.u_b, &mut o.u_b_motor)] {
-            self.solve.copy_from(src);
-            iorac_dynamics::cholesky_solve_in_place(&self.factor, &mut self.solve);
-            dst.gemv(1.0, ju, &self.solve, 0.0);
+        if self.input_is_identity {
+            o.u.copy_from(&o.u_c);
+            o.u_b_motor.copy_from(&o.u_b);
+        } else {
+            for (src, dst) in [(&o.u_c, &mut o.u), (&o.u_b, &mut o.u_b_motor)] {
+                self.solve.copy_from(src);
+                iorac_dynamics::cholesky_solve_in_place(&self.factor, &mut self.solve);
+                dst.gemv(1.0, ju, &self.solve, 0.0);
+            }
         }
         check_finite("commanded torque", o.u.as_slice())?;
         // Eq. (14b), explicit Euler: p_hat <- p_hat - period Gamma^-1 J_p xi
         self.update.gemv(1.0, &o.jp, &o.xi, 0.0);
         let np = self.p_hat.len();
-        for i in 0..np {
-            if self.adapt[i] {
-                let mut s = 0.0;
-                for j in 0..np {
-                    if self.adapt[j] {
-                        s += self.gains.gamma_inv[(i, j)] * self.update[j];
-                    }
+        if self.gamma_inv_diagonal {
+            for i in 0..np {
+                if self.adapt[i] {
+                    self.p_hat[i] -= period * self.gains.gamma_inv[(i, i)] * self.update[i];
                 }
-                self.p_hat[i] -= period * s;
+            }
+        } else {
+            for i in 0..np {
+                if self.adapt[i] {
+                    let mut s = 0.0;
+                    for j in 0..np {
+                        if self.adapt[j] {
+                            s += self.gains.gamma_inv[(i, j)] * self.update[j];
+                        }
+                    }
+                    self.p_hat[i] -= period * s;
+                }
             }
         }
         Ok(&self.out)

@@ -4,8 +4,8 @@
 //! Jacobian `J_p` whose rows come from the uncertain-parameter blocks.
 
 use iorac_dynamics::{
-    body_origin_jacobian, generalized_gravity, inverse_dynamics, regressor, regressor_subset,
-    spatial::skew, Data, Factorisation, JointKind, Model, PARAMETERS_PER_BODY,
+    body_origin_jacobian, generalized_gravity, inverse_dynamics, inverse_dynamics_and_regressor,
+    regressor, spatial::skew, Data, Factorisation, JointKind, Model, PARAMETERS_PER_BODY,
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -55,6 +55,10 @@ pub trait PlantModel {
     ) -> Result<()>;
     /// Input Jacobian `J_u` (n_u x n_q) at the last evaluated state.
     fn input_jacobian(&self) -> &DMatrix<f64>;
+    /// Whether `J_u` never changes (the controller then factorises `J_u^T J_u` once).
+    fn input_jacobian_is_constant(&self) -> bool {
+        false
+    }
     /// Inertia matrix of the controller's model with parameters `p` at the last evaluated
     /// state (for monitors).
     fn inertia_matrix_at(&mut self, q: &[f64], p: &[f64], out: &mut DMatrix<f64>) -> Result<()>;
@@ -87,6 +91,9 @@ struct Workspace {
     jac_ahead: Vec<DMatrix<f64>>,
     q_ahead: Vec<f64>,
     zeros: Vec<f64>,
+    /// World axis and `a . (o x g)` of each joint (tetrahedron weights).
+    joint_axis: Vec<Vector3<f64>>,
+    joint_offset: Vec<f64>,
     inertia_world: Vec<Matrix3<f64>>,
     mass: Vec<f64>,
     m_hat: DMatrix<f64>,
@@ -173,6 +180,8 @@ impl TreePlant {
             jac_ahead: vec![DMatrix::zeros(6, nq); nb],
             q_ahead: vec![0.0; nq],
             zeros: vec![0.0; nq],
+            joint_axis: vec![Vector3::zeros(); nq],
+            joint_offset: vec![0.0; nq],
             inertia_world: vec![Matrix3::zeros(); nb],
             mass: vec![0.0; nb],
             m_hat: DMatrix::zeros(nq, nq),
@@ -222,8 +231,22 @@ impl TreePlant {
     /// `G_c = -(a_c x (x - o_c)) . g` for each joint c supporting the vertex. World poses in
     /// the workspace must be current (the regressor and the body Jacobians update them).
     fn update_vertex_gravity(&mut self) {
+        // G_c(x) = -(a_c x (x - o_c)) . g = -a_c . (x x g) + a_c . (o_c x g)
         let g = self.model.gravity();
         let ws = &mut self.ws;
+        for c in 0..self.model.nq() {
+            let Some(bc) = self.model.coordinate_body(c) else {
+                continue;
+            };
+            let (JointKind::Revolute { axis }, Some(pc)) =
+                (self.model.bodies()[bc].joint.kind, ws.data.body_pose(bc))
+            else {
+                continue;
+            };
+            let a = pc.rotation * axis;
+            ws.joint_axis[c] = a;
+            ws.joint_offset[c] = a.dot(&pc.translation.cross(&g));
+        }
         for b in &self.blocks {
             let Some(vertices) = b.tetrahedron_vertices() else {
                 continue;
@@ -235,18 +258,9 @@ impl TreePlant {
                 let Some(pose) = ws.data.body_pose(frame.body) else {
                     continue;
                 };
-                let x = pose.transform_point(&frame.placement.translation);
+                let xg = pose.transform_point(&frame.placement.translation).cross(&g);
                 for &c in self.model.support(frame.body) {
-                    let Some(bc) = self.model.coordinate_body(c) else {
-                        continue;
-                    };
-                    let (JointKind::Revolute { axis }, Some(pc)) =
-                        (self.model.bodies()[bc].joint.kind, ws.data.body_pose(bc))
-                    else {
-                        continue;
-                    };
-                    let a = pc.rotation * axis;
-                    out[c] = -a.cross(&(x - pc.translation)).dot(&g);
+                    out[c] = ws.joint_offset[c] - ws.joint_axis[c].dot(&xg);
                 }
             }
         }
@@ -312,30 +326,11 @@ impl TreePlant {
         jp: &mut DMatrix<f64>,
     ) -> Result<()> {
         let nq = self.model.nq();
-        // u_f = M0 zeta_dot + C0 zeta + g0 + D0 qdot
-        let tau = inverse_dynamics(
-            &self.model,
-            &mut self.ws.data,
-            q,
-            qdot,
-            zeta,
-            zeta_dot,
-            factorisation,
-        )?;
-        feedforward.copy_from(tau);
-        iorac_dynamics::damping_force(&self.model, qdot, &mut self.ws.damping)?;
-        *feedforward += &self.ws.damping;
-        jp.fill(0.0);
-        let needs_regressor = self.blocks.iter().any(|b| {
-            matches!(
-                b,
-                ParameterBlock::RigidBody { .. }
-                    | ParameterBlock::PaperBody { .. }
-                    | ParameterBlock::PaperBodyFullInertia { .. }
-            )
-        });
+        // u_f = M0 zeta_dot + C0 zeta + g0 + D0 qdot, and the regressor of the uncertain
+        // bodies from the same recursion
+        let needs_regressor = self.regressor_bodies.iter().any(|&b| b);
         if needs_regressor {
-            regressor_subset(
+            inverse_dynamics_and_regressor(
                 &self.model,
                 &mut self.ws.data,
                 q,
@@ -346,7 +341,21 @@ impl TreePlant {
                 Some(&self.regressor_bodies),
             )?;
             self.update_vertex_gravity();
+        } else {
+            inverse_dynamics(
+                &self.model,
+                &mut self.ws.data,
+                q,
+                qdot,
+                zeta,
+                zeta_dot,
+                factorisation,
+            )?;
         }
+        feedforward.copy_from(self.ws.data.tau());
+        iorac_dynamics::damping_force(&self.model, qdot, &mut self.ws.damping)?;
+        *feedforward += &self.ws.damping;
+        jp.fill(0.0);
         self.fill_common_rows(t, qdot, jp);
         let y = &self.ws.data;
         for (b, &off) in self.blocks.iter().zip(&self.offsets) {
@@ -627,6 +636,9 @@ impl PlantModel for TreePlant {
     }
     fn input_jacobian(&self) -> &DMatrix<f64> {
         &self.input_jacobian
+    }
+    fn input_jacobian_is_constant(&self) -> bool {
+        true
     }
     fn inertia_matrix_at(&mut self, q: &[f64], p: &[f64], out: &mut DMatrix<f64>) -> Result<()> {
         // M(p) = M0 + sum over inertial parameters: columns of the regressor with a = e_j.

@@ -91,7 +91,7 @@ pub(crate) fn slotine_li_pass(
         data.reference_velocity[i] = wel;
         data.acceleration[i] = acc;
         let mut f = Force::zero();
-        if inertial && included(include, i) {
+        if inertial && included(include, i) && !body.inertia.is_zero() {
             let inertia = &body.inertia;
             f = inertia.apply(&acc) + inertia.coriolis_wrench(factorisation, &vel, &wel);
         }
@@ -347,7 +347,7 @@ pub fn coriolis_matrix_subset<'a>(
             }
             data.reference_velocity[i] = wel;
             data.acceleration[i] = acc;
-            data.force[i] = if included(include, i) {
+            data.force[i] = if included(include, i) && !body.inertia.is_zero() {
                 let inertia = &body.inertia;
                 inertia.apply(&acc)
                     + inertia.coriolis_wrench(factorisation, &data.velocity[i], &wel)

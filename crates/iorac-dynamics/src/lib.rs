@@ -83,7 +83,7 @@ pub use reduction::{
     reduced_regressor, solve_dependent_coordinates, tangent_basis, tangent_basis_derivative,
     NewtonReport, NewtonSettings, ReducedData, Reduction,
 };
-pub use regressor::{regressor, regressor_subset};
+pub use regressor::{inverse_dynamics_and_regressor, regressor, regressor_subset};
 pub use spatial::{
     Factorisation, Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY, PARAMETER_SUFFIXES,
 };

@@ -46,20 +46,61 @@ pub fn regressor_subset<'a>(
     factorisation: Factorisation,
     include: Option<&[bool]>,
 ) -> Result<&'a DMatrix<f64>> {
-    data.check_matches(model)?;
-    let n = model.nq();
-    check_vector("q", q, n)?;
-    check_vector("qdot", qdot, n)?;
-    check_vector("v", v, n)?;
-    check_vector("a", a, n)?;
-    if let Some(m) = include {
-        crate::error::check_len("body selection", m.len(), model.nbodies())?;
-    }
+    check_inputs(model, data, [q, qdot, v, a], include)?;
     update_placements(model, data, q);
     update_gravity_in_body(model, data);
     // Forward pass only (the torques it writes are not used).
     slotine_li_pass(model, data, qdot, v, a, factorisation, false, false, None);
-    // Per-parameter wrenches of the inertial part (closed form).
+    regressor_from_forward_pass(model, data, factorisation, include);
+    Ok(&data.regressor)
+}
+
+/// Slotine-Li inverse dynamics `tau = M a + C v + g` (all bodies, into [`Data::tau`]) and
+/// the regressor of the bodies with `include[b] == true` (into [`Data::regressor`] and its
+/// parts) from one shared recursion: what a controller needs for `u_f` and `J_p` in one call.
+#[allow(clippy::too_many_arguments)]
+pub fn inverse_dynamics_and_regressor(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qdot: &[f64],
+    v: &[f64],
+    a: &[f64],
+    factorisation: Factorisation,
+    include: Option<&[bool]>,
+) -> Result<()> {
+    check_inputs(model, data, [q, qdot, v, a], include)?;
+    update_placements(model, data, q);
+    update_gravity_in_body(model, data);
+    slotine_li_pass(model, data, qdot, v, a, factorisation, true, true, None);
+    regressor_from_forward_pass(model, data, factorisation, include);
+    Ok(())
+}
+
+/// Checks the workspace, the four joint-space vectors and the body selection.
+fn check_inputs(
+    model: &Model,
+    data: &Data,
+    vectors: [&[f64]; 4],
+    include: Option<&[bool]>,
+) -> Result<()> {
+    data.check_matches(model)?;
+    for (what, x) in ["q", "qdot", "v", "a"].into_iter().zip(vectors) {
+        check_vector(what, x, model.nq())?;
+    }
+    if let Some(m) = include {
+        crate::error::check_len("body selection", m.len(), model.nbodies())?;
+    }
+    Ok(())
+}
+
+/// Regressor columns from the twists and accelerations of the last forward pass.
+fn regressor_from_forward_pass(
+    model: &Model,
+    data: &mut Data,
+    factorisation: Factorisation,
+    include: Option<&[bool]>,
+) {
     for i in 0..model.bodies.len() {
         if include.is_some_and(|m| !m[i]) {
             continue;
@@ -72,7 +113,6 @@ pub fn regressor_subset<'a>(
         data.parameter_force[i] = parameter_wrenches(factorisation, &vel, &wel, &acc);
     }
     project_parameter_forces(model, data, include);
-    Ok(&data.regressor)
 }
 
 /// The wrench `I(e_k) a + B(I(e_k), v) w` of each unit standard parameter `e_k`, in closed

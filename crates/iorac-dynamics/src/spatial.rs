@@ -249,6 +249,14 @@ impl SpatialInertia {
         }
     }
 
+    /// Whether every inertial parameter is zero (a massless body; the algorithms skip it).
+    #[inline]
+    pub fn is_zero(&self) -> bool {
+        self.mass == 0.0
+            && self.first_moment == Vector3::zeros()
+            && self.rotational == Matrix3::zeros()
+    }
+
     /// From mass, centre of mass `com` (body coordinates) and the inertia tensor
     /// `inertia_com` about the centre of mass in body axes (parallel-axis theorem applied).
     pub fn from_com(mass: f64, com: Vector3<f64>, inertia_com: Matrix3<f64>) -> Self {

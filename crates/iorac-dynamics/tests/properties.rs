@@ -119,6 +119,9 @@ proptest! {
             let yp = &y * &pi;
             let scale = 1.0 + tau.amax();
             prop_assert!((&yp - &tau).amax() <= 1e-12 * scale, "{f:?}: {}", (&yp - &tau).amax());
+            // one shared recursion gives the same torque and regressor
+            inverse_dynamics_and_regressor(&model, &mut data, &q, &qd, &v, &a, f, None).unwrap();
+            prop_assert!(data.tau() == &tau && data.regressor() == &y);
             let g = generalized_gravity(&model, &mut data, &q).unwrap().clone();
             let yg = data.regressor_gravity() * &pi;
             prop_assert!((&yg - &g).amax() <= 1e-12 * scale);
