@@ -281,14 +281,29 @@ pub fn blocks_from_entries(
                 .body
                 .as_deref()
                 .ok_or_else(|| bad(format!("kind '{}' needs `body`", e.kind)))?;
-            Ok(model.body_index(name)?)
+            model.body_index(name).map_err(|_| {
+                let names: Vec<&str> = model.bodies().iter().map(|b| b.name.as_str()).collect();
+                bad(format!(
+                    "the model has no body '{name}'; bodies: {}",
+                    names.join(", ")
+                ))
+            })
         };
         let joints = || -> Result<Vec<usize>> {
             let j = e
                 .joints
                 .as_ref()
                 .ok_or_else(|| bad(format!("kind '{}' needs `joints`", e.kind)))?;
-            j.iter().map(|n| Ok(model.coordinate_index(n)?)).collect()
+            j.iter()
+                .map(|n| {
+                    model.coordinate_index(n).map_err(|_| {
+                        bad(format!(
+                            "the model has no moving joint '{n}'; joints: {}",
+                            model.coordinate_names().join(", ")
+                        ))
+                    })
+                })
+                .collect()
         };
         let block = match e.kind.as_str() {
             "rigid_body" => ParameterBlock::RigidBody {
@@ -307,7 +322,9 @@ pub fn blocks_from_entries(
                 }
                 let mut vertices = [0; 4];
                 for (k, n) in v.iter().enumerate() {
-                    vertices[k] = model.frame_index(n)?;
+                    vertices[k] = model.frame_index(n).map_err(|_| {
+                        bad(format!("the model has no frame '{n}' (vertex {})", k + 1))
+                    })?;
                 }
                 if e.kind == "paper_body" {
                     ParameterBlock::PaperBody {

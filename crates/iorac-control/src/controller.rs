@@ -208,7 +208,8 @@ impl<P: PlantModel> Controller<P> {
                 return Err(ControlError::InputRank { nq });
             }
             self.factor_valid = true;
-            self.input_is_identity = ju.is_square() && ju == &DMatrix::<f64>::identity(nq, nq);
+            self.input_is_identity = ju.is_square()
+                && (0..nq).all(|i| (0..nq).all(|j| ju[(i, j)] == if i == j { 1.0 } else { 0.0 }));
         }
         if self.input_is_identity {
             o.u.copy_from(&o.u_c);

@@ -1,5 +1,5 @@
-//! The control step allocates nothing once the controller exists (counting allocator), for
-//! every feedback variant and Coriolis mode.
+//! The control step allocates nothing once the controller exists, from the first step on
+//! (counting allocator), for every feedback variant and Coriolis mode.
 
 use iorac_control::*;
 use iorac_dynamics::{BodySpec, Factorisation, ModelBuilder, Pose, SpatialInertia};
@@ -101,7 +101,6 @@ fn control_step_does_not_allocate() {
                 [0.1; 4],
                 [0.5; 4],
             );
-            c.step(0.0, &q, &qd, &r, &rd, &rdd, 0.004).unwrap();
             let (n, ()) = iorac_testkit::count_allocations(|| {
                 for k in 0..100 {
                     c.step(0.004 * k as f64, &q, &qd, &r, &rd, &rdd, 0.004)

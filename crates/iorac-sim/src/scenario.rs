@@ -82,8 +82,10 @@
 use std::path::{Path, PathBuf};
 
 use iorac_control::{
-    ControlError, Controller, CoriolisMode, Feedback, Gains, ParameterBlock, PlantModel, TreePlant,
+    blocks_from_entries, ControlError, Controller, CoriolisMode, Feedback, Gains, PlantModel,
+    TreePlant,
 };
+use iorac_dynamics::model_file::UncertainEntry;
 use iorac_dynamics::{DynamicsError, Factorisation, Model};
 use nalgebra::{DMatrix, DVector};
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
@@ -284,6 +286,44 @@ fn default_true() -> bool {
 }
 
 impl BlockSection {
+    /// The model-file description of this block (resolved by
+    /// [`iorac_control::blocks_from_entries`], like a model's `[[uncertain]]` entries).
+    fn entry(&self) -> UncertainEntry {
+        let mut e = UncertainEntry {
+            kind: String::new(),
+            name: self.name().to_string(),
+            body: None,
+            vertices: None,
+            joints: None,
+            frequencies_hz: None,
+        };
+        match self {
+            Self::PaperBody { body, vertices, .. } => {
+                e.kind = "paper_body".into();
+                e.body = Some(body.clone());
+                e.vertices = Some(vertices.to_vec());
+            }
+            Self::RigidBody { body, .. } => {
+                e.kind = "rigid_body".into();
+                e.body = Some(body.clone());
+            }
+            Self::JointDamping { joints, .. } => {
+                e.kind = "joint_damping".into();
+                e.joints = Some(joints.clone());
+            }
+            Self::Bmflc {
+                joints,
+                frequencies_hz,
+                ..
+            } => {
+                e.kind = "bmflc".into();
+                e.joints = Some(joints.clone());
+                e.frequencies_hz = Some(frequencies_hz.clone());
+            }
+        }
+        e
+    }
+
     fn name(&self) -> &str {
         match self {
             Self::PaperBody { name, .. }
@@ -861,89 +901,21 @@ impl Scenario {
         let mut adapt = Vec::new();
         for (k, b) in file.blocks.iter().enumerate() {
             let key = format!("blocks[{k}] '{}'", b.name());
-            let body_index = |name: &str| {
-                controller_model.body_index(name).map_err(|_| {
-                    invalid(
-                        &key,
-                        format!(
-                            "the controller model has no body '{name}'; bodies: {}",
-                            controller_model
-                                .bodies()
-                                .iter()
-                                .map(|b| b.name.as_str())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
-                    )
-                })
-            };
-            let joint_index = |name: &str| {
-                controller_model.coordinate_index(name).map_err(|_| {
-                    invalid(
-                        &key,
-                        format!(
-                            "the controller model has no moving joint '{name}'; joints: {}",
-                            controller_model.coordinate_names().join(", ")
-                        ),
-                    )
-                })
-            };
-            let block = match b {
-                BlockSection::PaperBody {
-                    name,
-                    body,
-                    vertices,
-                    ..
-                } => {
-                    let body = body_index(body)?;
-                    let mut v = [0usize; 4];
-                    for (j, f) in vertices.iter().enumerate() {
-                        v[j] = controller_model.frame_index(f).map_err(|_| {
-                            invalid(
-                                &key,
-                                format!(
-                                    "the controller model has no frame '{f}' (vertex {})",
-                                    j + 1
-                                ),
-                            )
-                        })?;
-                    }
-                    ParameterBlock::PaperBody {
-                        name: name.clone(),
-                        body,
-                        vertices: v,
-                    }
-                }
-                BlockSection::RigidBody { name, body, .. } => ParameterBlock::RigidBody {
-                    name: name.clone(),
-                    body: body_index(body)?,
-                },
-                BlockSection::JointDamping { name, joints, .. } => ParameterBlock::JointDamping {
-                    name: name.clone(),
-                    coordinates: joints
-                        .iter()
-                        .map(|j| joint_index(j))
-                        .collect::<Result<_, _>>()?,
-                },
+            // One resolution of names for model files and scenarios.
+            let entry = b.entry();
+            let time = matches!(
+                b,
                 BlockSection::Bmflc {
-                    name,
-                    joints,
-                    frequencies_hz,
-                    time_in_regressor,
+                    time_in_regressor: true,
                     ..
-                } => ParameterBlock::Bmflc {
-                    name: name.clone(),
-                    coordinates: joints
-                        .iter()
-                        .map(|j| joint_index(j))
-                        .collect::<Result<_, _>>()?,
-                    frequencies: frequencies_hz
-                        .iter()
-                        .map(|f| f * std::f64::consts::TAU)
-                        .collect(),
-                    time_in_regressor: *time_in_regressor,
-                },
-            };
+                }
+            );
+            let block = blocks_from_entries(&controller_model, std::slice::from_ref(&entry), time)
+                .map_err(|e| match e {
+                    ControlError::Block { message, .. } => invalid(&key, message),
+                    other => invalid(&key, other.to_string()),
+                })?
+                .remove(0);
             let n = block.len();
             let (pt, ph, ad) = b.values();
             for (what, v) in [("p_true", pt), ("p_hat0", ph)] {
