@@ -214,6 +214,24 @@ impl TreePlant {
     pub fn model(&self) -> &Model {
         &self.model
     }
+    /// Moves the joint frame of body `body` of the controller's model (identified kinematics;
+    /// see [`Model::set_body_placement`]); no allocation.
+    pub fn set_body_placement(
+        &mut self,
+        body: usize,
+        placement: iorac_dynamics::Pose,
+    ) -> Result<()> {
+        Ok(self.model.set_body_placement(body, placement)?)
+    }
+    /// Moves a frame of the controller's model (e.g. a tetrahedron or sensor frame); no
+    /// allocation.
+    pub fn set_frame_placement(
+        &mut self,
+        frame: usize,
+        placement: iorac_dynamics::Pose,
+    ) -> Result<()> {
+        Ok(self.model.set_frame_placement(frame, placement)?)
+    }
     /// The parameter blocks.
     pub fn blocks(&self) -> &[ParameterBlock] {
         &self.blocks

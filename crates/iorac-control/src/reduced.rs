@@ -229,6 +229,12 @@ impl ReducedPlant {
         Ok(())
     }
 
+    /// The full-coordinate plant view, mutably (e.g. to move identified placements with
+    /// [`TreePlant::set_body_placement`]).
+    pub fn full_mut(&mut self) -> &mut TreePlant {
+        &mut self.full
+    }
+
     /// The full-coordinate plant view.
     pub fn full(&self) -> &TreePlant {
         &self.full

@@ -200,6 +200,40 @@ impl Model {
             .flat_map(|b| b.inertia.parameters())
             .collect()
     }
+    /// Moves the joint frame of body `body` to `placement` in its parent frame (identified
+    /// kinematic parameters, e.g. a wrist centre estimated online). The tree's structure is
+    /// unchanged, so every `Data` of the model stays valid; no allocation.
+    pub fn set_body_placement(&mut self, body: usize, placement: Pose) -> Result<()> {
+        check_placement(&placement, "body placement")?;
+        let n = self.bodies.len();
+        let b = self
+            .bodies
+            .get_mut(body)
+            .ok_or(DynamicsError::DimensionMismatch {
+                what: "body index",
+                expected: n,
+                got: body,
+            })?;
+        b.placement = placement;
+        Ok(())
+    }
+
+    /// Moves frame `frame` to `placement` on its body; no allocation.
+    pub fn set_frame_placement(&mut self, frame: usize, placement: Pose) -> Result<()> {
+        check_placement(&placement, "frame placement")?;
+        let n = self.frames.len();
+        let f = self
+            .frames
+            .get_mut(frame)
+            .ok_or(DynamicsError::DimensionMismatch {
+                what: "frame index",
+                expected: n,
+                got: frame,
+            })?;
+        f.placement = placement;
+        Ok(())
+    }
+
     /// A copy of the model with the inertia of body `body` replaced.
     pub fn with_body_inertia(&self, body: usize, inertia: SpatialInertia) -> Result<Model> {
         let mut m = self.clone();
@@ -215,6 +249,23 @@ impl Model {
         b.inertia = inertia;
         Ok(m)
     }
+}
+
+/// Checks that a placement is finite with a proper rotation.
+fn check_placement(placement: &Pose, what: &'static str) -> Result<()> {
+    let r = &placement.rotation;
+    let finite = r
+        .iter()
+        .chain(placement.translation.iter())
+        .all(|x| x.is_finite());
+    if !finite || (r.transpose() * r - Matrix3::identity()).norm() > 1e-9 || r.determinant() < 0.0 {
+        return Err(DynamicsError::InvalidValue {
+            what: what.to_string(),
+            value: r.determinant(),
+            allowed: "finite numbers and a proper rotation matrix (orthonormal, determinant +1)",
+        });
+    }
+    Ok(())
 }
 
 /// Checks that a spatial inertia is physically consistent: positive mass and a symmetric

@@ -6,8 +6,8 @@
 //!   (T and Tdot of the 9-coordinate closed chain with the Eq. 25 SP row), the reduced
 //!   IO-RAC step with the hand (10), damping (9) and BMFLC (64) blocks, the motor command;
 //! * `tawe_control_step/known`: the same without the filter (Fig. 6 a-c, 19 parameters);
-//! * `tawe_geometry_rebuild`: rebuilding the controller's model for a new wrist geometry
-//!   (what the WKI runs do when the filter's geometry moves; allocates);
+//! * `tawe_geometry_update`: moving the wrist placements of the controller's model to a new
+//!   filter geometry (in place, allocation-free);
 //! * `tawe_plant_rk4_step`: one 500 Hz RK4 step of the constrained plant (4 constrained
 //!   forward-dynamics evaluations).
 
@@ -91,7 +91,7 @@ fn bench_control_step(c: &mut Criterion) {
     group.finish();
 }
 
-fn bench_geometry_rebuild(c: &mut Criterion) {
+fn bench_geometry_update(c: &mut Criterion) {
     let mut sc = scenario("fig6d");
     sc.controller.geometry_tolerance = 0.0;
     sc.warmup_samples = 501;
@@ -103,7 +103,7 @@ fn bench_geometry_rebuild(c: &mut Criterion) {
     let mut instant = control_instant(&sc, Some(&warmup), &q).expect("controller");
     let truth = WristGeometry::reference_true();
     let mut k = 0u32;
-    c.bench_function("tawe_geometry_rebuild", |b| {
+    c.bench_function("tawe_geometry_update", |b| {
         b.iter(|| {
             k += 1;
             let g = WristGeometry {
@@ -152,7 +152,7 @@ fn bench_plant_step(c: &mut Criterion) {
 criterion_group!(
     benches,
     bench_control_step,
-    bench_geometry_rebuild,
+    bench_geometry_update,
     bench_plant_step
 );
 criterion_main!(benches);

@@ -1,9 +1,9 @@
 //! The TAWE real-time parts allocate nothing once built: one control instant (WKI filter
 //! step, controller state from the estimates, reduction T and Tdot, the reduced IO-RAC
 //! step with the hand, damping and BMFLC blocks) with identified and with known kinematics,
-//! the plant's constrained forward dynamics and the IMU measurement. (A rebuild of the
-//! controller's model for a new wrist geometry allocates; it is switched off here by an
-//! infinite geometry tolerance.)
+//! the plant's constrained forward dynamics and the IMU measurement. The wrist geometry of
+//! the controller's model follows the filter in place (zero geometry tolerance here, so it
+//! moves at every instant) without allocating.
 
 use std::path::PathBuf;
 
@@ -22,7 +22,7 @@ fn scenario(name: &str) -> TaweScenario {
         .join(format!("{name}.toml"));
     let mut sc = TaweScenario::load(&path, None).unwrap();
     sc.warmup_samples = 501;
-    sc.controller.geometry_tolerance = f64::INFINITY;
+    sc.controller.geometry_tolerance = 0.0;
     sc
 }
 
@@ -53,7 +53,7 @@ fn a_wki_control_instant_allocates_nothing() {
             assert_eq!(n, 0, "control instant {k} allocated {n} times");
         }
     }
-    assert_eq!(instant.controller().rebuilds(), 0);
+    assert!(instant.controller().geometry_updates() >= 4);
 }
 
 #[test]

@@ -110,7 +110,7 @@ pub struct TaweSummary {
     /// Largest constraint residual after the first second.
     pub max_constraint_residual_after_1s: f64,
     /// Rebuilds of the controller's model for a new wrist geometry.
-    pub geometry_rebuilds: usize,
+    pub geometry_updates: usize,
     /// The hand-block estimates.
     pub hand: Vec<EstimateTrace>,
     /// The damping estimates.
@@ -261,7 +261,7 @@ pub fn summarize(sc: &TaweScenario, record: &TaweRecord) -> SimResult<TaweSummar
         wrist_rate_error_rms_rad_s: rate_err,
         max_constraint_residual: record.max_residual,
         max_constraint_residual_after_1s: record.max_residual_after_1s,
-        geometry_rebuilds: record.geometry_rebuilds,
+        geometry_updates: record.geometry_updates,
         hand: traces(record, "hand.")?,
         damping: traces(record, "damping.")?,
         servo_rms_nm: [

@@ -9,9 +9,9 @@
 //!   joints from the encoders), with `qdot = T qdot_r`;
 //! * in the WKI runs the SP row of the constraint Jacobian is supplemental Eq. 25 with the
 //!   filter's `c_w` (or `Δt`, reference defect D3), and the wrist geometry `d0, d1, mu0`
-//!   of the controller's model follows the filter: the model is rebuilt when the estimate has
-//!   moved by more than a tolerance since the last rebuild (a rebuild allocates; the step
-//!   otherwise does not);
+//!   of the controller's model follows the filter: the joint and frame placements of the
+//!   wrist base and of the hand are moved in place (no allocation) when the estimate has
+//!   moved by more than a tolerance since the last update;
 //! * the motor command is `u = (T^T J_motor^T)^-1 u_c` (Eq. 2), `J_w = s J_u,r(q_0)` is fixed
 //!   at the initial configuration (the reference re-evaluates it at every step).
 
@@ -22,13 +22,15 @@ use iorac_control::{
     ReducedPlant, TreePlant,
 };
 use iorac_dynamics::model_file::{build_constraints, build_model, ModelFile};
+use iorac_dynamics::urdf::rotation_from_rpy;
+use iorac_dynamics::Pose;
 use iorac_dynamics::{
     tangent_basis, Coincidence, ConstraintSet, DynamicsError, Factorisation, FrameCoincidence,
     JointConstraint, Model, ReducedData, Reduction,
 };
 use iorac_estimation::quaternion::{angle_between, euler_from_quaternion};
 use iorac_estimation::wki::WristGeometry;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 use super::input_map::InputMap;
 use super::plant::WristCoordinates;
@@ -89,8 +91,8 @@ pub struct ControllerSettings {
     pub bmflc: Option<BmflcSettings>,
     /// Velocity of the damping block (est. D4).
     pub damping_velocity: DampingVelocity,
-    /// Largest change of `d0`, `d1` (m) or of `mu0` (rad) before the controller's model is
-    /// rebuilt with the filter's geometry (identified kinematics only).
+    /// Largest change of `d0`, `d1` (m) or of `mu0` (rad) before the wrist placements of the
+    /// controller's model are moved to the filter's geometry (identified kinematics only).
     pub geometry_tolerance: f64,
 }
 
@@ -126,9 +128,6 @@ struct ModelParts {
 /// The TAWE controller (module doc).
 #[derive(Clone, Debug)]
 pub struct TaweController {
-    file: ModelFile,
-    source: String,
-    base_dir: std::path::PathBuf,
     kinematics: Kinematics,
     settings: ControllerSettings,
     parts: ModelParts,
@@ -138,7 +137,7 @@ pub struct TaweController {
     independent: [usize; 2],
     coupling: CouplingGain,
     geometry: Option<WristGeometry>,
-    rebuilds: usize,
+    geometry_updates: usize,
     motor_jacobian: DMatrix<f64>,
     qdot_full: Vec<f64>,
     q_r: [f64; 2],
@@ -410,9 +409,6 @@ impl TaweController {
             vec![true; np],
         )?;
         Ok(Self {
-            file,
-            source: source.to_string(),
-            base_dir: base_dir.to_path_buf(),
             kinematics,
             settings,
             controller,
@@ -421,7 +417,7 @@ impl TaweController {
             independent,
             coupling,
             geometry,
-            rebuilds: 0,
+            geometry_updates: 0,
             motor_jacobian,
             qdot_full: vec![0.0; n],
             q_r: [0.0; 2],
@@ -500,9 +496,10 @@ impl TaweController {
         self.coupling.set(c_w);
     }
 
-    /// Sets the filter's wrist geometry (identified kinematics; no effect otherwise). The
-    /// controller's model is rebuilt when `d0`, `d1` or `mu0` moved by more than the
-    /// tolerance since the last rebuild; returns whether it was.
+    /// Sets the filter's wrist geometry (identified kinematics; no effect otherwise): the
+    /// wrist-base joint and frame (`d0`, `E(mu0)`) and the hand joint and IMU frame (`d1`) of
+    /// the controller's model are moved in place, without allocation, when `d0`, `d1` or
+    /// `mu0` moved by more than the tolerance since the last update; returns whether they were.
     pub fn set_geometry(&mut self, geometry: &WristGeometry) -> Result<bool, ControlSideError> {
         if self.kinematics == Kinematics::Known {
             return Ok(false);
@@ -516,23 +513,34 @@ impl TaweController {
                 return Ok(false);
             }
         }
-        let parts = Self::build_parts(
-            &mut self.file,
-            &self.source,
-            &self.base_dir,
-            self.kinematics,
-            Some(geometry),
-            &self.coupling,
-        )?;
-        let full = Self::tree_plant(&parts.model, &self.wrist, &self.settings)?;
-        self.controller.plant_mut().replace_full(full)?;
-        self.parts = parts;
+        let e = euler_from_quaternion(&geometry.mu0);
+        let base = Pose::new(
+            rotation_from_rpy(e[0], e[1], e[2]),
+            Vector3::new(geometry.d0[0], geometry.d0[1], geometry.d0[2]),
+        );
+        let d1 = Vector3::new(geometry.d1[0], geometry.d1[1], geometry.d1[2]);
+        let model = &mut self.parts.model;
+        let wrist = model.body_index("wrist_rud")?;
+        let hand = model.body_index("hand")?;
+        let base_frame = model.frame_index("ArmBaseDevFrame")?;
+        let imu2 = model.frame_index("ArmIMU2Frame")?;
+        let hand_pose = Pose::new(model.bodies()[hand].placement.rotation, d1);
+        let imu2_pose = Pose::new(model.frames()[imu2].placement.rotation, d1);
+        model.set_body_placement(wrist, base)?;
+        model.set_body_placement(hand, hand_pose)?;
+        model.set_frame_placement(base_frame, base)?;
+        model.set_frame_placement(imu2, imu2_pose)?;
+        let full = self.controller.plant_mut().full_mut();
+        full.set_body_placement(wrist, base)?;
+        full.set_body_placement(hand, hand_pose)?;
+        full.set_frame_placement(base_frame, base)?;
+        full.set_frame_placement(imu2, imu2_pose)?;
         self.geometry = Some(*geometry);
-        self.rebuilds += 1;
+        self.geometry_updates += 1;
         Ok(true)
     }
 
-    /// One control instant (allocation-free unless a geometry rebuild happened before):
+    /// One control instant (allocation-free):
     /// the controller's full configuration `q_full` (model order), the reduced rates
     /// `qdot_r` (RUD, FE), the reference, the control period, and for the reference
     /// defect D4 the velocity of the damping block. Returns the servo torques (u3, u4).
@@ -590,9 +598,9 @@ impl TaweController {
     pub fn parameter_names(&self) -> Vec<String> {
         self.controller.plant().parameter_names()
     }
-    /// How many times the model was rebuilt for a new geometry.
-    pub fn rebuilds(&self) -> usize {
-        self.rebuilds
+    /// How many times the wrist placements of the controller's model were updated.
+    pub fn geometry_updates(&self) -> usize {
+        self.geometry_updates
     }
     /// The wrist coordinates of the controller's model.
     pub fn wrist(&self) -> WristCoordinates {

@@ -6,7 +6,7 @@
 //! D3) go into the controller's model; then the IO-RAC step. With known kinematics the
 //! controller's state is the true state.
 //!
-//! Allocation-free, except when the controller's model is rebuilt for a new wrist geometry
+//! Allocation-free, including the in-place update of the controller model's wrist geometry
 //! (see [`super::control`]).
 
 use iorac_estimation::wki::{WkiError, WkiFilter, WkiInput, WristGeometry};

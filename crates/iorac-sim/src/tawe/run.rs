@@ -159,8 +159,8 @@ pub struct TaweRecord {
     /// Largest constraint residual after the first second (the zero initial state starts
     /// open by up to 2e-5).
     pub max_residual_after_1s: f64,
-    /// How often the controller's model was rebuilt for a new wrist geometry.
-    pub geometry_rebuilds: usize,
+    /// How often the controller model's wrist placements followed a new filter geometry.
+    pub geometry_updates: usize,
     /// The final parameter estimates.
     pub final_estimates: Vec<f64>,
 }
@@ -653,7 +653,7 @@ pub fn run_after_warmup(
             .map(|f| WkiQuality::of(f, sc.time_of(total))),
         max_residual,
         max_residual_after_1s: max_residual_late,
-        geometry_rebuilds: instant.controller().rebuilds(),
+        geometry_updates: instant.controller().geometry_updates(),
         final_estimates: instant
             .controller()
             .controller()

@@ -226,7 +226,7 @@ pub struct TaweControllerSection {
     /// `Gamma_2^-1` (times I9).
     #[serde(default = "d_gamma_damping")]
     pub gamma_damping: f64,
-    /// Geometry change that triggers a rebuild of the controller's model (m, rad).
+    /// Geometry change that triggers an update of the controller model's wrist placements (m, rad).
     #[serde(default = "d_tolerance")]
     pub geometry_tolerance: f64,
     /// The BMFLC block.
