@@ -149,10 +149,10 @@ proptest! {
         // Regressor of a subset: the selected columns, zeros elsewhere (also after a full call).
         let y = mat(regressor(&model, &mut data, &q, &qd, &v, &a, f).unwrap());
         let yu = mat(regressor_subset(&model, &mut data, &q, &qd, &v, &a, f, Some(&unknown)).unwrap());
-        for b in 0..nb {
+        for (b, &is_unknown) in unknown.iter().enumerate() {
             for col in model.body_parameter_columns(b) {
                 for r in 0..model.nq() {
-                    let expected = if unknown[b] { y[(r, col)] } else { 0.0 };
+                    let expected = if is_unknown { y[(r, col)] } else { 0.0 };
                     prop_assert!(yu[(r, col)] == expected);
                 }
             }
