@@ -79,7 +79,7 @@ pub struct DynamicsArgs {
     /// URDF file of the robot (revolute, continuous and fixed joints).
     #[arg(long, value_name = "FILE")]
     pub urdf: Option<PathBuf>,
-    /// TOML model description (models/*.toml); may declare [[uncertain]] parameters.
+    /// TOML model description (models/*.toml); may declare `[[uncertain]]` parameters.
     #[arg(long, value_name = "MODEL.toml")]
     pub model: Option<PathBuf>,
     /// States to evaluate: {"states": [...]} or a bare array; '-' reads standard input.
