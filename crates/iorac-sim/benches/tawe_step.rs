@@ -27,7 +27,8 @@ fn scenario(name: &str) -> TaweScenario {
         .join("../../scenarios")
         .join(format!("{name}.toml"));
     let mut sc = TaweScenario::load(&path, None).expect("scenario");
-    sc.controller.geometry_tolerance = f64::INFINITY;
+    // worst case: the controller model's wrist geometry follows the filter at every step
+    sc.controller.geometry_tolerance = 0.0;
     sc
 }
 
