@@ -2,7 +2,7 @@
 //! current thread inside [`count_allocations`], so that tests can prove a real-time step
 //! allocation-free without interference from other threads (the test harness).
 //!
-//! ```ignore
+//! ```text
 //! #[global_allocator]
 //! static ALLOCATOR: iorac_testkit::CountingAllocator = iorac_testkit::CountingAllocator;
 //!
