@@ -440,6 +440,25 @@ fn lift(rd: &mut ReducedData, v_r: &[f64], a_r: &[f64]) {
     }
 }
 
+/// Checks `v_r`, `a_r`, evaluates `T`, `Tdot` and lifts them to the full coordinates
+/// (`v = T v_r`, `a = T a_r + Tdot v_r`, in `rd.v_full`, `rd.a_full`).
+#[allow(clippy::too_many_arguments)]
+fn lift_state(
+    model: &Model,
+    reduction: &Reduction,
+    rd: &mut ReducedData,
+    q: &[f64],
+    qdot: &[f64],
+    v_r: &[f64],
+    a_r: &[f64],
+) -> Result<()> {
+    check_vector("v_r", v_r, reduction.nr())?;
+    check_vector("a_r", a_r, reduction.nr())?;
+    tangent_basis_derivative(model, reduction, rd, q, qdot)?;
+    lift(rd, v_r, a_r);
+    Ok(())
+}
+
 /// Reduced regressor `Y_r = T^T Y(q, qdot, T v_r, T a_r + Tdot v_r)` (`n_r x 10 nbodies`,
 /// paper Eq. 16 on the reduced model): `Y_r pi = M_r a_r + C_r v_r + T^T g` (point weights
 /// and damping excluded, as in [`crate::regressor()`]).
@@ -454,10 +473,7 @@ pub fn reduced_regressor<'a>(
     a_r: &[f64],
     factorisation: Factorisation,
 ) -> Result<&'a DMatrix<f64>> {
-    check_vector("v_r", v_r, reduction.nr())?;
-    check_vector("a_r", a_r, reduction.nr())?;
-    tangent_basis_derivative(model, reduction, rd, q, qdot)?;
-    lift(rd, v_r, a_r);
+    lift_state(model, reduction, rd, q, qdot, v_r, a_r)?;
     let y = regressor(
         model,
         &mut rd.data,
@@ -484,10 +500,7 @@ pub fn reduced_inverse_dynamics<'a>(
     a_r: &[f64],
     factorisation: Factorisation,
 ) -> Result<&'a DVector<f64>> {
-    check_vector("v_r", v_r, reduction.nr())?;
-    check_vector("a_r", a_r, reduction.nr())?;
-    tangent_basis_derivative(model, reduction, rd, q, qdot)?;
-    lift(rd, v_r, a_r);
+    lift_state(model, reduction, rd, q, qdot, v_r, a_r)?;
     let tau = inverse_dynamics(
         model,
         &mut rd.data,
