@@ -557,13 +557,12 @@ impl TreePlant {
                     w[k] = s;
                     ws.six_b[k] = jz;
                 }
-                let r = {
-                    body_origin_jacobian(&self.model, &mut ws.data, q, *body)?;
-                    ws.data
-                        .body_pose(*body)
-                        .map(|p| p.rotation)
-                        .unwrap_or_else(Matrix3::identity)
-                };
+                // world poses are those of the body Jacobians at q (above)
+                let r = ws
+                    .data
+                    .body_pose(*body)
+                    .map(|p| p.rotation)
+                    .unwrap_or_else(Matrix3::identity);
                 let jw_zeta = Vector3::new(ws.six_b[0], ws.six_b[1], ws.six_b[2]);
                 let alpha = Vector3::new(ws.six[3], ws.six[4], ws.six[5]);
                 let sw = skew(&w);
