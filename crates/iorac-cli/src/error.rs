@@ -17,12 +17,45 @@ pub enum CliError {
     /// The dynamics library rejected the model or a computation.
     #[error(transparent)]
     Dynamics(#[from] DynamicsError),
-    /// A scenario could not be loaded, simulated, analysed or written.
+    /// A scenario file is invalid.
     #[error(transparent)]
-    Run(#[from] iorac_sim::runner::RunError),
+    Scenario(Box<iorac_sim::scenario::ScenarioError>),
+    /// A scenario's run failed.
+    #[error("{scenario}: {source}")]
+    Run {
+        /// The scenario file.
+        scenario: String,
+        /// What failed.
+        #[source]
+        source: iorac_sim::runner::RunError,
+    },
+    /// A scenario's analysis could not be computed.
+    #[error("{scenario}: {source}")]
+    Analysis {
+        /// The scenario file.
+        scenario: String,
+        /// What failed.
+        #[source]
+        source: iorac_paper::AnalysisError,
+    },
+    /// A scenario's outputs could not be written.
+    #[error("{scenario}: {source}")]
+    Write {
+        /// The scenario file.
+        scenario: String,
+        /// What failed.
+        #[source]
+        source: iorac_sim::error::SimError,
+    },
     /// Writing the results failed.
     #[error("cannot write the output: {0}")]
     Output(#[source] std::io::Error),
+}
+
+impl From<iorac_sim::scenario::ScenarioError> for CliError {
+    fn from(e: iorac_sim::scenario::ScenarioError) -> Self {
+        CliError::Scenario(Box::new(e))
+    }
 }
 
 impl CliError {

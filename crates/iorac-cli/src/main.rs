@@ -6,10 +6,10 @@
 
 mod dynamics_cmd;
 mod error;
+mod pipeline;
 mod reproduce_cmd;
 mod run_cmd;
 mod states;
-mod tawe_cmd;
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -50,7 +50,9 @@ fn main() -> ExitCode {
     let result: Result<(), CliError> = match &cli.command {
         Command::Dynamics(args) => dynamics_cmd::run(args, &mut std::io::stdout().lock()),
         Command::Run(args) => run_cmd::run(args, &mut std::io::stdout().lock()),
-        Command::Reproduce(args) => reproduce_cmd::run(args, &mut std::io::stdout().lock()),
+        Command::Reproduce(args) => {
+            reproduce_cmd::run_reproduce(args, &mut std::io::stdout().lock())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,25 +1,30 @@
-//! `iorac reproduce`: runs every scenario of a directory (all `*.toml` files in file-name
-//! order: fig2, fig3, fig4, then any scenario added later) with `iorac run`'s pipeline and
-//! writes `REPORT.md`: per figure the plots, the tables of figures of merit and each claim of
-//! the paper next to what was measured (experiments.md §1), plus an optional multi-seed table.
+//! `iorac reproduce`: runs every scenario of a directory (all `*.toml` files, in file-name
+//! order) through the pipeline of `iorac run`, all variants of all scenarios on one pool of
+//! threads, and writes `REPORT.md`: per scenario the figures, the tables and every claim next
+//! to what was measured, the Fig. 6 overview across scenarios, and an optional table of
+//! verdicts over further seeds.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use iorac_sim::report::{report_markdown, ReportSection};
+use iorac_paper::tawe::overview::{overview, Entry};
+use iorac_sim::report::report_markdown;
 
 use crate::error::CliError;
-use crate::run_cmd::execute;
+use crate::pipeline::{check_output_dir, finish, prepare, run, Finished, Prepared};
 
 /// The `--help` text of `iorac reproduce`.
 pub const LONG_ABOUT: &str = "\
 Run every scenario of --scenarios DIR (all *.toml files, in file-name order) and write, into
 --out DIR, one sub-directory per scenario (the outputs of 'iorac run') and REPORT.md: per
-figure the plots, the tables of figures of merit, and each claim of the paper next to the
-measured numbers with a verdict (holds / does not hold). --seeds 2,3 adds a table of the
-claims' verdicts over further seeds (their outputs go to <out>/seeds/<scenario>-<seed>/).
-Claims that do not hold do not make the command fail; errors do (one line on stderr, exit 1).";
+scenario the figures, the tables of figures of merit and each claim of the paper next to the
+measured numbers with a verdict (holds / does not hold), criteria of our own and simulator
+sanity checks listed apart, and the Fig. 6 overview across the wrist-exoskeleton runs.
+--seeds 2,3 adds a table of the verdicts over further seeds (their outputs go to
+<out>/seeds/<scenario>-<seed>/). Every scenario is loaded and checked before the first run;
+all runs share a pool of --jobs threads (results do not depend on it). Claims that do not
+hold do not make the command fail; errors do (one line on stderr, exit 1).";
 
 /// Arguments of `iorac reproduce`.
 #[derive(Debug, Args)]
@@ -36,13 +41,13 @@ pub struct ReproduceArgs {
     /// Further seeds for the multi-seed verdict table (comma-separated).
     #[arg(long, value_delimiter = ',', value_name = "SEEDS")]
     pub seeds: Vec<u64>,
-    /// Only the scenarios with these names (comma-separated).
+    /// Only the scenarios with these file stems (comma-separated).
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
     pub only: Vec<String>,
-    /// Run up to N feedback variants of a scenario in parallel.
+    /// Threads for the runs.
     #[arg(long, default_value_t = 2, value_name = "N")]
     pub jobs: usize,
-    /// No progress bars.
+    /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
 }
@@ -69,134 +74,162 @@ pub fn scenario_files(dir: &Path) -> Result<Vec<PathBuf>, CliError> {
     Ok(files)
 }
 
+fn stem(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default()
+}
+
+/// Analyses and writes every scenario on up to `jobs` threads (results in order).
+fn finish_all(
+    prepared: &[Prepared],
+    runs: Vec<(Vec<iorac_sim::runner::RunOutput>, f64)>,
+    jobs: usize,
+) -> Result<Vec<Finished>, CliError> {
+    let count = prepared.len();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: std::sync::Mutex<Vec<Option<Result<Finished, CliError>>>> =
+        std::sync::Mutex::new((0..count).map(|_| None).collect());
+    std::thread::scope(|s| {
+        for _ in 0..jobs.clamp(1, count.max(1)) {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                if i >= count {
+                    break;
+                }
+                let (r, wall) = &runs[i];
+                let result = finish(&prepared[i], r, Some(*wall));
+                if let Ok(mut guard) = slots.lock() {
+                    guard[i] = Some(result);
+                }
+            });
+        }
+    });
+    let results = match slots.into_inner() {
+        Ok(r) => r,
+        Err(p) => p.into_inner(),
+    };
+    results
+        .into_iter()
+        .map(|r| {
+            r.unwrap_or_else(|| {
+                Err(CliError::input(
+                    "reproduce",
+                    "a worker thread did not finish",
+                ))
+            })
+        })
+        .collect()
+}
+
 /// One line of the multi-seed table: scenario, seed, (claim id, holds) per claim.
 type SeedRow = (String, u64, Vec<(String, bool)>);
 
 /// Runs `iorac reproduce`.
-pub fn run(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<(), CliError> {
-    let files = scenario_files(&args.scenarios)?;
-    std::fs::create_dir_all(&args.out).map_err(CliError::Output)?;
-    let w = |e| CliError::Output(e);
-    let mut sections = Vec::new();
-    let mut total_wall = 0.0;
-    let mut seed_rows: Vec<SeedRow> = Vec::new();
-    let (tawe_files, files): (Vec<PathBuf>, Vec<PathBuf>) =
-        files.into_iter().partition(|f| crate::tawe_cmd::is_tawe(f));
-    for file in &files {
-        let stem = file
-            .file_stem()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_default();
-        if !args.only.is_empty() && !args.only.contains(&stem) {
-            continue;
-        }
-        let dir = args.out.join(&stem);
-        let (scenario, analysis, wall) = execute(file, args.seed, &dir, args.jobs, args.quiet)?;
-        total_wall += wall;
-        writeln!(stdout, "{}: wall {wall:.1} s", scenario.file.name).map_err(w)?;
-        for c in &analysis.claims {
-            writeln!(
-                stdout,
-                "  [{}] {}",
-                if c.holds { "holds" } else { "does not hold" },
-                c.id
-            )
-            .map_err(w)?;
-        }
-        let base_seed = scenario.file.seed;
-        sections.push(ReportSection::new(&scenario, &analysis, &stem, Some(wall)));
-        if let Some(s) = base_seed {
-            seed_rows.push((
-                stem.clone(),
-                s,
-                analysis
-                    .claims
-                    .iter()
-                    .map(|c| (c.id.clone(), c.holds))
-                    .collect(),
+pub fn run_reproduce(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<(), CliError> {
+    let start = std::time::Instant::now();
+    let mut files = scenario_files(&args.scenarios)?;
+    if !args.only.is_empty() {
+        let known: Vec<String> = files.iter().map(|f| stem(f)).collect();
+        if let Some(unknown) = args.only.iter().find(|n| !known.contains(n)) {
+            return Err(CliError::input(
+                "--only",
+                format!(
+                    "no scenario '{unknown}' in {}; scenarios: {}",
+                    args.scenarios.display(),
+                    known.join(", ")
+                ),
             ));
         }
+        files.retain(|f| args.only.contains(&stem(f)));
+    }
+    check_output_dir(&args.out)?;
+    // Load every scenario (and every extra seed) before the first run.
+    let mut prepared = Vec::new();
+    for file in &files {
+        let s = stem(file);
+        prepared.push(prepare(file, args.seed, args.out.join(&s), s.clone())?);
+    }
+    let base = prepared.len();
+    for file in &files {
+        let s = stem(file);
+        let own = prepared
+            .iter()
+            .find(|p| p.report_dir == s)
+            .map(|p| p.description.seed);
         for &seed in &args.seeds {
-            if Some(seed) == base_seed {
+            if Some(seed) == own {
                 continue;
             }
-            let sdir = args.out.join("seeds").join(format!("{stem}-{seed}"));
-            let (_, a, wall) = execute(file, Some(seed), &sdir, args.jobs, args.quiet)?;
-            total_wall += wall;
-            writeln!(stdout, "{stem} seed {seed}: wall {wall:.1} s").map_err(w)?;
-            seed_rows.push((
-                stem.clone(),
-                seed,
-                a.claims.iter().map(|c| (c.id.clone(), c.holds)).collect(),
-            ));
+            let dir = format!("seeds/{s}-{seed}");
+            prepared.push(prepare(file, Some(seed), args.out.join(&dir), dir)?);
         }
     }
-    // TAWE (Fig. 6) scenarios: run on up to --jobs threads, then the Fig. 6 overview.
-    let tawe_files: Vec<PathBuf> = tawe_files
-        .into_iter()
-        .filter(|f| {
-            let stem = f.file_stem().map(|s| s.to_string_lossy().to_string());
-            args.only.is_empty() || stem.is_some_and(|s| args.only.contains(&s))
-        })
-        .collect();
-    if !tawe_files.is_empty() {
-        let start = std::time::Instant::now();
-        let outcomes =
-            crate::tawe_cmd::reproduce(&tawe_files, args.seed, &args.out, args.jobs, args.quiet)?;
-        let wall = start.elapsed().as_secs_f64();
-        total_wall += wall;
-        for o in &outcomes {
-            writeln!(stdout, "{}: wall {:.1} s", o.name, o.wall_s).map_err(w)?;
-            for c in &o.claims {
-                let verdict = if c.holds { "holds" } else { "does not hold" };
-                writeln!(stdout, "  [{verdict}] {}", c.id).map_err(w)?;
-            }
-        }
+    let runs = run(&prepared, args.jobs, args.quiet)?;
+    let finished = finish_all(&prepared, runs, args.jobs)?;
+    let w = CliError::Output;
+    let mut sections = Vec::new();
+    let mut entries: Vec<Entry> = Vec::new();
+    let mut seed_rows: Vec<SeedRow> = Vec::new();
+    for (i, (p, f)) in prepared.iter().zip(finished).enumerate() {
+        let name = if i < base {
+            p.report_dir.clone()
+        } else {
+            p.report_dir.trim_start_matches("seeds/").to_string()
+        };
         writeln!(
             stdout,
-            "TAWE scenarios: wall {wall:.1} s on {} thread(s)",
-            args.jobs.max(1)
+            "{name}: run time {:.1} s",
+            f.section.wall_time_s.unwrap_or(0.0)
         )
         .map_err(w)?;
-        let overview = crate::tawe_cmd::overview(&outcomes);
-        sections.extend(outcomes.into_iter().map(|o| o.section));
-        sections.extend(overview);
+        for c in &f.claims {
+            let verdict = if c.holds { "holds" } else { "does not hold" };
+            writeln!(stdout, "  [{verdict}] {}", c.id).map_err(w)?;
+        }
+        if !args.seeds.is_empty() {
+            seed_rows.push((
+                p.description.name().to_string(),
+                p.description.seed,
+                f.claims.iter().map(|c| (c.id.clone(), c.holds)).collect(),
+            ));
+        }
+        if i < base {
+            entries.extend(f.overview);
+            sections.push(f.section);
+        }
     }
+    sections.extend(overview(&entries));
+    let wall = start.elapsed().as_secs_f64();
     let mut preamble = format!(
-        "Generated by `iorac reproduce --scenarios {}` ({} scenario(s), total wall time {total_wall:.1} s). \
-         The paper's signal draws are not available (spec arm4d.md 7.3), so every scenario uses its own \
-         seeded draw; the seeds are stated per section. Figures of merit follow experiments.md sections 1 (Arm4D) and 2 (TAWE).",
+        "Generated by `iorac reproduce --scenarios {}` ({} scenario(s), wall time {wall:.1} s on {} thread(s); the run time of a section is the sum of its variants' run times). \
+         The paper's signal draws are not available (docs/departures.md, EXP-D4), so every scenario uses its own seeded draw; the seeds are stated per section. \
+         The experiments, figures of merit and criteria are described in docs/experiments.md.",
         args.scenarios.display(),
-        sections.len()
+        base,
+        args.jobs.max(1)
     );
     if !args.seeds.is_empty() {
         preamble.push_str("\n\n## Verdicts over seeds\n\n| scenario | seed | claims holding | claims not holding |\n|---|---|---|---|\n");
         for (name, seed, claims) in &seed_rows {
-            let yes: Vec<&str> = claims
-                .iter()
-                .filter(|c| c.1)
-                .map(|c| c.0.as_str())
-                .collect();
-            let no: Vec<&str> = claims
-                .iter()
-                .filter(|c| !c.1)
-                .map(|c| c.0.as_str())
-                .collect();
+            let pick = |holds: bool| {
+                claims
+                    .iter()
+                    .filter(|c| c.1 == holds)
+                    .map(|c| c.0.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
             preamble.push_str(&format!(
                 "| {name} | {seed} | {} | {} |\n",
-                yes.join(", "),
-                no.join(", ")
+                pick(true),
+                pick(false)
             ));
         }
     }
     let text = report_markdown(&sections, &preamble);
     let path = args.out.join("REPORT.md");
     std::fs::write(&path, text).map_err(CliError::Output)?;
-    writeln!(
-        stdout,
-        "report: {} (total wall {total_wall:.1} s)",
-        path.display()
-    )
-    .map_err(w)?;
+    writeln!(stdout, "report: {} (wall {wall:.1} s)", path.display()).map_err(w)?;
     Ok(())
 }

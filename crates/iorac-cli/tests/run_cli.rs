@@ -25,7 +25,6 @@ fn scenario_text(duration: f64) -> String {
     let m = models();
     format!(
         r#"name = "short"
-experiment = "generic"
 seed = 3
 
 [models]
@@ -71,13 +70,14 @@ kind = "iorac"
 
 [reference]
 frequencies = {{ kind = "linspace", lo_hz = 0.2, hi_hz = 0.3, n = 10 }}
-amplitudes = {{ kind = "seeded", dims = 4, base = 0.4, seed = 1 }}
+amplitudes = {{ kind = "seeded", base = 0.4 }}
 scale = [1.0, 1.0, 0.5, 1.0]
 offset = [0.5235987755982988, -1.0471975511965976, -0.7853981633974483, 1.0471975511965976]
 
 [disturbance]
 frequencies = {{ kind = "linspace", lo_hz = 4.0, hi_hz = 8.94427190999916, n = 20 }}
-amplitudes = {{ kind = "seeded", dims = 4, base = 1.0, seed = 2 }}
+amplitudes = {{ kind = "seeded", base = 1.0 }}
+seed_offset = 1
 scale = [3.0, 1.0, 3.0, 1.0]
 "#,
         plant = m.join("plant.toml").display(),
@@ -142,16 +142,16 @@ fn run_writes_csv_summary_and_figures() {
     let csv = std::fs::read_to_string(out_dir.join("timeseries.csv")).expect("csv");
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
-    assert_eq!(&header[..4], &["t", "r1", "r2", "r3"]);
+    assert_eq!(&header[..4], &["t", "r.q1", "r.q2", "r.q3"]);
     for col in [
-        "w4",
-        "pd.q1",
-        "pd.qdot4",
+        "w.q4",
+        "pd.q.q1",
+        "pd.qdot.q4",
         "pd.p_hat.body2.c3",
-        "pd.u1",
-        "pd.u_b4",
-        "iorac.q1",
-        "iorac.u_b4",
+        "pd.u.q1",
+        "pd.u_b.q4",
+        "iorac.q.q1",
+        "iorac.u_b.q4",
         "iorac.p_hat.body1.m",
     ] {
         assert!(header.contains(&col), "column {col} missing");
@@ -165,7 +165,7 @@ fn run_writes_csv_summary_and_figures() {
     assert_eq!(rows[1][0], 0.002);
     assert!(rows.iter().all(|r| r.len() == header.len()));
     // zero torque in the first step, held for two steps after
-    let u1 = header.iter().position(|h| *h == "iorac.u1").expect("u1");
+    let u1 = header.iter().position(|h| *h == "iorac.u.q1").expect("u1");
     assert_eq!(rows[0][u1], 0.0);
     assert_ne!(rows[1][u1], 0.0);
     assert_eq!(rows[1][u1], rows[2][u1]);
@@ -177,19 +177,23 @@ fn run_writes_csv_summary_and_figures() {
     assert_eq!(summary["signal_seeds"]["reference"], 3);
     assert_eq!(summary["signal_seeds"]["disturbance"], 4);
     assert_eq!(summary["controllers"], serde_json::json!(["pd", "iorac"]));
+    let variants = summary["figures_of_merit"]["variants"]
+        .as_array()
+        .expect("variants");
+    assert_eq!(variants.len(), 2);
+    assert_eq!(variants[1]["name"], "iorac");
     assert_eq!(
-        summary["figures_of_merit"]["runs"]
+        variants[1]["tracking"][0]["rms_rad"]
             .as_array()
-            .expect("runs")
+            .expect("rms")
             .len(),
-        2
+        4
     );
-    for f in [
-        "short_pd.png",
-        "short_pd.svg",
-        "short_iorac.png",
-        "short_iorac.svg",
-    ] {
+    assert_eq!(
+        summary["joint_names"],
+        serde_json::json!(["q1", "q2", "q3", "q4"])
+    );
+    for f in ["short_overview.png", "short_overview.svg"] {
         let len = std::fs::metadata(out_dir.join(f)).expect(f).len();
         assert!(len > 10_000, "{f} has {len} bytes");
     }
@@ -383,7 +387,7 @@ fn reproduce_runs_every_scenario_of_a_directory_and_writes_the_report() {
         report.find("## second").expect("second"),
     );
     assert!(a < b, "scenarios in file-name order");
-    assert!(report.contains("(a_first/short_pd.png)") || report.contains("(a_first/first_pd.png)"));
+    assert!(report.contains("(a_first/first_overview.png)"), "{report}");
     for sub in ["a_first", "b_second"] {
         assert!(out_dir.join(sub).join("summary.json").exists());
         assert!(out_dir.join(sub).join("timeseries.csv").exists());
@@ -400,4 +404,41 @@ fn reproduce_runs_every_scenario_of_a_directory_and_writes_the_report() {
     ]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no *.toml"));
+    // an unknown --only name is an error that lists the scenarios
+    let out = iorac(&[
+        "reproduce",
+        "--scenarios",
+        &scen.display().to_string(),
+        "--out",
+        &out_dir.display().to_string(),
+        "--only",
+        "nosuch",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("nosuch") && stderr.contains("a_first, b_second"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn an_output_path_that_is_a_file_is_rejected_before_the_run() {
+    let dir = scratch("out_file");
+    let path = write(&dir, "short.toml", &scenario_text(1.0));
+    let file = dir.join("taken");
+    std::fs::write(&file, "x").expect("write");
+    let out = iorac(&[
+        "run",
+        &path,
+        "--out",
+        &file.display().to_string(),
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("taken") && stderr.contains("directory"),
+        "{stderr}"
+    );
 }

@@ -13,6 +13,7 @@
 //!   (Eq. 23, Eq. 16 through the constraint map `T`).
 #![deny(missing_docs)]
 
+pub mod any_plant;
 pub mod blocks;
 pub mod controller;
 pub mod error;
@@ -23,6 +24,7 @@ pub mod monitor;
 pub mod plant;
 pub mod reduced;
 
+pub use any_plant::AnyPlant;
 pub use blocks::{blocks_from_entries, ParameterBlock};
 pub use controller::{ControlOutput, Controller};
 pub use error::{ControlError, Result};

@@ -1,23 +1,35 @@
-//! iorac-sim: the simulator side of iorac.
+//! iorac-sim: the simulation engine of iorac, for any model (an open tree or a closed
+//! chain) and any scenario; it knows nothing of a particular robot or paper.
 //!
-//! Model-independent building blocks: multi-harmonic signal generators and the signal
-//! catalogue (est. §3), fixed-step RK4 integration (experiments §0), a column-oriented
-//! time-series recorder with CSV output, figures of merit over sampled signals
-//! (experiments §1-2), and PNG/SVG plotting with an embedded font.
-//!
-//! Closed-loop experiments: [`scenario`] (TOML scenario files), [`runner`] (the multi-rate
-//! loop of spec arm4d.md §7.1), [`experiments`] (figures of merit, claims and panels of the
-//! Arm4D Figs. 2-4), [`report`] (CSV, summary.json, REPORT.md); [`tawe`] for Fig. 6.
+//! The pipeline, stage by stage:
+//! * [`scenario`]: parse a scenario file, then compile it into an immutable
+//!   [`scenario::RunDescription`] (every check before the run);
+//! * [`sim_plant`] (the simulated true system), [`wrist_estimator`] (the estimator
+//!   stage), [`control_stage`] (the controller on a tree or a reduced closed chain),
+//!   [`warmup`] (an estimator-only phase before the run), [`runner`] (the multi-rate
+//!   loop and the recorder layout);
+//! * [`analysis`] (generic figures of merit as data), [`figures`] (the generic figure),
+//!   [`report`] (claims, tables and Markdown), [`output`] (CSV, figures, summary.json);
+//! * building blocks: [`signals`] (multi-harmonic generators), [`integrate`] (RK4),
+//!   [`recorder`], [`metrics`] (figures of merit over sampled signals), [`plot`] (PNG/SVG
+//!   with an embedded font), [`closure_rate`], [`wrist_coupling`].
 
+pub mod analysis;
+pub mod closure_rate;
+pub mod control_stage;
 pub mod error;
-pub mod experiments;
+pub mod figures;
 pub mod integrate;
 pub mod metrics;
+pub mod output;
 pub mod plot;
 pub mod recorder;
 pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod signals;
-pub mod tawe;
+pub mod sim_plant;
 pub mod uniform;
+pub mod warmup;
+pub mod wrist_coupling;
+pub mod wrist_estimator;

@@ -1,127 +1,64 @@
-//! Outputs of a scenario run: the time-series CSV (one column set per feedback variant),
-//! `summary.json` (figures of merit of experiments.md §1 and the paper's claims with their
-//! verdicts), the figure files, and the Markdown report `REPORT.md` of `iorac reproduce`.
-//!
-//! # CSV layout (`timeseries.csv`)
-//! Header line, then one line per written sample (every `output.csv_stride`-th 500 Hz
-//! sample): shared columns `t, r1.., rdot1.., [w1..]`, then for each feedback variant
-//! `<name>.q1.., <name>.qdot1.., <name>.p_hat.<block>.<parameter>.., <name>.u1..,
-//! <name>.u_b1..` (see [`crate::runner`] for the meaning of each column at a sample).
-//! Numbers use the shortest round-trip formatting, so the file is bit-reproducible.
+//! The report of a scenario as text: claims with verdicts, tables, figure references, the
+//! settings line, the tables of the generic figures of merit, and the Markdown of
+//! `REPORT.md`. Only formatting: every number comes from an analysis.
 
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use serde_json::{json, Value};
+use serde::Serialize;
 
-use crate::experiments::{Analysis, Claim, Table};
-use crate::runner::{RunError, RunOutput};
-use crate::scenario::{FactorisationSpec, Scenario};
+use crate::analysis::GenericMerit;
+use crate::plot::Figure;
+use crate::scenario::description::{CoriolisForm, RunDescription};
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> RunError {
-    RunError::Output {
-        what: path.display().to_string(),
-        message: e.to_string(),
-    }
+/// What a claim is measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClaimKind {
+    /// A claim of the paper.
+    Paper,
+    /// A criterion of our own (e.g. a variant the paper does not run).
+    Own,
+    /// A sanity check of the simulation itself (e.g. a closed chain stays closed).
+    Sanity,
 }
 
-/// Number of shared leading columns of a run's recorder (`t`, r, rdot, [w]).
-fn shared_columns(scenario: &Scenario) -> usize {
-    1 + scenario.nq() * if scenario.disturbance.is_some() { 3 } else { 2 }
+/// One claim next to what was measured.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Claim {
+    /// Short identifier (e.g. `fig2.mass_within_tolerance`).
+    pub id: String,
+    /// Paper claim, own criterion or sanity check.
+    pub kind: ClaimKind,
+    /// The claim in words, with the criterion used.
+    pub statement: String,
+    /// The measured numbers.
+    pub measured: String,
+    /// Whether the criterion holds.
+    pub holds: bool,
+    /// Where the data and the paper's wording differ (shown next to the verdict).
+    pub note: Option<String>,
 }
 
-/// Writes the merged CSV of `runs` (see the module documentation) to `writer`.
-pub fn write_timeseries<W: Write>(
-    scenario: &Scenario,
-    runs: &[RunOutput],
-    writer: W,
-) -> std::io::Result<()> {
-    let mut w = BufWriter::with_capacity(1 << 20, writer);
-    let shared = shared_columns(scenario);
-    let Some(first) = runs.first() else {
-        return Ok(());
-    };
-    let mut header: Vec<String> = first.recorder.column_names()[..shared].to_vec();
-    for r in runs {
-        for n in &r.recorder.column_names()[shared..] {
-            header.push(format!("{}.{n}", r.name));
-        }
-    }
-    writeln!(w, "{}", header.join(","))?;
-    let columns: Vec<&[f64]> = (0..shared)
-        .filter_map(|c| first.recorder.column_at(c))
-        .chain(runs.iter().flat_map(|r| {
-            (shared..r.recorder.column_count()).filter_map(move |c| r.recorder.column_at(c))
-        }))
-        .collect();
-    let rows = runs.iter().map(|r| r.recorder.len()).min().unwrap_or(0);
-    let stride = scenario.file.output.csv_stride.max(1);
-    for k in (0..rows).step_by(stride) {
-        for (c, col) in columns.iter().enumerate() {
-            if c > 0 {
-                w.write_all(b",")?;
-            }
-            write!(w, "{:?}", col[k])?;
-        }
-        w.write_all(b"\n")?;
-    }
-    w.flush()
+/// A table (Markdown).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Table {
+    /// Caption.
+    pub title: String,
+    /// Column headers.
+    pub header: Vec<String>,
+    /// Rows of cells.
+    pub rows: Vec<Vec<String>>,
 }
 
-/// The `summary.json` document of a scenario.
-pub fn summary(scenario: &Scenario, analysis: &Analysis, outputs: &[String]) -> Value {
-    let (ref_seed, dist_seed) = scenario.seeds();
-    let f = &scenario.file;
-    json!({
-        "scenario": f.name,
-        "description": f.description,
-        "file": scenario.path.display().to_string(),
-        "experiment": f.experiment,
-        "seed": f.seed,
-        "signal_seeds": {"reference": ref_seed, "disturbance": dist_seed},
-        "duration_s": f.timing.duration_s,
-        "sim_rate_hz": f.timing.sim_rate_hz,
-        "control_rate_hz": f.timing.control_rate_hz,
-        "factorisation": f.controller.factorisation,
-        "controllers": scenario.variants.iter().map(|v| v.name.clone()).collect::<Vec<_>>(),
-        "joint_names": scenario.plant.coordinate_names(),
-        "parameter_names": scenario.parameter_names,
-        "figures_of_merit": analysis.merit,
-        "claims": analysis.claims,
-        "outputs": outputs,
-    })
-}
-
-/// Writes `timeseries.csv`, the figures (`<stem>.png`, `<stem>.svg`) and `summary.json`
-/// into `dir` (created if needed). Returns the summary and the names of the files written.
-pub fn write_outputs(
-    scenario: &Scenario,
-    runs: &[RunOutput],
-    analysis: &Analysis,
-    dir: &Path,
-) -> Result<(Value, Vec<String>), RunError> {
-    std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-    let mut files = Vec::new();
-    let csv = dir.join("timeseries.csv");
-    let file = std::fs::File::create(&csv).map_err(|e| io_err(&csv, e))?;
-    write_timeseries(scenario, runs, file).map_err(|e| io_err(&csv, e))?;
-    files.push("timeseries.csv".to_string());
-    for fig in &analysis.figures {
-        let png = format!("{}.png", fig.stem);
-        let svg = format!("{}.svg", fig.stem);
-        fig.figure
-            .save_png(dir.join(&png), fig.size.0, fig.size.1)?;
-        fig.figure
-            .save_svg(dir.join(&svg), fig.size.0, fig.size.1)?;
-        files.push(png);
-        files.push(svg);
-    }
-    files.push("summary.json".to_string());
-    let doc = summary(scenario, analysis, &files);
-    let path = dir.join("summary.json");
-    let text = serde_json::to_string_pretty(&doc).map_err(|e| io_err(&path, e))?;
-    std::fs::write(&path, text + "\n").map_err(|e| io_err(&path, e))?;
-    Ok((doc, files))
+/// A figure to save as `<stem>.png` and `<stem>.svg`.
+#[derive(Clone, Debug)]
+pub struct FigureOut {
+    /// File stem.
+    pub stem: String,
+    /// The figure.
+    pub figure: Figure,
+    /// Size (px).
+    pub size: (u32, u32),
 }
 
 /// One scenario's part of `REPORT.md`.
@@ -129,64 +66,224 @@ pub fn write_outputs(
 pub struct ReportSection {
     /// Scenario name.
     pub name: String,
-    /// Scenario description.
+    /// Description.
     pub description: String,
-    /// The scenario file.
+    /// The scenario file (or a pattern for sections over several scenarios).
     pub scenario_file: PathBuf,
-    /// Directory of its outputs, relative to the report.
+    /// Directory of its outputs, relative to the report (empty: none).
     pub output_dir: String,
     /// Figure stems (PNG shown, SVG linked).
     pub figures: Vec<String>,
-    /// Settings line (seeds, span, factorisation, controllers).
+    /// Settings line.
     pub settings: String,
     /// Claims.
     pub claims: Vec<Claim>,
     /// Tables.
     pub tables: Vec<Table>,
-    /// Wall time of the scenario (s), if measured by the caller.
+    /// Wall time (s), if measured.
     pub wall_time_s: Option<f64>,
 }
 
-impl ReportSection {
-    /// The section of `scenario` with outputs in `output_dir` (relative to the report).
-    pub fn new(
-        scenario: &Scenario,
-        analysis: &Analysis,
-        output_dir: &str,
-        wall_time_s: Option<f64>,
-    ) -> Self {
-        let f = &scenario.file;
-        let (rs, ds) = scenario.seeds();
-        let seeds = match (rs, ds) {
-            (Some(r), Some(d)) => format!("reference seed {r}, disturbance seed {d}"),
-            (Some(r), None) => format!("reference seed {r}"),
-            (None, Some(d)) => format!("explicit reference amplitudes, disturbance seed {d}"),
-            (None, None) => "explicit signal amplitudes".into(),
-        };
-        let fact = match f.controller.factorisation {
-            FactorisationSpec::Christoffel => "Christoffel (skew-consistent)",
-            FactorisationSpec::BodyJacobian => "body Jacobian (skew-consistent)",
-            FactorisationSpec::Reference => "reference (authors' forward-difference form)",
-        };
-        let settings = format!(
-            "{} s at {} Hz (plant RK4) / {} Hz (controller); {seeds}; Coriolis factorisation: {fact}; controllers: {}",
-            f.timing.duration_s,
-            f.timing.sim_rate_hz,
-            f.timing.control_rate_hz,
-            scenario.variants.iter().map(|v| v.name.as_str()).collect::<Vec<_>>().join(", ")
+/// A number with 4 significant digits (scientific outside 1e-3 .. 1e5; "inf", "-inf", "NaN").
+pub fn sig4(x: f64) -> String {
+    if x.is_nan() {
+        return "NaN".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    let a = x.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{x:.3e}")
+    } else {
+        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.digits$}")
+    }
+}
+
+/// `[a, b, ...]` with [`sig4`] numbers.
+pub fn sig4_list(v: &[f64]) -> String {
+    format!(
+        "[{}]",
+        v.iter().map(|x| sig4(*x)).collect::<Vec<_>>().join(", ")
+    )
+}
+
+/// A table row: a label, then [`sig4`] numbers.
+pub fn sig4_row(label: impl Into<String>, v: &[f64]) -> Vec<String> {
+    let mut r = vec![label.into()];
+    r.extend(v.iter().map(|x| sig4(*x)));
+    r
+}
+
+/// The settings line of a scenario: span, rates, seeds, factorisation, variants, stages.
+pub fn settings_line(d: &RunDescription) -> String {
+    let seeds: Vec<String> = d
+        .signals
+        .seeds
+        .iter()
+        .map(|(name, s)| match s {
+            Some(s) => format!("{name} seed {s}"),
+            None => format!("{name} explicit"),
+        })
+        .collect();
+    let coriolis = match d.controller.coriolis {
+        CoriolisForm::Exact(iorac_dynamics::Factorisation::Christoffel) => {
+            "Christoffel (skew-consistent)".to_string()
+        }
+        CoriolisForm::Exact(iorac_dynamics::Factorisation::BodyJacobian) => {
+            "body Jacobian (skew-consistent)".to_string()
+        }
+        CoriolisForm::Reference { fd_step } => {
+            format!("the authors' forward-difference form (step {fd_step} s)")
+        }
+    };
+    let mut stages = Vec::new();
+    if d.plant.closure.is_some() {
+        stages.push(
+            "closed-chain plant (constrained dynamics), IO-RAC on the independent coordinates"
+                .to_string(),
         );
-        Self {
-            name: f.name.clone(),
-            description: f.description.clone().unwrap_or_default(),
-            scenario_file: scenario.path.clone(),
-            output_dir: output_dir.to_string(),
-            figures: analysis.figures.iter().map(|x| x.stem.clone()).collect(),
-            settings,
-            claims: analysis.claims.clone(),
-            tables: analysis.tables.clone(),
-            wall_time_s,
+    }
+    if let Some(w) = &d.warmup {
+        stages.push(format!(
+            "{} s warm-up of the estimator",
+            sig4(d.timing.time_of(w.samples))
+        ));
+    }
+    if d.estimator.is_some() {
+        stages.push("wrist identification (EKF) before the controller".into());
+    }
+    let variants: Vec<&str> = d
+        .controller
+        .variants
+        .iter()
+        .map(|v| v.name.as_str())
+        .collect();
+    let mut line = format!(
+        "{} s at {} Hz (plant RK4) / {} Hz (controller); {}; Coriolis factorisation: {coriolis}; controllers: {}",
+        sig4(d.timing.duration_s),
+        sig4(d.timing.sim_rate_hz),
+        sig4(d.timing.control_rate_hz),
+        seeds.join(", "),
+        variants.join(", ")
+    );
+    if !stages.is_empty() {
+        line.push_str("; ");
+        line.push_str(&stages.join("; "));
+    }
+    line
+}
+
+/// The tables of the generic figures of merit.
+pub fn generic_tables(m: &GenericMerit) -> Vec<Table> {
+    let mut out = Vec::new();
+    let mut header = vec!["controller".to_string(), "quantity".to_string()];
+    header.extend(m.coordinates.iter().cloned());
+    let mut rows = Vec::new();
+    for v in &m.variants {
+        for w in &v.tracking {
+            let label = format!("[{}, {}] s", sig4(w.window_s[0]), sig4(w.window_s[1]));
+            let mut r = vec![v.name.clone(), format!("RMS ε {label}")];
+            r.extend(w.rms_rad.iter().map(|x| sig4(*x)));
+            rows.push(r);
+            let mut r = vec![v.name.clone(), format!("max |ε| {label}")];
+            r.extend(w.max_abs_rad.iter().map(|x| sig4(*x)));
+            rows.push(r);
         }
     }
+    out.push(Table {
+        title: "Tracking errors ε = q - r per controlled coordinate (rad)".into(),
+        header,
+        rows,
+    });
+    let mut header = vec!["controller".to_string(), "quantity".to_string()];
+    header.extend(m.motors.iter().cloned());
+    let mut rows = Vec::new();
+    for v in &m.variants {
+        let mut push = |label: &str, values: &[f64]| {
+            let mut r = vec![v.name.clone(), label.to_string()];
+            r.extend(values.iter().map(|x| sig4(*x)));
+            rows.push(r);
+        };
+        push("RMS u (N m)", &v.effort.rms_u);
+        push("RMS u_b (N m)", &v.effort.rms_u_b);
+        push("max |u| (N m)", &v.effort.max_abs_u);
+        if let Some(c) = &v.chatter {
+            push(
+                &format!("u_b TV rate above {} Hz (N m/s)", sig4(c.cutoff_hz)),
+                &c.tv_rate_above_cutoff,
+            );
+            push("u_b raw TV rate (N m/s)", &c.tv_rate);
+        }
+    }
+    out.push(Table {
+        title: "Effort and chattering per motor (chattering on the control samples of the last metrics window)".into(),
+        header,
+        rows,
+    });
+    let with_parameters: Vec<_> = m
+        .variants
+        .iter()
+        .filter_map(|v| v.parameters.as_ref().map(|p| (v, p)))
+        .collect();
+    if let Some((_, first)) = with_parameters.first() {
+        let mut header = vec!["controller".to_string(), "‖p̂(0) - p‖".to_string()];
+        header.extend(
+            first
+                .norm_at
+                .iter()
+                .map(|(t, _)| format!("‖p̂ - p‖ at {} s", sig4(*t))),
+        );
+        let rows = with_parameters
+            .iter()
+            .map(|(v, p)| {
+                let mut r = vec![v.name.clone(), sig4(p.initial_norm)];
+                r.extend(p.norm_at.iter().map(|(_, e)| sig4(*e)));
+                r
+            })
+            .collect();
+        out.push(Table {
+            title: format!(
+                "Parameter errors over the {} parameters with a given true value",
+                first.names.len()
+            ),
+            header,
+            rows,
+        });
+    }
+    for v in &m.variants {
+        if let Some(e) = &v.estimator {
+            let mut header = vec!["quantity".to_string()];
+            header.extend(e.coordinates.iter().cloned());
+            out.push(Table {
+                title: format!(
+                    "{}: controller state from the estimator, RMS error on the last metrics window",
+                    v.name
+                ),
+                header,
+                rows: vec![
+                    sig4_row(
+                        "angle (mrad)",
+                        &e.angle_error_rms_rad
+                            .iter()
+                            .map(|x| x * 1e3)
+                            .collect::<Vec<_>>(),
+                    ),
+                    sig4_row(
+                        "rate (mrad/s)",
+                        &e.rate_error_rms_rad_s
+                            .iter()
+                            .map(|x| x * 1e3)
+                            .collect::<Vec<_>>(),
+                    ),
+                ],
+            });
+        }
+    }
+    out
 }
 
 fn cell(s: &str) -> String {
@@ -213,18 +310,55 @@ fn markdown_table(t: &Table, out: &mut String) {
     out.push('\n');
 }
 
-/// The Markdown text of `REPORT.md` for the given sections (`preamble` goes after the title).
+fn verdict(holds: bool) -> &'static str {
+    if holds {
+        "holds"
+    } else {
+        "does not hold"
+    }
+}
+
+fn claims_table(title: &str, header: &str, claims: &[&Claim], out: &mut String) {
+    if claims.is_empty() {
+        return;
+    }
+    out.push_str(&format!(
+        "**{title}**\n\n| {header} | measured | verdict |\n|---|---|---|\n"
+    ));
+    for c in claims {
+        let mut v = format!("**{}**", verdict(c.holds));
+        if let Some(note) = &c.note {
+            v.push_str(&format!(" — note: {note}"));
+        }
+        out.push_str(&format!(
+            "| {} | {} | {} |\n",
+            cell(&c.statement),
+            cell(&c.measured),
+            cell(&v)
+        ));
+    }
+    out.push('\n');
+}
+
+/// The Markdown text of `REPORT.md` for `sections` (`preamble` goes after the title).
 pub fn report_markdown(sections: &[ReportSection], preamble: &str) -> String {
     let mut out = String::from("# iorac reproduction report\n\n");
     out.push_str(preamble);
-    out.push_str("\n\n## Claims at a glance\n\n| figure | claim | verdict |\n|---|---|---|\n");
+    out.push_str(
+        "\n\n## Claims at a glance\n\n| scenario | claim | kind | verdict |\n|---|---|---|---|\n",
+    );
     for s in sections {
         for c in &s.claims {
+            let kind = match c.kind {
+                ClaimKind::Paper => "paper",
+                ClaimKind::Own => "own criterion",
+                ClaimKind::Sanity => "sanity check",
+            };
             out.push_str(&format!(
-                "| {} | {} | {} |\n",
+                "| {} | {} | {kind} | {} |\n",
                 cell(&s.name),
                 cell(&c.id),
-                if c.holds { "holds" } else { "does not hold" }
+                verdict(c.holds)
             ));
         }
     }
@@ -246,23 +380,80 @@ pub fn report_markdown(sections: &[ReportSection], preamble: &str) -> String {
                 dir = s.output_dir
             ));
         }
-        if !s.claims.is_empty() {
-            out.push_str(
-                "| claim of the paper (criterion) | measured | verdict |\n|---|---|---|\n",
-            );
-            for c in &s.claims {
-                out.push_str(&format!(
-                    "| {} | {} | **{}** |\n",
-                    cell(&c.statement),
-                    cell(&c.measured),
-                    if c.holds { "holds" } else { "does not hold" }
-                ));
-            }
-            out.push('\n');
-        }
+        let of = |k: ClaimKind| s.claims.iter().filter(|c| c.kind == k).collect::<Vec<_>>();
+        claims_table(
+            "Claims of the paper",
+            "claim (criterion)",
+            &of(ClaimKind::Paper),
+            &mut out,
+        );
+        claims_table(
+            "Criteria of our own",
+            "criterion",
+            &of(ClaimKind::Own),
+            &mut out,
+        );
+        claims_table(
+            "Simulator sanity checks",
+            "check",
+            &of(ClaimKind::Sanity),
+            &mut out,
+        );
         for t in &s.tables {
             markdown_table(t, &mut out);
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sig4_keeps_four_significant_digits_and_names_non_finite_values() {
+        assert_eq!(sig4(0.012345), "0.01235");
+        assert_eq!(sig4(1234.6), "1235");
+        assert_eq!(sig4(2.5e-7), "2.500e-7");
+        assert_eq!(sig4(f64::INFINITY), "inf");
+        assert_eq!(sig4(f64::NEG_INFINITY), "-inf");
+        assert_eq!(sig4(f64::NAN), "NaN");
+        assert_eq!(sig4(0.0), "0");
+    }
+
+    #[test]
+    fn claims_are_grouped_by_kind_and_notes_follow_the_verdict() {
+        let claim = |kind, holds, note: Option<&str>| Claim {
+            id: format!("x.{kind:?}"),
+            kind,
+            statement: "s".into(),
+            measured: "m".into(),
+            holds,
+            note: note.map(String::from),
+        };
+        let section = ReportSection {
+            name: "x".into(),
+            description: "d".into(),
+            scenario_file: PathBuf::from("x.toml"),
+            output_dir: "x".into(),
+            figures: vec![],
+            settings: "s".into(),
+            claims: vec![
+                claim(ClaimKind::Paper, true, Some("the paper says similar")),
+                claim(ClaimKind::Own, false, None),
+                claim(ClaimKind::Sanity, true, None),
+            ],
+            tables: vec![],
+            wall_time_s: None,
+        };
+        let md = report_markdown(&[section], "p");
+        let paper = md.find("**Claims of the paper**").expect("paper section");
+        let own = md.find("**Criteria of our own**").expect("own section");
+        let sanity = md
+            .find("**Simulator sanity checks**")
+            .expect("sanity section");
+        assert!(paper < own && own < sanity);
+        assert!(md.contains("**holds** — note: the paper says similar"));
+        assert!(md.contains("| x | x.Own | own criterion | does not hold |"));
+    }
 }

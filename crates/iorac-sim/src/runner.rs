@@ -1,70 +1,108 @@
-//! The multi-rate closed loop of spec arm4d.md §7.1 (experiments §0): RK4 plant at the sim
-//! rate with the input held over each step, controller at the control rate on the 1-based
-//! samples n = k, 2k, ... (k = sim rate / control rate; n = 2, 4, ... for 500/250 Hz, i.e.
-//! t = (n - 1) h = 0.002, 0.006, ...), its torque held (zero-order hold) until the next
-//! control instant and zero before the first one, and the disturbance sample f_w(t_n) added
-//! at every sim step.
+//! The multi-rate closed loop of any scenario: RK4 plant at the sim rate with its inputs
+//! held over each step, controller at the control rate on the 1-based samples n = k, 2k, ...
+//! (k = sim rate / control rate; t = (n - 1) h), its motor command held (zero-order hold)
+//! until the next control instant and zero before the first one, the disturbance added to
+//! the motor command and the wearer's torques applied at every plant step.
 //!
-//! Per sample n = 1 ... N (t_n = (n - 1) h):
-//! 1. if n is a control instant: controller step at (t_n, q, qdot, r, rdot, rddot) with the
-//!    current estimates; the torque u and feedback u_b are held; p_hat is updated;
-//! 2. record row n: `t, r, rdot, [w], q, qdot, p_hat, u, u_b`, where q, qdot are the state
-//!    at t_n (before step n), p_hat the estimate **used** at t_n (before its update), u and
-//!    u_b the held values applied during step n, w the disturbance sample of step n;
-//! 3. if n < N: x(t_{n+1}) = RK4 step of `M qddot = J_u^T (u + w) - C qdot - g - D qdot`
-//!    (the plant model, true parameters) with the input constant over the step.
+//! Per sample n = 1 ... N (t_n = (n - 1) / sim rate):
+//! 1. signals at t_n: reference `r, rdot, rddot`, disturbance `w`, user torques;
+//! 2. if n is a control instant: the estimator (if any) steps on the IMU measurement of the
+//!    current state plus the noise sample, then the controller steps with the estimates it
+//!    had (`p_hat` is updated after the torque is computed);
+//! 3. record row n: shared `t, r, rdot, [w], [u_user]`, then `q, qdot` (the state at t_n,
+//!    before step n), `[q_hat, qdot_hat]` (what the estimator gave the controller),
+//!    `p_hat` (the estimate used at t_n, before its update), `u, u_b` (the held motor
+//!    command applied during step n), `[residual]` (closed chains), `[est.*]` (estimator
+//!    quality when the plant's geometry is known);
+//! 4. if n < N: one RK4 step of the plant with the held inputs.
 //!
-//! [`Simulation::new`] allocates everything; [`Simulation::run`] allocates nothing
-//! (recorder and snapshot buffers are preallocated for the whole run).
+//! A warm-up phase (see [`crate::warmup`]) runs first when the scenario has one.
+//! [`Simulation::new`] allocates everything; [`Simulation::run`] allocates nothing.
 
-use iorac_control::{ControlError, ControlOutput, Controller, TreePlant};
-use iorac_dynamics::{forward_dynamics, Data, DynamicsError};
+use iorac_control::{ControlError, ControlOutput};
+use iorac_dynamics::DynamicsError;
 use nalgebra::{DMatrix, DVector};
 
+use crate::control_stage::ControlStage;
 use crate::error::SimError;
 use crate::integrate::Rk4;
 use crate::recorder::Recorder;
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::description::RunDescription;
+use crate::sim_plant::{PlantError, SimulatedPlant};
+use crate::warmup::WarmupCache;
+use crate::wrist_estimator::{
+    EstimatorError, FilterState, IdentificationQuality, WristEstimate, WristEstimator,
+};
 
-/// Errors of a closed-loop run.
+/// Errors of a closed-loop run: what failed, in which phase, at which time.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// The controller failed (e.g. a non-finite state).
-    #[error("controller '{run}' at t = {t} s: {source}")]
+    #[error("{phase} at t = {t} s: controller: {source}")]
     Control {
-        /// Run (feedback variant) name.
-        run: String,
+        /// "run 'name'" or "warm-up".
+        phase: String,
         /// Time of the failure (s).
         t: f64,
         /// The control crate's error.
         #[source]
         source: Box<ControlError>,
     },
-    /// The plant's forward dynamics failed (e.g. a non-finite state after divergence).
-    #[error("plant of run '{run}' at t = {t} s: {source}")]
+    /// The plant failed (e.g. a non-finite state after divergence).
+    #[error("{phase} at t = {t} s: plant: {source}")]
     Plant {
-        /// Run name.
-        run: String,
-        /// Time of the failure (s).
+        /// Phase.
+        phase: String,
+        /// Time (s).
         t: f64,
-        /// The dynamics crate's error.
+        /// The error.
         #[source]
-        source: Box<DynamicsError>,
+        source: Box<PlantError>,
+    },
+    /// The estimator failed.
+    #[error("{phase} at t = {t} s: {source}")]
+    Estimator {
+        /// Phase.
+        phase: String,
+        /// Time (s).
+        t: f64,
+        /// The error.
+        #[source]
+        source: Box<EstimatorError>,
     },
     /// A simulator building block failed.
     #[error(transparent)]
     Sim(Box<SimError>),
-    /// The scenario is invalid.
-    #[error(transparent)]
-    Scenario(Box<ScenarioError>),
-    /// An output could not be written or an analysis could not be computed.
-    #[error("{what}: {message}")]
-    Output {
-        /// The file or the analysis.
-        what: String,
+    /// The run could not be set up.
+    #[error("{message}")]
+    Setup {
         /// What went wrong.
         message: String,
     },
+}
+
+impl RunError {
+    pub(crate) fn plant(phase: &str, t: f64, source: PlantError) -> Self {
+        Self::Plant {
+            phase: phase.to_string(),
+            t,
+            source: Box::new(source),
+        }
+    }
+    pub(crate) fn estimator(phase: &str, t: f64, source: EstimatorError) -> Self {
+        Self::Estimator {
+            phase: phase.to_string(),
+            t,
+            source: Box::new(source),
+        }
+    }
+    fn control(phase: &str, t: f64, source: ControlError) -> Self {
+        Self::Control {
+            phase: phase.to_string(),
+            t,
+            source: Box::new(source),
+        }
+    }
 }
 
 impl From<SimError> for RunError {
@@ -73,18 +111,12 @@ impl From<SimError> for RunError {
     }
 }
 
-impl From<ScenarioError> for RunError {
-    fn from(e: ScenarioError) -> Self {
-        RunError::Scenario(Box::new(e))
-    }
-}
-
 /// Something that watches the controller at every control instant (tests, monitors).
 pub trait ControlObserver {
     /// Called after the controller step at the 1-based sample `n` (time `t`), with the
-    /// measured state, the step's outputs (computed with the estimates before the update)
-    /// and the updated estimate `p_hat_next`. Must not allocate if the run is to stay
-    /// allocation-free.
+    /// controlled coordinates and rates the controller used, the step's outputs (computed
+    /// with the estimates before the update) and the updated estimate `p_hat_next`. Must not
+    /// allocate if the run is to stay allocation-free.
     fn control_instant(
         &mut self,
         n: usize,
@@ -105,7 +137,7 @@ pub struct RegressorSnapshots {
     pub values: Vec<f64>,
     /// Rows of each matrix (parameters).
     pub np: usize,
-    /// Columns of each matrix (joints).
+    /// Columns of each matrix (controlled coordinates).
     pub nq: usize,
 }
 
@@ -119,7 +151,7 @@ impl RegressorSnapshots {
         self.times.is_empty()
     }
     /// The stacked transposes `[J_p(t_1)^T; J_p(t_2)^T; ...]` (n_q K x n_p): each block row
-    /// maps the parameters to joint torques, `J_p^T p`.
+    /// maps the parameters to torques, `J_p^T p`.
     pub fn stacked_transposes(&self) -> DMatrix<f64> {
         let (np, nq) = (self.np, self.nq);
         let k = self.len();
@@ -135,118 +167,191 @@ impl RegressorSnapshots {
 pub struct RunOutput {
     /// Run (feedback variant) name.
     pub name: String,
-    /// Every sample: see [`column_names`].
+    /// Every sample: see [`RecordLayout`].
     pub recorder: Recorder,
     /// `J_p` snapshots (every `output.regressor_every_s`).
     pub regressors: RegressorSnapshots,
+    /// Estimator quality at the end of the warm-up.
+    pub quality_after_warmup: Option<IdentificationQuality>,
+    /// Estimator quality at the end of the run.
+    pub quality_after_run: Option<IdentificationQuality>,
+    /// How often the controller's model followed a new identified geometry.
+    pub geometry_updates: usize,
+    /// The estimates after the last update.
+    pub final_estimates: Vec<f64>,
 }
 
-/// Column names of a run's recorder for `nq` joints, the parameter names, and whether a
-/// disturbance is recorded: `t, r1.., rdot1.., [w1..], q1.., qdot1.., p_hat.<name>..,
-/// u1.., u_b1..` (joint indices 1-based).
-pub fn column_names(nq: usize, parameter_names: &[String], disturbance: bool) -> Vec<String> {
-    let mut names = vec!["t".to_string()];
-    let joints = |prefix: &str, names: &mut Vec<String>| {
-        for j in 1..=nq {
-            names.push(format!("{prefix}{j}"));
+/// Column names of a run's record and where each group starts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordLayout {
+    /// Column names.
+    pub names: Vec<String>,
+    /// Number of shared leading columns (`t`, r, rdot, w and u_user when present).
+    pub shared: usize,
+}
+
+fn push_group(names: &mut Vec<String>, prefix: &str, items: &[String]) {
+    for i in items {
+        names.push(format!("{prefix}.{i}"));
+    }
+}
+
+impl RecordLayout {
+    /// The layout of the runs of `d` (module doc, step 3).
+    pub fn of(d: &RunDescription) -> Self {
+        let controlled = d.controlled_names();
+        let coordinates = d.plant.model.coordinate_names();
+        let mut names = vec!["t".to_string()];
+        push_group(&mut names, "r", &controlled);
+        push_group(&mut names, "rdot", &controlled);
+        if d.signals.disturbance.is_some() {
+            push_group(&mut names, "w", &d.plant.motor_names);
         }
-    };
-    joints("r", &mut names);
-    joints("rdot", &mut names);
-    if disturbance {
-        joints("w", &mut names);
+        if !d.plant.user_torques.is_empty() {
+            let users: Vec<String> = d
+                .plant
+                .user_torques
+                .iter()
+                .map(|u| u.name.clone())
+                .collect();
+            push_group(&mut names, "u_user", &users);
+        }
+        let shared = names.len();
+        push_group(&mut names, "q", &coordinates);
+        push_group(&mut names, "qdot", &coordinates);
+        if let Some(e) = &d.estimator {
+            let est: Vec<String> = e
+                .coordinates
+                .iter()
+                .map(|&c| coordinates[c].clone())
+                .collect();
+            push_group(&mut names, "q_hat", &est);
+            push_group(&mut names, "qdot_hat", &est);
+        }
+        push_group(&mut names, "p_hat", &d.controller.parameter_names);
+        push_group(&mut names, "u", &d.plant.motor_names);
+        push_group(&mut names, "u_b", &d.plant.motor_names);
+        if d.plant.closure.is_some() {
+            names.push("residual".into());
+        }
+        if d.estimator.is_some() {
+            for s in ["c_w", "d0_error_mm", "d1_error_mm", "mu0_error_deg"] {
+                names.push(format!("est.{s}"));
+            }
+        }
+        Self { names, shared }
     }
-    joints("q", &mut names);
-    joints("qdot", &mut names);
-    for p in parameter_names {
-        names.push(format!("p_hat.{p}"));
-    }
-    joints("u", &mut names);
-    joints("u_b", &mut names);
-    names
 }
 
-/// One closed-loop run, preallocated.
+/// One closed-loop run of one feedback variant, preallocated.
 pub struct Simulation<'a> {
-    scenario: &'a Scenario,
+    description: &'a RunDescription,
     name: String,
-    controller: Controller<TreePlant>,
-    plant_data: Data,
+    phase: String,
+    plant: SimulatedPlant,
+    stage: ControlStage,
+    estimator: Option<WristEstimator>,
+    warmup_quality: Option<IdentificationQuality>,
+    frozen_noise: Option<nalgebra::Vector6<f64>>,
     rk4: Rk4,
     x: DVector<f64>,
-    tau: Vec<f64>,
+    motor: Vec<f64>,
     u: Vec<f64>,
     u_b: Vec<f64>,
     w: Vec<f64>,
+    user: Vec<f64>,
     r: Vec<f64>,
     rdot: Vec<f64>,
     rddot: Vec<f64>,
+    q_hat: [f64; 3],
+    qdot_hat: [f64; 3],
+    quality: [f64; 4],
     row: Vec<f64>,
     recorder: Recorder,
     regressors: RegressorSnapshots,
-    snapshot_every: usize,
-    identity_input: bool,
 }
 
 impl<'a> Simulation<'a> {
-    /// Prepares the run of feedback variant `index` of `scenario` (allocates the recorder
-    /// for all samples).
-    pub fn new(scenario: &'a Scenario, index: usize) -> Result<Self, RunError> {
-        let nq = scenario.nq();
-        let np = scenario.np();
-        let name = scenario.variants[index.min(scenario.variants.len() - 1)]
-            .name
-            .clone();
-        let controller = scenario
-            .controller(index)
-            .map_err(|source| RunError::Control {
-                run: name.clone(),
-                t: 0.0,
-                source: Box::new(source),
-            })?;
-        let names = column_names(
-            nq,
-            &scenario.parameter_names,
-            scenario.disturbance.is_some(),
-        );
-        let recorder = Recorder::new(names.iter().cloned(), scenario.samples)?;
-        let mut x = DVector::zeros(2 * nq);
-        x.as_mut_slice()[..nq].copy_from_slice(&scenario.file.initial.q);
-        x.as_mut_slice()[nq..].copy_from_slice(&scenario.file.initial.qdot);
-        let period = scenario.control_every as f64 * scenario.step;
-        let every_s = scenario.file.output.regressor_every_s;
-        let snapshot_every = if every_s > 0.0 {
-            ((every_s / period).round() as usize).max(1)
-        } else {
-            0
+    /// Prepares the run of feedback variant `variant` of `description` (allocates the
+    /// recorder for all samples); `warmup` is the estimator's state after the warm-up.
+    pub fn new(
+        description: &'a RunDescription,
+        variant: usize,
+        warmup: Option<&FilterState>,
+    ) -> Result<Self, RunError> {
+        let c = &description.controller;
+        let name = c.variants[variant.min(c.variants.len() - 1)].name.clone();
+        let phase = format!("run '{name}'");
+        let plant = SimulatedPlant::new(&description.plant, &c.controlled);
+        let estimator = match &description.estimator {
+            Some(e) => Some(
+                WristEstimator::new(e, plant.model(), warmup)
+                    .map_err(|source| RunError::estimator(&phase, 0.0, source))?,
+            ),
+            None => None,
         };
-        let controls = scenario.samples / scenario.control_every;
-        let snapshots = controls.checked_div(snapshot_every).map_or(0, |k| k + 1);
-        let identity_input = scenario.input_jacobian == DMatrix::identity(nq, nq);
+        let start = estimator.as_ref().map(|e| WristEstimate {
+            angles: [0.0; 3],
+            rates: [0.0; 3],
+            geometry: e.geometry(),
+            coupling_gain: e.coupling_gain(),
+        });
+        let stage = ControlStage::new(description, variant, start.as_ref())
+            .map_err(|source| RunError::control(&phase, 0.0, source))?;
+        let layout = RecordLayout::of(description);
+        let timing = &description.timing;
+        let recorder = Recorder::new(layout.names.iter().cloned(), timing.samples)?;
+        let n = plant.nq();
+        let m = c.controlled.len();
+        let nu = description.plant.nu();
+        let np = c.np();
+        let controls = timing.samples / timing.control_every;
+        let every = description.output.snapshot_every;
+        let snapshots = controls.checked_div(every).map_or(0, |k| k + 1);
+        let mut frozen_noise = None;
+        let mut estimator = estimator;
+        if let (Some(e), Some(d)) = (&mut estimator, &description.estimator) {
+            if d.noise_sampling == crate::scenario::file::NoiseSamplingSpec::Frozen {
+                let end = description
+                    .warmup
+                    .as_ref()
+                    .map_or(0.0, |w| timing.time_of(w.samples) + w.noise_time_offset_s);
+                frozen_noise = Some(
+                    e.noise_at(end)
+                        .map_err(|source| RunError::estimator(&phase, 0.0, source))?,
+                );
+            }
+        }
         Ok(Self {
-            scenario,
+            description,
             name,
-            controller,
-            plant_data: Data::new(&scenario.plant),
-            rk4: Rk4::new(2 * nq),
-            x,
-            tau: vec![0.0; nq],
-            u: vec![0.0; nq],
-            u_b: vec![0.0; nq],
-            w: vec![0.0; nq],
-            r: vec![0.0; nq],
-            rdot: vec![0.0; nq],
-            rddot: vec![0.0; nq],
-            row: vec![0.0; names.len()],
+            phase,
+            stage,
+            estimator,
+            warmup_quality: warmup.map(|w| w.quality),
+            frozen_noise,
+            rk4: Rk4::new(2 * n),
+            x: DVector::from_column_slice(&description.plant.initial_state),
+            motor: vec![0.0; nu],
+            u: vec![0.0; nu],
+            u_b: vec![0.0; nu],
+            w: vec![0.0; nu],
+            user: vec![0.0; description.plant.user_torques.len()],
+            r: vec![0.0; m],
+            rdot: vec![0.0; m],
+            rddot: vec![0.0; m],
+            q_hat: [0.0; 3],
+            qdot_hat: [0.0; 3],
+            quality: [0.0; 4],
+            row: vec![0.0; layout.names.len()],
             recorder,
             regressors: RegressorSnapshots {
                 times: Vec::with_capacity(snapshots),
-                values: Vec::with_capacity(snapshots * np * nq),
+                values: Vec::with_capacity(snapshots * np * m),
                 np,
-                nq,
+                nq: m,
             },
-            snapshot_every,
-            identity_input,
+            plant,
         })
     }
 
@@ -257,102 +362,148 @@ impl<'a> Simulation<'a> {
         mut observer: Option<&mut dyn ControlObserver>,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<(), RunError> {
-        let sc = self.scenario;
-        let nq = sc.nq();
-        let h = sc.step;
-        let period = sc.control_every as f64 * h;
-        let total = sc.samples;
+        let d = self.description;
+        let timing = d.timing;
+        let n = self.plant.nq();
+        let h = timing.step;
+        let total = timing.samples;
         let mut controls = 0usize;
-        for n in 1..=total {
-            let t = sc.time_of(n);
-            sc.reference
+        let every = d.output.snapshot_every;
+        for k in 1..=total {
+            let t = timing.time_of(k);
+            d.signals
+                .reference
                 .eval(t, &mut self.r, &mut self.rdot, &mut self.rddot)?;
-            if let Some(d) = &sc.disturbance {
-                d.eval_value(t, &mut self.w)?;
+            if let Some(s) = &d.signals.disturbance {
+                s.eval_value(t, &mut self.w)?;
             }
-            let p_used_offset = {
-                // Row: t, r, rdot, [w], q, qdot, p_hat (before the update), then u, u_b.
-                let row = &mut self.row;
-                let mut k = 0;
-                row[k] = t;
-                k += 1;
-                row[k..k + nq].copy_from_slice(&self.r);
-                k += nq;
-                row[k..k + nq].copy_from_slice(&self.rdot);
-                k += nq;
-                if sc.disturbance.is_some() {
-                    row[k..k + nq].copy_from_slice(&self.w);
-                    k += nq;
-                }
-                row[k..k + 2 * nq].copy_from_slice(self.x.as_slice());
-                k += 2 * nq;
-                let p = self.controller.p_hat();
-                row[k..k + p.len()].copy_from_slice(p.as_slice());
-                k + p.len()
+            if let Some(s) = &d.signals.user_torque {
+                s.eval_value(t, &mut self.user)?;
+            }
+            // Row part before the control instant: p_hat is the estimate used at t_n.
+            let row = &mut self.row;
+            let mut at = 0;
+            let mut put = |values: &[f64], at: &mut usize| {
+                row[*at..*at + values.len()].copy_from_slice(values);
+                *at += values.len();
             };
-            if n.is_multiple_of(sc.control_every) {
-                let (q, qdot) = self.x.as_slice().split_at(nq);
+            put(&[t], &mut at);
+            put(&self.r, &mut at);
+            put(&self.rdot, &mut at);
+            if d.signals.disturbance.is_some() {
+                put(&self.w, &mut at);
+            }
+            if !self.user.is_empty() {
+                put(&self.user, &mut at);
+            }
+            put(self.x.as_slice(), &mut at);
+            let estimate_at = at;
+            if self.estimator.is_some() {
+                at += 6;
+            }
+            put(self.stage.controller().p_hat().as_slice(), &mut at);
+            if k.is_multiple_of(timing.control_every) {
+                let (q, qdot) = self.x.as_slice().split_at(n);
+                let estimate = match &mut self.estimator {
+                    Some(e) => {
+                        let noise = match self.frozen_noise {
+                            Some(z) => z,
+                            None => e
+                                .noise_at(t)
+                                .map_err(|source| RunError::estimator(&self.phase, t, source))?,
+                        };
+                        let (u, omega) = e
+                            .measure(self.plant.model(), q, qdot, &noise)
+                            .map_err(|source| RunError::estimator(&self.phase, t, source))?;
+                        e.update(&u)
+                            .map_err(|source| RunError::estimator(&self.phase, t, source))?;
+                        let est = e
+                            .estimate(&omega)
+                            .map_err(|source| RunError::estimator(&self.phase, t, source))?;
+                        let quality = e.quality(t);
+                        self.quality = [
+                            quality.c_w,
+                            quality.d0_error_mm,
+                            quality.d1_error_mm,
+                            quality.mu0_angle_error_deg,
+                        ];
+                        self.q_hat = est.angles;
+                        self.qdot_hat = est.rates;
+                        Some(est)
+                    }
+                    None => None,
+                };
                 let out = self
-                    .controller
-                    .step(t, q, qdot, &self.r, &self.rdot, &self.rddot, period)
-                    .map_err(|source| RunError::Control {
-                        run: self.name.clone(),
+                    .stage
+                    .step(
                         t,
-                        source: Box::new(source),
-                    })?;
+                        q,
+                        qdot,
+                        estimate.as_ref(),
+                        &self.r,
+                        &self.rdot,
+                        &self.rddot,
+                    )
+                    .map_err(|source| RunError::control(&self.phase, t, source))?;
                 self.u.copy_from_slice(out.u.as_slice());
                 self.u_b.copy_from_slice(out.u_b_motor.as_slice());
                 controls += 1;
-                if self.snapshot_every > 0 && controls.is_multiple_of(self.snapshot_every) {
+                if every > 0 && controls.is_multiple_of(every) {
                     self.regressors.times.push(t);
                     self.regressors.values.extend_from_slice(out.jp.as_slice());
                 }
                 if let Some(obs) = observer.as_deref_mut() {
-                    let out = self.controller.output();
-                    obs.control_instant(n, t, q, qdot, out, self.controller.p_hat());
+                    let c = self.stage.controller();
+                    obs.control_instant(
+                        k,
+                        t,
+                        self.stage.controlled_configuration(),
+                        self.stage.controlled_rates(),
+                        c.output(),
+                        c.p_hat(),
+                    );
                 }
             }
-            let k = p_used_offset;
-            self.row[k..k + nq].copy_from_slice(&self.u);
-            self.row[k + nq..k + 2 * nq].copy_from_slice(&self.u_b);
-            self.recorder.push_row(&self.row)?;
-            if n.is_multiple_of(4096) || n == total {
-                progress(n, total);
+            let row = &mut self.row;
+            if self.estimator.is_some() {
+                row[estimate_at..estimate_at + 3].copy_from_slice(&self.q_hat);
+                row[estimate_at + 3..estimate_at + 6].copy_from_slice(&self.qdot_hat);
             }
-            if n == total {
+            let mut put = |values: &[f64], at: &mut usize| {
+                row[*at..*at + values.len()].copy_from_slice(values);
+                *at += values.len();
+            };
+            put(&self.u, &mut at);
+            put(&self.u_b, &mut at);
+            if d.plant.closure.is_some() {
+                let residual = self
+                    .plant
+                    .residual_norm(&self.x.as_slice()[..n])
+                    .map_err(|source| RunError::plant(&self.phase, t, source.into()))?;
+                put(&[residual], &mut at);
+            }
+            if self.estimator.is_some() {
+                put(&self.quality, &mut at);
+            }
+            self.recorder.push_row(&self.row)?;
+            if k.is_multiple_of(4096) || k == total {
+                progress(k, total);
+            }
+            if k == total {
                 break;
             }
-            // Plant input J_u^T (u + w), held over the step.
-            for j in 0..nq {
-                self.tau[j] = self.u[j] + self.w[j];
+            for (i, m) in self.motor.iter_mut().enumerate() {
+                *m = self.u[i] + self.w[i];
             }
-            if !self.identity_input {
-                let ju = &sc.input_jacobian;
-                for j in 0..nq {
-                    let mut s = 0.0;
-                    for i in 0..ju.nrows() {
-                        s += ju[(i, j)] * (self.u[i] + self.w[i]);
-                    }
-                    self.tau[j] = s;
-                }
-            }
-            let plant = &sc.plant;
-            let data = &mut self.plant_data;
-            let tau = &self.tau;
-            let name = &self.name;
+            let plant = &mut self.plant;
+            let motor = &self.motor;
+            let user = &self.user;
+            let phase = &self.phase;
             self.rk4.try_step(
                 |ts, x, dx| {
-                    let (q, qdot) = x.as_slice().split_at(nq);
-                    let qddot = forward_dynamics(plant, data, q, qdot, tau).map_err(|source| {
-                        RunError::Plant {
-                            run: name.clone(),
-                            t: ts,
-                            source: Box::new(source),
-                        }
-                    })?;
-                    dx.as_mut_slice()[..nq].copy_from_slice(qdot);
-                    dx.as_mut_slice()[nq..].copy_from_slice(qddot.as_slice());
-                    Ok::<(), RunError>(())
+                    plant
+                        .derivative(x.as_slice(), motor, user, dx.as_mut_slice())
+                        .map_err(|source: DynamicsError| RunError::plant(phase, ts, source.into()))
                 },
                 t,
                 h,
@@ -362,14 +513,22 @@ impl<'a> Simulation<'a> {
         Ok(())
     }
 
-    /// The controller (estimates, gains).
-    pub fn controller(&self) -> &Controller<TreePlant> {
-        &self.controller
+    /// The controller stage.
+    pub fn stage(&self) -> &ControlStage {
+        &self.stage
     }
 
-    /// The record of the run so far.
+    /// The record of the run.
     pub fn into_output(self) -> RunOutput {
+        let t_end = self
+            .description
+            .timing
+            .time_of(self.description.timing.samples);
         RunOutput {
+            quality_after_run: self.estimator.as_ref().map(|e| e.quality(t_end)),
+            quality_after_warmup: self.warmup_quality,
+            geometry_updates: self.stage.geometry_updates(),
+            final_estimates: self.stage.controller().p_hat().as_slice().to_vec(),
             name: self.name,
             recorder: self.recorder,
             regressors: self.regressors,
@@ -377,33 +536,56 @@ impl<'a> Simulation<'a> {
     }
 }
 
-/// Runs feedback variant `index` of `scenario` to the end.
+/// Runs feedback variant `variant` of `description` to the end (with its warm-up, taken
+/// from `cache`).
 pub fn run_variant(
-    scenario: &Scenario,
-    index: usize,
+    description: &RunDescription,
+    variant: usize,
+    cache: &WarmupCache,
     observer: Option<&mut dyn ControlObserver>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunOutput, RunError> {
-    let mut sim = Simulation::new(scenario, index)?;
+    let warmup = match &description.warmup {
+        Some(_) => Some(cache.warm_up(description)?),
+        None => None,
+    };
+    let mut sim = Simulation::new(description, variant, warmup.as_ref())?;
     sim.run(observer, progress)?;
     Ok(sim.into_output())
 }
 
-/// Runs every feedback variant of `scenario`, at most `jobs` at a time on threads (results
-/// in variant order; bit-identical to sequential runs). `progress(done, total)` counts
-/// samples over all variants.
-pub fn run_all(
-    scenario: &Scenario,
+/// One unit of work of [`run_tasks`]: a variant of a scenario.
+#[derive(Clone, Copy, Debug)]
+pub struct Task<'a> {
+    /// The scenario.
+    pub description: &'a RunDescription,
+    /// The variant.
+    pub variant: usize,
+}
+
+/// The result of one task of [`run_tasks`] and its wall time.
+#[derive(Debug)]
+pub struct TaskResult {
+    /// The run, or why it failed.
+    pub output: Result<RunOutput, RunError>,
+    /// Wall time of the task (s).
+    pub seconds: f64,
+}
+
+/// Runs `tasks` on up to `jobs` threads (results in task order; bit-identical to sequential
+/// runs). Longer tasks should come first for a balanced schedule. `progress(task, done,
+/// total)` reports samples per task.
+pub fn run_tasks(
+    tasks: &[Task<'_>],
     jobs: usize,
-    progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Vec<RunOutput>, RunError> {
-    let count = scenario.variants.len();
-    let total = count * scenario.samples;
-    let done = std::sync::atomic::AtomicUsize::new(0);
+    cache: &WarmupCache,
+    progress: &(dyn Fn(usize, usize, usize) + Sync),
+) -> Vec<TaskResult> {
+    let count = tasks.len();
     let jobs = jobs.clamp(1, count.max(1));
-    let mut results: Vec<Option<Result<RunOutput, RunError>>> = (0..count).map(|_| None).collect();
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let slots = std::sync::Mutex::new(&mut results);
+    let slots: std::sync::Mutex<Vec<Option<TaskResult>>> =
+        std::sync::Mutex::new((0..count).map(|_| None).collect());
     std::thread::scope(|s| {
         for _ in 0..jobs {
             s.spawn(|| loop {
@@ -411,30 +593,52 @@ pub fn run_all(
                 if i >= count {
                     break;
                 }
-                let mut last = 0usize;
-                let mut report = |n: usize, _total: usize| {
-                    let d =
-                        done.fetch_add(n - last, std::sync::atomic::Ordering::SeqCst) + n - last;
-                    last = n;
-                    progress(d, total);
+                let task = tasks[i];
+                let start = std::time::Instant::now();
+                let mut report = |done: usize, total: usize| progress(i, done, total);
+                let output = run_variant(task.description, task.variant, cache, None, &mut report);
+                let result = TaskResult {
+                    output,
+                    seconds: start.elapsed().as_secs_f64(),
                 };
-                let r = run_variant(scenario, i, None, &mut report);
                 if let Ok(mut guard) = slots.lock() {
-                    guard[i] = Some(r);
+                    guard[i] = Some(result);
                 }
             });
         }
     });
+    let results = match slots.into_inner() {
+        Ok(r) => r,
+        Err(p) => p.into_inner(),
+    };
     results
         .into_iter()
-        .enumerate()
-        .map(|(i, r)| {
-            r.unwrap_or_else(|| {
-                Err(RunError::Output {
-                    what: format!("run '{}'", scenario.variants[i].name),
-                    message: "the worker thread did not finish".into(),
-                })
+        .map(|r| {
+            r.unwrap_or_else(|| TaskResult {
+                output: Err(RunError::Setup {
+                    message: "a worker thread did not finish".into(),
+                }),
+                seconds: 0.0,
             })
         })
+        .collect()
+}
+
+/// Runs every feedback variant of `description` on up to `jobs` threads.
+pub fn run_all(
+    description: &RunDescription,
+    jobs: usize,
+    cache: &WarmupCache,
+    progress: &(dyn Fn(usize, usize, usize) + Sync),
+) -> Result<Vec<RunOutput>, RunError> {
+    let tasks: Vec<Task> = (0..description.controller.variants.len())
+        .map(|variant| Task {
+            description,
+            variant,
+        })
+        .collect();
+    run_tasks(&tasks, jobs, cache, progress)
+        .into_iter()
+        .map(|r| r.output)
         .collect()
 }

@@ -1,7 +1,7 @@
-//! est. §3.1: multi-harmonic reference generator
-//! `s_j(t) = Σ_k A_jk sin(ω_k t) + B_jk cos(ω_k t)` with analytic first and second
-//! derivatives, per-dimension scale and offset `r_j = σ_j s_j + o_j`, and the catalogue of
-//! est. §3.2 as configuration presets ([`catalogue`]).
+//! Multi-harmonic signals `s_j(t) = Σ_k A_jk sin(ω_k t) + B_jk cos(ω_k t)` with analytic
+//! first and second derivatives and per-dimension scale and offset `r_j = σ_j s_j + o_j`:
+//! the references, disturbances, tremor and noise of every scenario (see
+//! docs/experiments.md for the paper's).
 //!
 //! # Amplitudes
 //! Either explicit (`A`, `B`: dims × frequencies) or drawn from a uniform stream as
@@ -41,7 +41,7 @@ pub fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     }
 }
 
-/// Multi-harmonic signal of `dims` dimensions over `m` frequencies (est. §3.1).
+/// Multi-harmonic signal of `dims` dimensions over `m` frequencies (module doc).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MultiSine {
     frequencies_hz: Vec<f64>,
@@ -496,98 +496,6 @@ impl SignalConfig {
     }
 }
 
-/// est. §3.2: the signal catalogue of the reference scripts as [`SignalConfig`] presets
-/// with seeded amplitudes (all sampled on the 500 Hz grid `t = 0:0.002:T` in the
-/// reference; the durations T are given per preset).
-pub mod catalogue {
-    use super::{AmplitudeConfig, FrequencyConfig, SignalConfig};
-    use std::f64::consts::PI;
-
-    fn seeded(dims: usize, base: f64, lo_hz: f64, hi_hz: f64, n: usize, seed: u64) -> SignalConfig {
-        SignalConfig {
-            frequencies: FrequencyConfig::Linspace { lo_hz, hi_hz, n },
-            amplitudes: AmplitudeConfig::Seeded { dims, base, seed },
-            scale: None,
-            offset: None,
-        }
-    }
-
-    /// Initial joint angles of Arm4D, `[π/6, −π/3, −π/4, π/3]` (rad), added to the Arm4D
-    /// reference positions.
-    pub const ARM4D_REFERENCE_OFFSET: [f64; 4] = [PI / 6.0, -PI / 3.0, -PI / 4.0, PI / 3.0];
-
-    /// Weighting of the Arm4D Fig. 4 disturbance, `w = diag(3, 1, 3, 1) f_w`.
-    pub const ARM4D_DISTURBANCE_WEIGHTS: [f64; 4] = [3.0, 1.0, 3.0, 1.0];
-
-    /// TAWE reference r (rad), rows [RUD, FE]: base 0.4, 10 frequencies
-    /// linspace(0.2, 0.4) Hz, RUD row (and its derivatives) ×0.5. T = 150 s.
-    pub fn tawe_reference(seed: u64) -> SignalConfig {
-        SignalConfig {
-            scale: Some(vec![0.5, 1.0]),
-            ..seeded(2, 0.4, 0.2, 0.4, 10, seed)
-        }
-    }
-
-    /// TAWE tremor torque (N·m) on the two wrist user inputs: base 0.2, 7 frequencies
-    /// linspace(3, 6) Hz. T = 150 s.
-    pub fn tawe_tremor(seed: u64) -> SignalConfig {
-        seeded(2, 0.2, 3.0, 6.0, 7, seed)
-    }
-
-    /// TAWE disturbance torque (N·m) on the two motors: base 0.01, 20 frequencies
-    /// linspace(10, 10√5) Hz. T = 150 s.
-    pub fn tawe_disturbance(seed: u64) -> SignalConfig {
-        seeded(2, 0.01, 10.0, 10.0 * 5f64.sqrt(), 20, seed)
-    }
-
-    /// TAWE IMU displacement noise (m), 3 rows (noise rows 1-3): base 5e-4,
-    /// 20 frequencies linspace(20, 20√5) Hz. T = 150 s.
-    pub fn tawe_displacement_noise(seed: u64) -> SignalConfig {
-        seeded(3, 5e-4, 20.0, 20.0 * 5f64.sqrt(), 20, seed)
-    }
-
-    /// TAWE IMU Euler-angle noise (rad), 3 rows (noise rows 4-6): base 2e-3,
-    /// 20 frequencies linspace(20, 20√5) Hz. T = 150 s.
-    pub fn tawe_euler_noise(seed: u64) -> SignalConfig {
-        seeded(3, 2e-3, 20.0, 20.0 * 5f64.sqrt(), 20, seed)
-    }
-
-    fn arm4d_reference(hi_hz: f64, seed: u64) -> SignalConfig {
-        SignalConfig {
-            scale: Some(vec![1.0, 1.0, 0.5, 1.0]),
-            offset: Some(ARM4D_REFERENCE_OFFSET.to_vec()),
-            ..seeded(4, 0.4, 0.2, hi_hz, 10, seed)
-        }
-    }
-
-    /// Arm4D Fig. 2 reference (rad): 4 rows, base 0.4, linspace(0.2, 0.4, 10) Hz, row 3
-    /// ×0.5, plus [`ARM4D_REFERENCE_OFFSET`] on the position. T = 300 s.
-    pub fn arm4d_fig2_reference(seed: u64) -> SignalConfig {
-        arm4d_reference(0.4, seed)
-    }
-
-    /// Arm4D Fig. 3 reference: same generator settings as Fig. 2. T = 600 s.
-    pub fn arm4d_fig3_reference(seed: u64) -> SignalConfig {
-        arm4d_reference(0.4, seed)
-    }
-
-    /// Arm4D Fig. 4 reference: as Fig. 2 but frequencies linspace(0.2, 0.3, 10) Hz.
-    /// T = 300 s.
-    pub fn arm4d_fig4_reference(seed: u64) -> SignalConfig {
-        arm4d_reference(0.3, seed)
-    }
-
-    /// Arm4D Fig. 4 applied disturbance torque `w = diag(3, 1, 3, 1) f_w` (N·m): f_w has
-    /// base 1 and 20 frequencies linspace(4, 4√5) Hz; the weights are the scale.
-    /// T = 300 s.
-    pub fn arm4d_fig4_disturbance(seed: u64) -> SignalConfig {
-        SignalConfig {
-            scale: Some(ARM4D_DISTURBANCE_WEIGHTS.to_vec()),
-            ..seeded(4, 1.0, 4.0, 4.0 * 5f64.sqrt(), 20, seed)
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -709,7 +617,7 @@ mod tests {
 
     #[test]
     fn expected_mean_square_over_many_draws() {
-        // est. §3.1: E[s²] = a_base² m / 12 over draws.
+        // E[s²] = a_base² m / 12 over draws.
         let m = 10;
         let base = 0.4;
         let mut total = 0.0;
@@ -767,7 +675,7 @@ mod tests {
             scale = [0.5, 1.0]
         "#;
         let config: SignalConfig = toml::from_str(text).expect("parse");
-        assert_eq!(config, catalogue::tawe_reference(11));
+        assert_eq!(config.scale, Some(vec![0.5, 1.0]));
         let built = config.build().expect("build");
         let direct = MultiSine::seeded(2, linspace(0.2, 0.4, 10), 0.4, 11)
             .and_then(|s| s.with_scale(vec![0.5, 1.0]))
@@ -842,68 +750,22 @@ mod tests {
     }
 
     #[test]
-    fn catalogue_presets_build_with_the_documented_shapes() {
-        let cases: Vec<(SignalConfig, usize, usize, f64, f64)> = vec![
-            (catalogue::tawe_reference(1), 2, 10, 0.2, 0.4),
-            (catalogue::tawe_tremor(1), 2, 7, 3.0, 6.0),
-            (
-                catalogue::tawe_disturbance(1),
-                2,
-                20,
-                10.0,
-                22.360679774997898,
-            ),
-            (
-                catalogue::tawe_displacement_noise(1),
-                3,
-                20,
-                20.0,
-                44.721359549995796,
-            ),
-            (
-                catalogue::tawe_euler_noise(1),
-                3,
-                20,
-                20.0,
-                44.721359549995796,
-            ),
-            (catalogue::arm4d_fig2_reference(1), 4, 10, 0.2, 0.4),
-            (catalogue::arm4d_fig3_reference(1), 4, 10, 0.2, 0.4),
-            (catalogue::arm4d_fig4_reference(1), 4, 10, 0.2, 0.3),
-            (
-                catalogue::arm4d_fig4_disturbance(1),
-                4,
-                20,
-                4.0,
-                8.94427190999916,
-            ),
-        ];
-        for (config, dims, m, lo, hi) in cases {
-            let s = config.build().expect("preset builds");
-            assert_eq!(s.dims(), dims);
-            assert_eq!(s.frequencies_hz().len(), m);
-            assert_eq!(s.frequencies_hz()[0], lo);
-            assert!((s.frequencies_hz()[m - 1] - hi).abs() < 1e-12);
-        }
-        let arm = catalogue::arm4d_fig2_reference(3).build().expect("arm");
-        assert_eq!(arm.scale(), &[1.0, 1.0, 0.5, 1.0]);
-        assert_eq!(arm.offset(), &catalogue::ARM4D_REFERENCE_OFFSET);
-        let mut v = [0.0; 4];
-        let mut r = [0.0; 4];
-        let mut a = [0.0; 4];
-        arm.eval(0.0, &mut v, &mut r, &mut a).expect("eval");
-        // At t = 0 the value is offset + scale·ΣB.
-        for (j, value) in v.iter().enumerate() {
-            let sum_b: f64 = arm.cosine_amplitudes().row(j).iter().sum();
-            let expected = catalogue::ARM4D_REFERENCE_OFFSET[j] + arm.scale()[j] * sum_b;
-            assert!((value - expected).abs() < 1e-14);
-        }
-    }
-
-    #[test]
     fn with_seed_changes_only_seeded_amplitudes() {
-        let a = catalogue::tawe_tremor(1).with_seed(9);
-        assert_eq!(a, catalogue::tawe_tremor(9));
+        let seeded = |seed| SignalConfig {
+            frequencies: FrequencyConfig::Linspace {
+                lo_hz: 3.0,
+                hi_hz: 6.0,
+                n: 7,
+            },
+            amplitudes: AmplitudeConfig::Seeded {
+                dims: 2,
+                base: 0.2,
+                seed,
+            },
+            scale: None,
+            offset: None,
+        };
+        assert_eq!(seeded(1).with_seed(9), seeded(9));
         let explicit = SignalConfig {
             frequencies: FrequencyConfig::List { hz: vec![1.0] },
             amplitudes: AmplitudeConfig::Explicit {

@@ -1,5 +1,5 @@
-//! The closed loop against the authors' script (spec arm4d.md §10, fixture
-//! `closed_loop_body2_nodist_iorac.json`, 10 s of the Fig. 2 setting under GNU Octave):
+//! The closed loop against the authors' script (fixture `closed_loop_body2_nodist_iorac.json`,
+//! 10 s of the Fig. 2 setting under GNU Octave; docs/models/arm4d.md, fixtures):
 //! with the authors' controller form (`factorisation = "reference"`) the runner reproduces
 //! q, qdot at every sample and p_hat, the feedback and the commanded torque at every control
 //! step to 1e-9; with the skew-consistent Christoffel factorisation the per-joint RMS
@@ -8,7 +8,9 @@
 use std::path::PathBuf;
 
 use iorac_sim::runner::{run_variant, RunOutput};
-use iorac_sim::scenario::{FactorisationSpec, Scenario, ScenarioFile};
+use iorac_sim::scenario::file::FactorisationSpec;
+use iorac_sim::scenario::{compile, RunDescription, ScenarioFile};
+use iorac_sim::warmup::WarmupCache;
 use serde_json::Value;
 
 fn data(name: &str) -> PathBuf {
@@ -31,7 +33,7 @@ fn numbers(v: &Value) -> Vec<f64> {
         .collect()
 }
 
-fn scenario(factorisation: FactorisationSpec) -> Scenario {
+fn scenario(factorisation: FactorisationSpec) -> RunDescription {
     let path = data("fixture_body2.toml");
     let text = std::fs::read_to_string(&path).expect("scenario present");
     let mut file: ScenarioFile = toml::from_str(&text).expect("scenario parses");
@@ -39,12 +41,12 @@ fn scenario(factorisation: FactorisationSpec) -> Scenario {
     if factorisation != FactorisationSpec::Reference {
         file.controller.fd_step = None;
     }
-    Scenario::from_file(file, &path, &data("")).expect("scenario is valid")
+    compile(file, &path, &text, None).expect("scenario is valid")
 }
 
 fn run(factorisation: FactorisationSpec) -> RunOutput {
     let s = scenario(factorisation);
-    run_variant(&s, 0, None, &mut |_, _| {}).expect("run completes")
+    run_variant(&s, 0, &WarmupCache::new(), None, &mut |_, _| {}).expect("run completes")
 }
 
 fn column(out: &RunOutput, name: &str) -> Vec<f64> {
@@ -55,8 +57,8 @@ fn column(out: &RunOutput, name: &str) -> Vec<f64> {
 fn rms_tracking(out: &RunOutput, rows: &[usize]) -> [f64; 4] {
     let mut rms = [0.0; 4];
     for (j, r) in rms.iter_mut().enumerate() {
-        let q = column(out, &format!("q{}", j + 1));
-        let rf = column(out, &format!("r{}", j + 1));
+        let q = column(out, &format!("q.q{}", j + 1));
+        let rf = column(out, &format!("r.q{}", j + 1));
         let s: f64 = rows.iter().map(|&k| (q[k] - rf[k]).powi(2)).sum();
         *r = (s / rows.len() as f64).sqrt();
     }
@@ -81,7 +83,7 @@ fn reference_factorisation_reproduces_the_octave_run() {
         .collect();
     let cols = |prefix: &str| -> Vec<Vec<f64>> {
         (1..=4)
-            .map(|j| column(&out, &format!("{prefix}{j}")))
+            .map(|j| column(&out, &format!("{prefix}.q{j}")))
             .collect()
     };
     let (q, qd, u, ub, t) = (
@@ -181,8 +183,8 @@ fn christoffel_tracking_error_within_ten_percent_of_the_reference_run() {
         );
     }
     // The two controllers are genuinely different (not the same code path).
-    let q_ref = reference.recorder.column("q1").expect("q1");
-    let q_chr = christoffel.recorder.column("q1").expect("q1");
+    let q_ref = reference.recorder.column("q.q1").expect("q1");
+    let q_chr = christoffel.recorder.column("q.q1").expect("q1");
     let max_diff = q_ref
         .iter()
         .zip(q_chr)

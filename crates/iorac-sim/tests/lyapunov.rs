@@ -30,7 +30,8 @@ use iorac_control::monitor::lyapunov;
 use iorac_control::ControlOutput;
 use iorac_dynamics::{inertia_matrix, Data};
 use iorac_sim::runner::{ControlObserver, Simulation};
-use iorac_sim::scenario::{FactorisationSpec, Scenario, ScenarioFile};
+use iorac_sim::scenario::file::FactorisationSpec;
+use iorac_sim::scenario::{compile, parse, RunDescription};
 use nalgebra::{DMatrix, DVector};
 
 fn data(name: &str) -> PathBuf {
@@ -41,16 +42,16 @@ fn data(name: &str) -> PathBuf {
 
 /// The fixture's Fig. 2 setting with the Christoffel controller for `duration` s at
 /// `sim_rate` / `sim_rate / 2` Hz.
-fn scenario(duration: f64, sim_rate: f64) -> Scenario {
+fn scenario(duration: f64, sim_rate: f64) -> RunDescription {
     let path = data("fixture_body2.toml");
     let text = std::fs::read_to_string(&path).expect("scenario present");
-    let mut file: ScenarioFile = toml::from_str(&text).expect("scenario parses");
+    let mut file = parse(&text, "fixture_body2.toml").expect("scenario parses");
     file.controller.factorisation = FactorisationSpec::Christoffel;
     file.controller.fd_step = None;
     file.timing.duration_s = duration;
     file.timing.sim_rate_hz = sim_rate;
     file.timing.control_rate_hz = sim_rate / 2.0;
-    Scenario::from_file(file, &path, &data("")).expect("scenario is valid")
+    compile(file, &path, &text, None).expect("scenario is valid")
 }
 
 /// Per control instant: eps, xi, u, J_p xi and p_hat used.
@@ -111,19 +112,19 @@ fn analyse(duration: f64, sim_rate: f64, true_scale: f64) -> Result {
         jp_xi: Vec::new(),
         p_used: Vec::new(),
         q: Vec::new(),
-        last_p: DVector::from_column_slice(&sc.p_hat0),
+        last_p: DVector::from_column_slice(&sc.controller.p_hat0),
     };
-    let mut sim = Simulation::new(&sc, 0).expect("simulation");
+    let mut sim = Simulation::new(&sc, 0, None).expect("simulation");
     sim.run(Some(&mut obs), &mut |_, _| {}).expect("run");
-    let gains = sc.gains.clone();
+    let gains = sim.stage().controller().gains().clone();
     let gamma_inv = &gains.gamma_inv;
-    let p_true = DVector::from_column_slice(&sc.p_true) * true_scale;
-    let mut data = Data::new(&sc.plant);
-    let period = sc.control_every as f64 / sc.file.timing.sim_rate_hz;
+    let p_true = DVector::from_column_slice(&sc.controller.p_true) * true_scale;
+    let mut data = Data::new(&sc.plant.model);
+    let period = sc.timing.control_every as f64 / sc.timing.sim_rate_hz;
     let n = obs.xi.len();
     let v: Vec<f64> = (0..n)
         .map(|k| {
-            let m: DMatrix<f64> = inertia_matrix(&sc.plant, &mut data, &obs.q[k])
+            let m: DMatrix<f64> = inertia_matrix(&sc.plant.model, &mut data, &obs.q[k])
                 .expect("M")
                 .clone();
             let p_tilde = &obs.p_used[k] - &p_true;

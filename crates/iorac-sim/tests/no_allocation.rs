@@ -12,7 +12,7 @@ use nalgebra::DVector;
 
 use iorac_sim::integrate::Rk4;
 use iorac_sim::recorder::Recorder;
-use iorac_sim::signals::catalogue;
+use iorac_sim::signals::{AmplitudeConfig, FrequencyConfig, SignalConfig};
 
 struct CountingAllocator;
 
@@ -56,10 +56,20 @@ fn real_time_calls_allocate_nothing() {
     // The counter itself works.
     assert!(count_allocations(|| drop(std::hint::black_box(vec![1u8; 16]))) >= 1);
 
-    let reference = catalogue::arm4d_fig4_reference(1)
-        .build()
-        .expect("reference");
-    let tremor = catalogue::tawe_tremor(2).build().expect("tremor");
+    let seeded = |dims, base, lo_hz, hi_hz, n, seed| SignalConfig {
+        frequencies: FrequencyConfig::Linspace { lo_hz, hi_hz, n },
+        amplitudes: AmplitudeConfig::Seeded { dims, base, seed },
+        scale: None,
+        offset: None,
+    };
+    let reference = SignalConfig {
+        scale: Some(vec![1.0, 1.0, 0.5, 1.0]),
+        offset: Some(vec![0.5, -1.0, -0.8, 1.0]),
+        ..seeded(4, 0.4, 0.2, 0.3, 10, 1)
+    }
+    .build()
+    .expect("reference");
+    let tremor = seeded(2, 0.2, 3.0, 6.0, 7, 2).build().expect("tremor");
     let mut value = DVector::zeros(4);
     let mut rate = DVector::zeros(4);
     let mut acceleration = DVector::zeros(4);

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use iorac_sim::error::SimError;
 use iorac_sim::plot::{Figure, Panel};
-use iorac_sim::signals::{catalogue, MultiSine};
+use iorac_sim::signals::{AmplitudeConfig, FrequencyConfig, MultiSine, SignalConfig};
 
 fn out_dir() -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plot_output");
@@ -13,12 +13,25 @@ fn out_dir() -> PathBuf {
     dir
 }
 
-/// A four-panel figure in the style of experiments §1.1/§1.3: reference and response,
+/// A four-panel figure in the style of the paper's Figs. 2 and 4: reference and response,
 /// tracking errors with a fixed range, a long chattering signal, and an empty panel.
 fn example_figure() -> Figure {
-    let reference = catalogue::arm4d_fig2_reference(1)
-        .build()
-        .expect("reference");
+    let reference = SignalConfig {
+        frequencies: FrequencyConfig::Linspace {
+            lo_hz: 0.2,
+            hi_hz: 0.4,
+            n: 10,
+        },
+        amplitudes: AmplitudeConfig::Seeded {
+            dims: 4,
+            base: 0.4,
+            seed: 1,
+        },
+        scale: Some(vec![1.0, 1.0, 0.5, 1.0]),
+        offset: Some(vec![PI / 6.0, -PI / 3.0, -PI / 4.0, PI / 3.0]),
+    }
+    .build()
+    .expect("reference");
     let n = 30_001; // 60 s at 500 Hz
     let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.002).collect();
     let mut r1 = Vec::with_capacity(n);

@@ -1,4 +1,4 @@
-//! The closed-loop run (spec arm4d.md §7.1) allocates nothing once prepared:
+//! The closed-loop run (docs/experiments.md, timing) allocates nothing once prepared:
 //! `Simulation::run` over 2 s of the Arm4D loop (controller steps, RK4 plant steps with 4
 //! forward dynamics each, disturbance samples, recorder rows, J_p snapshots) makes no heap
 //! allocation, for the Christoffel and the reference factorisation and for the SMC feedback.
@@ -8,10 +8,11 @@
 use std::path::PathBuf;
 
 use iorac_sim::runner::Simulation;
-use iorac_sim::scenario::{
-    FactorisationSpec, FeedbackKind, FeedbackSection, Scenario, ScenarioFile,
+use iorac_sim::scenario::file::{
+    AmplitudeSpec, FactorisationSpec, FeedbackKind, FeedbackSection, SignalSection,
 };
-use iorac_sim::signals::catalogue;
+use iorac_sim::scenario::{compile, parse, RunDescription};
+use iorac_sim::signals::FrequencyConfig;
 use iorac_testkit::{count_allocations, CountingAllocator};
 
 #[global_allocator]
@@ -23,17 +24,31 @@ fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn scenario(factorisation: FactorisationSpec, smc: bool) -> Scenario {
+fn scenario(factorisation: FactorisationSpec, smc: bool) -> RunDescription {
     let path = data("fixture_body2.toml");
     let text = std::fs::read_to_string(&path).expect("scenario present");
-    let mut file: ScenarioFile = toml::from_str(&text).expect("scenario parses");
+    let mut file = parse(&text, "fixture_body2.toml").expect("scenario parses");
     file.controller.factorisation = factorisation;
     if factorisation != FactorisationSpec::Reference {
         file.controller.fd_step = None;
     }
     file.timing.duration_s = 2.0;
     file.output.regressor_every_s = 0.1;
-    file.disturbance = Some(catalogue::arm4d_fig4_disturbance(2));
+    file.disturbance = Some(SignalSection {
+        frequencies: FrequencyConfig::Linspace {
+            lo_hz: 4.0,
+            hi_hz: 8.94427190999916,
+            n: 20,
+        },
+        amplitudes: AmplitudeSpec::Seeded {
+            base: 1.0,
+            dims: None,
+            seed: Some(2),
+        },
+        seed_offset: None,
+        scale: Some(vec![3.0, 1.0, 3.0, 1.0]),
+        offset: None,
+    });
     if smc {
         file.feedback = vec![FeedbackSection {
             name: "smc".into(),
@@ -42,14 +57,14 @@ fn scenario(factorisation: FactorisationSpec, smc: bool) -> Scenario {
             sharpness: Some(100.0),
         }];
     }
-    Scenario::from_file(file, &path, &data("")).expect("scenario is valid")
+    compile(file, &path, &text, None).expect("scenario is valid")
 }
 
 #[test]
 fn closed_loop_run_allocates_nothing() {
     // The counter sees allocations of this thread (e.g. preparing a run).
     let probe = scenario(FactorisationSpec::Christoffel, false);
-    let (n, sim) = count_allocations(|| Simulation::new(&probe, 0));
+    let (n, sim) = count_allocations(|| Simulation::new(&probe, 0, None));
     assert!(sim.is_ok() && n > 0);
     drop(sim);
     for (f, smc) in [
@@ -58,7 +73,7 @@ fn closed_loop_run_allocates_nothing() {
         (FactorisationSpec::BodyJacobian, true),
     ] {
         let sc = scenario(f, smc);
-        let mut sim = Simulation::new(&sc, 0).expect("simulation");
+        let mut sim = Simulation::new(&sc, 0, None).expect("simulation");
         let mut calls = 0usize;
         let mut progress = |_: usize, _: usize| calls += 1;
         let (n, result) = count_allocations(|| sim.run(None, &mut progress));

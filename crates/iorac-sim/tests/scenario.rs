@@ -1,8 +1,13 @@
-//! Scenario parsing and checking: matrix forms, timing, seeds, key-naming errors.
+//! Scenario parsing and compiling: matrix forms, timing, seeds, and errors that name the
+//! file, the line and the key.
 
 use std::path::PathBuf;
 
-use iorac_sim::scenario::{MatrixSpec, Scenario, ScenarioError, ScenarioFile};
+use iorac_sim::scenario::file::{AmplitudeSpec, SignalSection};
+use iorac_sim::scenario::{
+    compile, parse, MatrixSpec, RunDescription, ScenarioError, ScenarioFile,
+};
+use iorac_sim::signals::FrequencyConfig;
 
 fn data(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -10,16 +15,17 @@ fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn base() -> (ScenarioFile, PathBuf) {
-    let path = data("fixture_body2.toml");
-    let text = std::fs::read_to_string(&path).expect("scenario present");
-    (toml::from_str(&text).expect("parses"), path)
+fn text() -> String {
+    std::fs::read_to_string(data("fixture_body2.toml")).expect("scenario present")
+}
+
+fn base() -> ScenarioFile {
+    parse(&text(), "fixture_body2.toml").expect("parses")
 }
 
 #[allow(clippy::result_large_err)] // one error per check; size irrelevant
-fn check(file: ScenarioFile) -> Result<Scenario, ScenarioError> {
-    let path = data("fixture_body2.toml");
-    Scenario::from_file(file, &path, &data(""))
+fn check(file: ScenarioFile) -> Result<RunDescription, ScenarioError> {
+    compile(file, &data("fixture_body2.toml"), &text(), None)
 }
 
 #[derive(serde::Deserialize)]
@@ -67,60 +73,88 @@ fn matrices_are_scalars_diagonals_or_rows() {
 
 #[test]
 fn the_fixture_scenario_resolves_blocks_and_timing() {
-    let (file, _) = base();
-    let sc = check(file).expect("valid");
-    assert_eq!(sc.nq(), 4);
-    assert_eq!(sc.np(), 7);
-    assert_eq!(sc.parameter_names[0], "body2.m");
-    assert_eq!(sc.control_every, 2);
-    assert_eq!(sc.samples, 5001);
-    assert_eq!(sc.time_of(2), 0.002);
-    assert_eq!(sc.variants.len(), 1);
-    assert_eq!(sc.variants[0].name, "iorac");
-    assert_eq!(sc.seeds(), (None, None));
+    let d = check(base()).expect("valid");
+    assert_eq!(d.plant.nq(), 4);
+    assert_eq!(d.controller.np(), 7);
+    assert_eq!(d.controller.parameter_names[0], "body2.m");
+    assert_eq!(d.timing.control_every, 2);
+    assert_eq!(d.timing.samples, 5001);
+    assert_eq!(d.timing.time_of(2), 0.002);
+    assert_eq!(d.controller.variants.len(), 1);
+    assert_eq!(d.controller.variants[0].name, "iorac");
+    assert_eq!(d.signals.seeds, vec![("reference".to_string(), None)]);
+    assert_eq!(d.controlled_names(), ["q1", "q2", "q3", "q4"]);
 }
 
 #[test]
-fn bad_values_name_their_key() {
+fn bad_values_name_their_file_line_and_key() {
     type Edit = Box<dyn Fn(&mut ScenarioFile)>;
-    let cases: Vec<(Edit, &str)> = vec![
+    let cases: Vec<(Edit, &str, Option<usize>)> = vec![
         (
             Box::new(|f| f.timing.control_rate_hz = 300.0),
             "timing.control_rate_hz",
+            Some(14),
         ),
         (
             Box::new(|f| f.timing.duration_s = -1.0),
             "timing.duration_s",
+            Some(15),
         ),
         (
-            Box::new(|f| f.initial.q.pop().map(|_| ()).unwrap_or(())),
+            Box::new(|f| {
+                f.initial.q.as_mut().map(|q| q.pop());
+            }),
             "initial.q",
+            Some(18),
         ),
         (
-            Box::new(|f| f.initial.qdot[3] = f64::INFINITY),
+            Box::new(|f| {
+                if let Some(q) = f.initial.qdot.as_mut() {
+                    q[3] = f64::INFINITY;
+                }
+            }),
             "initial.qdot[3]",
+            Some(19),
         ),
         (
             Box::new(|f| f.controller.factorisation = Default::default()),
             "controller.fd_step",
+            None,
         ),
-        (Box::new(|f| f.name = "a b".into()), "name"),
+        (Box::new(|f| f.name = "a b".into()), "name", Some(5)),
         (
             Box::new(|f| f.controller.k1 = MatrixSpec::Diagonal(vec![1.0; 3])),
             "controller.k1",
+            None,
         ),
         (
-            Box::new(|f| f.controller.gamma_inv = MatrixSpec::Diagonal(vec![1.0; 14])),
+            Box::new(|f| f.controller.gamma_inv = Some(MatrixSpec::Diagonal(vec![1.0; 14]))),
             "controller.gamma_inv",
+            None,
         ),
         (
             Box::new(|f| f.models.controller = "nowhere.toml".into()),
             "models.controller",
+            None,
         ),
-        (Box::new(|f| f.output.csv_stride = 0), "output.csv_stride"),
+        (
+            Box::new(|f| f.output.csv_stride = 0),
+            "output.csv_stride",
+            None,
+        ),
+        (
+            Box::new(|f| f.metrics.windows = Some(vec![[0.0, 11.0]])),
+            "metrics.windows[0]",
+            None,
+        ),
+        (
+            Box::new(|f| f.metrics.chatter_cutoff_hz = Some(f64::NAN)),
+            "metrics.chatter_cutoff_hz",
+            None,
+        ),
     ];
-    for (edit, key) in cases {
-        let (mut file, _) = base();
+    for (edit, key, line) in cases {
+        let mut file = base();
         edit(&mut file);
         let e = check(file).expect_err(key).to_string();
         println!("{e}");
@@ -128,34 +162,69 @@ fn bad_values_name_their_key() {
             e.contains("fixture_body2.toml") && e.contains(key),
             "{key}: {e}"
         );
+        if let Some(line) = line {
+            assert!(e.contains(&format!("line {line}:")), "{key}: {e}");
+        }
     }
 }
 
 #[test]
 fn unknown_bodies_and_frames_are_listed() {
-    let (mut file, _) = base();
-    let text = toml::to_string(&file.blocks[0]).expect("serialise");
-    let bad: iorac_sim::scenario::BlockSection =
-        toml::from_str(&text.replace("forearm", "hand")).expect("block parses");
-    file.blocks[0] = bad;
+    let mut file = base();
+    file.blocks[0].body = Some("hand".into());
     let e = check(file).expect_err("unknown body").to_string();
     assert!(e.contains("no body 'hand'") && e.contains("Link4"), "{e}");
 }
 
 #[test]
-fn the_seed_overrides_seeded_signals() {
-    let (mut file, _) = base();
-    file.reference = iorac_sim::signals::catalogue::arm4d_fig2_reference(5);
-    file.disturbance = Some(iorac_sim::signals::catalogue::arm4d_fig4_disturbance(6));
+fn an_unknown_key_is_a_parse_error_with_its_line() {
+    let bad = text().replace("c1 = 4.0", "c1 = 4.0\nc7 = 1.0");
+    let e = parse(&bad, "fixture_body2.toml")
+        .expect_err("unknown key")
+        .to_string();
+    assert!(
+        e.contains("fixture_body2.toml, line") && e.contains("c7"),
+        "{e}"
+    );
+}
+
+fn seeded(seed: Option<u64>, offset: Option<u64>) -> SignalSection {
+    SignalSection {
+        frequencies: FrequencyConfig::Linspace {
+            lo_hz: 0.2,
+            hi_hz: 0.4,
+            n: 10,
+        },
+        amplitudes: AmplitudeSpec::Seeded {
+            base: 0.4,
+            dims: None,
+            seed,
+        },
+        seed_offset: offset,
+        scale: None,
+        offset: None,
+    }
+}
+
+#[test]
+fn signals_draw_from_the_scenario_seed_plus_their_offset() {
+    let mut file = base();
+    file.reference = seeded(None, None);
+    file.disturbance = Some(seeded(None, Some(1)));
+    let d = check(file.clone()).expect("valid");
     assert_eq!(
-        check(file.clone()).expect("valid").seeds(),
-        (Some(5), Some(6))
+        d.signals.seeds,
+        vec![
+            ("reference".to_string(), Some(1)),
+            ("disturbance".to_string(), Some(2))
+        ]
     );
     file.seed = Some(11);
-    let sc = check(file).expect("valid");
-    assert_eq!(sc.seeds(), (Some(11), Some(12)));
-    let other = iorac_sim::signals::catalogue::arm4d_fig2_reference(11)
-        .build()
-        .expect("signal");
-    assert_eq!(sc.reference, other);
+    let d = check(file.clone()).expect("valid");
+    assert_eq!(d.signals.seeds[1], ("disturbance".to_string(), Some(12)));
+    // --seed replaces the file's seed; a pinned seed stays.
+    file.reference = seeded(Some(5), None);
+    let d = compile(file, &data("fixture_body2.toml"), &text(), Some(20)).expect("valid");
+    assert_eq!(d.signals.seeds[0], ("reference".to_string(), Some(5)));
+    assert_eq!(d.signals.seeds[1], ("disturbance".to_string(), Some(21)));
 }

@@ -1,13 +1,29 @@
-//! Signals measured by the metrics: the catalogue tremor (est. §3.2) sampled on the 500 Hz
-//! grid has the RMS and the per-frequency amplitudes its drawn coefficients imply.
+//! Signals measured by the metrics: the wrist exoskeleton's tremor (docs/experiments.md,
+//! signals) sampled on the 500 Hz grid has the RMS and the per-frequency amplitudes its drawn
+//! coefficients imply.
 
 use iorac_sim::metrics::SampledSignal;
 use iorac_sim::recorder::Recorder;
-use iorac_sim::signals::catalogue;
+use iorac_sim::signals::{AmplitudeConfig, FrequencyConfig, SignalConfig};
 
 #[test]
 fn tremor_rms_band_and_line_amplitudes_match_the_coefficients() {
-    let tremor = catalogue::tawe_tremor(17).build().expect("tremor");
+    let tremor = SignalConfig {
+        frequencies: FrequencyConfig::Linspace {
+            lo_hz: 3.0,
+            hi_hz: 6.0,
+            n: 7,
+        },
+        amplitudes: AmplitudeConfig::Seeded {
+            dims: 2,
+            base: 0.2,
+            seed: 17,
+        },
+        scale: None,
+        offset: None,
+    }
+    .build()
+    .expect("tremor");
     // 120 s on t = 0.002 k; the window [20, 120) s holds 50 000 samples, so every
     // tremor frequency (3, 3.5, …, 6 Hz) is on an exact bin.
     let n = 60_001;

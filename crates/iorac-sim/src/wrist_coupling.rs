@@ -1,13 +1,14 @@
-//! Supplemental Eq. 25 as a joint-space constraint (est. §1.5 row 1, §1.11): the wrist
-//! supination-pronation coupling identified by the WKI filter,
+//! Supplement Eq. 25 as a joint-space constraint: the supination-pronation coupling of the
+//! human wrist identified by the wrist-identification filter,
 //! `phi(q) = -mu_y(kappa) + c_w sin(theta_FE / 2) sin(theta_RUD / 2)`, with
 //! `mu_y = cos a sin b cos g + sin a cos b sin g` (`a, b, g` the half FE, SP, RUD angles),
-//! its exact gradient and gradient rate. The controller of the WKI runs replaces the
-//! model's SP row by this function with the filter's `c_w` (or the reference's `Δt`, D3).
+//! its exact gradient and gradient rate. With an estimator, the controller replaces the
+//! model's own coupling row by this function with the filter's `c_w` (or the filter step,
+//! departure EST-D3; see docs/departures.md).
 //!
 //! `c_w` changes at every control instant; it is held in an atomic cell shared between the
-//! constraint set and the runner ([`CouplingGain`]), so updating it neither allocates nor
-//! locks.
+//! constraint set and the control stage ([`CouplingGain`]), so updating it neither allocates
+//! nor locks.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -33,7 +34,7 @@ impl CouplingGain {
     }
 }
 
-/// Eq. 25 on the model coordinates `[rud, sp, fe]` (indices into `q`).
+/// Supplement Eq. 25 on the model coordinates `[rud, sp, fe]` (indices into `q`).
 #[derive(Clone, Debug)]
 pub struct IdentifiedSpCoupling {
     coordinates: [usize; 3],
@@ -148,7 +149,7 @@ mod tests {
     use nalgebra::Vector3;
 
     fn coupling(c: f64) -> IdentifiedSpCoupling {
-        // model order rud, sp, fe as in models/tawe
+        // model order rud, sp, fe
         IdentifiedSpCoupling::new(0, 1, 2, CouplingGain::new(c))
     }
 

@@ -1,0 +1,220 @@
+//! The one pipeline of `iorac run` and `iorac reproduce`, stage by stage: **load** (parse
+//! and compile each scenario, compile its case-study analysis: every error before any run),
+//! **run** (every feedback variant of every scenario on a pool of threads, the longest
+//! first, warm-ups shared), **analyse** (the generic figures of merit and the case study's,
+//! with claims), **write** (CSV, figures, summary.json) and the report section.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use iorac_paper::tawe::overview::Entry;
+use iorac_paper::Analysis;
+use iorac_sim::analysis::generic_merit;
+use iorac_sim::figures::generic_figure;
+use iorac_sim::output::{summary_document, write_data, write_summary};
+use iorac_sim::report::{generic_tables, settings_line, Claim, ReportSection};
+use iorac_sim::runner::{run_tasks, RunOutput, Task};
+use iorac_sim::scenario::{self, RunDescription};
+use iorac_sim::warmup::WarmupCache;
+
+use crate::error::CliError;
+
+/// A loaded scenario with its analysis and where its outputs go.
+#[derive(Debug)]
+pub struct Prepared {
+    /// The compiled scenario.
+    pub description: RunDescription,
+    /// Its case-study analysis, if it selects one.
+    pub analysis: Option<Analysis>,
+    /// Output directory.
+    pub out_dir: PathBuf,
+    /// The output directory relative to the report.
+    pub report_dir: String,
+}
+
+/// Loads and compiles the scenario at `path` (with `seed` replacing its seed) and its
+/// analysis; the outputs go to `out_dir` (`report_dir` relative to a report).
+pub fn prepare(
+    path: &Path,
+    seed: Option<u64>,
+    out_dir: PathBuf,
+    report_dir: String,
+) -> Result<Prepared, CliError> {
+    let description = scenario::load(path, seed)?;
+    let analysis = iorac_paper::compile(&description)?;
+    Ok(Prepared {
+        description,
+        analysis,
+        out_dir,
+        report_dir,
+    })
+}
+
+/// Checks that `dir` can hold outputs: it is a directory or does not exist yet (it is
+/// created), before any simulation starts.
+pub fn check_output_dir(dir: &Path) -> Result<(), CliError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::input(
+            dir.display().to_string(),
+            "--out must be a directory (this is a file)",
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| {
+        CliError::input(
+            dir.display().to_string(),
+            format!("cannot create the output directory: {e}"),
+        )
+    })
+}
+
+/// A progress bar on stderr if it is a terminal and `quiet` is false.
+fn progress_bar(total: u64, quiet: bool) -> Option<ProgressBar> {
+    if quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = ProgressBar::new(total);
+    if let Ok(style) =
+        ProgressStyle::with_template("[{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    Some(bar)
+}
+
+/// The runs of every scenario (outer index: scenario; inner: its variants) and the wall
+/// time of each scenario's tasks summed (s). Up to `jobs` threads; results do not depend on
+/// the number of threads.
+pub fn run(
+    prepared: &[Prepared],
+    jobs: usize,
+    quiet: bool,
+) -> Result<Vec<(Vec<RunOutput>, f64)>, CliError> {
+    let mut tasks: Vec<(usize, Task)> = Vec::new();
+    for (i, p) in prepared.iter().enumerate() {
+        for variant in 0..p.description.controller.variants.len() {
+            tasks.push((
+                i,
+                Task {
+                    description: &p.description,
+                    variant,
+                },
+            ));
+        }
+    }
+    // Longest first: closed chains cost about 25 plant-step units per sample, trees 1.
+    let cost = |t: &Task| {
+        let d = t.description;
+        let per_sample = if d.plant.closure.is_some() { 25.0 } else { 1.0 };
+        d.timing.samples as f64 * per_sample
+    };
+    tasks.sort_by(|a, b| cost(&b.1).total_cmp(&cost(&a.1)));
+    let total: usize = tasks
+        .iter()
+        .map(|(_, t)| t.description.timing.samples)
+        .sum();
+    let bar = progress_bar(total as u64, quiet);
+    let seen: Vec<AtomicUsize> = tasks.iter().map(|_| AtomicUsize::new(0)).collect();
+    let done = AtomicUsize::new(0);
+    let report = |task: usize, n: usize, _total: usize| {
+        let before = seen[task].swap(n, Ordering::SeqCst);
+        let all = done.fetch_add(n.saturating_sub(before), Ordering::SeqCst) + n - before;
+        if let Some(b) = &bar {
+            b.set_position(all as u64);
+        }
+    };
+    let only: Vec<Task> = tasks.iter().map(|(_, t)| *t).collect();
+    let cache = WarmupCache::new();
+    let results = run_tasks(&only, jobs, &cache, &report);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let mut out: Vec<(Vec<Option<RunOutput>>, f64)> = prepared
+        .iter()
+        .map(|p| {
+            (
+                (0..p.description.controller.variants.len())
+                    .map(|_| None)
+                    .collect(),
+                0.0,
+            )
+        })
+        .collect();
+    for ((i, task), result) in tasks.iter().zip(results) {
+        let output = result.output.map_err(|source| CliError::Run {
+            scenario: prepared[*i].description.path.display().to_string(),
+            source,
+        })?;
+        out[*i].0[task.variant] = Some(output);
+        out[*i].1 += result.seconds;
+    }
+    Ok(out
+        .into_iter()
+        .map(|(runs, s)| (runs.into_iter().flatten().collect(), s))
+        .collect())
+}
+
+/// A scenario's analysed and written results.
+#[derive(Debug)]
+pub struct Finished {
+    /// Its report section.
+    pub section: ReportSection,
+    /// Its claims.
+    pub claims: Vec<Claim>,
+    /// Its entry of the Fig. 6 overview, if any.
+    pub overview: Option<Entry>,
+}
+
+/// Analyses `runs` of `p` (generic and case-study figures of merit) and writes its outputs.
+pub fn finish(p: &Prepared, runs: &[RunOutput], wall_s: Option<f64>) -> Result<Finished, CliError> {
+    let d = &p.description;
+    let scenario = d.path.display().to_string();
+    let write = |source| CliError::Write {
+        scenario: scenario.clone(),
+        source,
+    };
+    let generic = generic_merit(d, runs).map_err(write)?;
+    let mut figures = vec![generic_figure(d, runs).map_err(write)?];
+    let mut tables = Vec::new();
+    let mut claims = Vec::new();
+    let mut merit = None;
+    let mut overview = None;
+    if let Some(a) = &p.analysis {
+        let outcome = iorac_paper::analyse(d, runs, a).map_err(|source| CliError::Analysis {
+            scenario: scenario.clone(),
+            source,
+        })?;
+        figures.splice(0..0, outcome.figures);
+        tables.extend(outcome.tables);
+        claims = outcome.claims;
+        merit = Some(outcome.merit);
+        overview = outcome.overview;
+    }
+    tables.extend(generic_tables(&generic));
+    let files = write_data(d, runs, &figures, &p.out_dir).map_err(write)?;
+    let generic_json = serde_json::to_value(&generic).map_err(|e| CliError::Write {
+        scenario: scenario.clone(),
+        source: iorac_sim::error::SimError::Io {
+            path: p.out_dir.join("summary.json"),
+            source: std::io::Error::other(e.to_string()),
+        },
+    })?;
+    let document = summary_document(d, runs, &generic_json, merit.as_ref(), &claims, &files);
+    write_summary(&document, &p.out_dir).map_err(write)?;
+    Ok(Finished {
+        section: ReportSection {
+            name: d.name().to_string(),
+            description: d.file.description.clone().unwrap_or_default(),
+            scenario_file: d.path.clone(),
+            output_dir: p.report_dir.clone(),
+            figures: figures.iter().map(|f| f.stem.clone()).collect(),
+            settings: settings_line(d),
+            claims: claims.clone(),
+            tables,
+            wall_time_s: wall_s,
+        },
+        claims,
+        overview,
+    })
+}

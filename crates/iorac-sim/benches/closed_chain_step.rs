@@ -1,0 +1,154 @@
+//! Criterion benchmarks of the closed-chain parts of a run, on the wrist exoskeleton's
+//! scenarios (docs/experiments.md, timing claim):
+//!
+//! * `tawe_control_step/wki_bmflc`: one control instant of Fig. 6(f): filter step (17
+//!   states, 8 residual rows) and estimate, the controller's state from it, the reduction
+//!   (T and Tdot of the 9-coordinate closed chain with the identified coupling row), the
+//!   reduced IO-RAC step with the hand (10), damping (9) and BMFLC (64) blocks, the motor
+//!   command; the controller's model follows the identified geometry at every instant;
+//! * `tawe_control_step/known`: the controller stage without the filter (Fig. 6 a-c, 19
+//!   parameters);
+//! * `tawe_geometry_update`: moving the wrist placements of the controller's model to a new
+//!   identified geometry (in place, allocation-free);
+//! * `tawe_plant_rk4_step`: one 500 Hz RK4 step of the constrained plant (4 constrained
+//!   forward-dynamics evaluations with the user torques).
+
+use std::hint::black_box;
+use std::path::PathBuf;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use iorac_sim::control_stage::ControlStage;
+use iorac_sim::integrate::Rk4;
+use iorac_sim::scenario::{compile, parse, RunDescription};
+use iorac_sim::sim_plant::SimulatedPlant;
+use iorac_sim::warmup::warm_up;
+use iorac_sim::wrist_estimator::WristEstimator;
+use nalgebra::{DVector, Vector3, Vector6};
+
+fn scenario(name: &str) -> RunDescription {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(format!("{name}.toml"));
+    let text = std::fs::read_to_string(&path).expect("scenario");
+    let mut file = parse(&text, name).expect("parses");
+    if let Some(e) = &mut file.estimator {
+        // worst case: the controller's model follows the filter at every step
+        e.geometry_tolerance = Some(0.0);
+    }
+    compile(file, &path, &text, None).expect("compiles")
+}
+
+fn bench_control_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("tawe_control_step");
+    // Fig. 6(f) with the filter after the full 30 s warm-up.
+    let d = scenario("fig6f");
+    let warmup = warm_up(&d).expect("warm-up");
+    let mut plant = SimulatedPlant::new(&d.plant, &d.controller.controlled);
+    let (q, qdot) = plant
+        .consistent_state(&[0.1, -0.2], &[0.4, 0.7])
+        .expect("state");
+    let model = plant.model().clone();
+    let e = d.estimator.as_ref().expect("estimator");
+    let mut estimator = WristEstimator::new(e, &model, Some(&warmup)).expect("filter");
+    let start = estimator.estimate(&Vector3::zeros()).expect("estimate");
+    let mut stage = ControlStage::new(&d, 0, Some(&start)).expect("controller");
+    let noise = Vector6::new(1e-4, -2e-4, 0.0, 1e-3, 0.0, -1e-3);
+    let (u, omega) = estimator.measure(&model, &q, &qdot, &noise).expect("IMU");
+    let r = [0.1, -0.2];
+    let mut t = 0.0;
+    group.bench_function("wki_bmflc", |b| {
+        b.iter(|| {
+            t += 0.004;
+            estimator.update(black_box(&u)).expect("filter step");
+            let est = estimator.estimate(&omega).expect("estimate");
+            black_box(
+                stage
+                    .step(
+                        t,
+                        black_box(&q),
+                        &qdot,
+                        Some(&est),
+                        &r,
+                        &[0.0; 2],
+                        &[0.0; 2],
+                    )
+                    .map(|x| x.u[0]),
+            )
+        })
+    });
+    let known = scenario("fig6abc");
+    let mut stage = ControlStage::new(&known, 0, None).expect("controller");
+    group.bench_function("known", |b| {
+        b.iter(|| {
+            black_box(
+                stage
+                    .step(0.0, black_box(&q), &qdot, None, &r, &[0.0; 2], &[0.0; 2])
+                    .map(|x| x.u[0]),
+            )
+        })
+    });
+    group.finish();
+}
+
+fn bench_geometry_update(c: &mut Criterion) {
+    let d = scenario("fig6d");
+    let mut stage = ControlStage::new(&d, 0, None).expect("controller");
+    let truth = d.estimator.as_ref().expect("estimator").truth;
+    let mut k = 0u32;
+    c.bench_function("tawe_geometry_update", |b| {
+        b.iter(|| {
+            k += 1;
+            let g = iorac_estimation::wki::WristGeometry {
+                d0: truth.d0 + Vector3::new(1e-5 * f64::from(k % 7), 0.0, 0.0),
+                ..truth
+            };
+            black_box(stage.follow_geometry(&g).is_ok())
+        })
+    });
+}
+
+fn bench_plant_step(c: &mut Criterion) {
+    let d = scenario("fig6e");
+    let mut plant = SimulatedPlant::new(&d.plant, &d.controller.controlled);
+    let (q, qdot) = plant
+        .consistent_state(&[0.1, -0.2], &[0.4, 0.7])
+        .expect("state");
+    let n = q.len();
+    let x0 = DVector::from_iterator(2 * n, q.iter().chain(&qdot).copied());
+    let mut x = x0.clone();
+    let mut rk4 = Rk4::new(2 * n);
+    c.bench_function("tawe_plant_rk4_step", |b| {
+        b.iter(|| {
+            x.copy_from(&x0);
+            let r = rk4.try_step(
+                |_, x, dx| {
+                    plant
+                        .derivative(
+                            x.as_slice(),
+                            &[0.1, 0.05],
+                            &[0.05, -0.03],
+                            dx.as_mut_slice(),
+                        )
+                        .map_err(|_| iorac_sim::error::SimError::InvalidParameter {
+                            context: "bench",
+                            name: "state",
+                            value: String::new(),
+                            allowed: "a state the plant accepts",
+                        })
+                },
+                0.0,
+                0.002,
+                &mut x,
+            );
+            black_box(r.is_ok())
+        })
+    });
+}
+
+criterion_group!(
+    benches,
+    bench_control_step,
+    bench_geometry_update,
+    bench_plant_step
+);
+criterion_main!(benches);
