@@ -9,12 +9,12 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use indicatif::{ProgressBar, ProgressStyle};
+use iorac_paper::report::{generic_tables, settings_line, Claim, ReportSection};
 use iorac_paper::tawe::overview::Entry;
 use iorac_paper::Analysis;
 use iorac_sim::analysis::generic_merit;
 use iorac_sim::figures::generic_figure;
 use iorac_sim::output::{summary_document, write_data, write_summary};
-use iorac_sim::report::{generic_tables, settings_line, Claim, ReportSection};
 use iorac_sim::runner::{run_tasks, RunOutput, Task};
 use iorac_sim::scenario::{self, RunDescription};
 use iorac_sim::warmup::WarmupCache;
@@ -193,14 +193,18 @@ pub fn finish(p: &Prepared, runs: &[RunOutput], wall_s: Option<f64>) -> Result<F
     }
     tables.extend(generic_tables(&generic));
     let files = write_data(d, runs, &figures, &p.out_dir).map_err(write)?;
-    let generic_json = serde_json::to_value(&generic).map_err(|e| CliError::Write {
-        scenario: scenario.clone(),
-        source: iorac_sim::error::SimError::Io {
-            path: p.out_dir.join("summary.json"),
-            source: std::io::Error::other(e.to_string()),
-        },
-    })?;
-    let document = summary_document(d, runs, &generic_json, merit.as_ref(), &claims, &files);
+    let json = |v: serde_json::Result<serde_json::Value>| {
+        v.map_err(|e| CliError::Write {
+            scenario: scenario.clone(),
+            source: iorac_sim::error::SimError::Io {
+                path: p.out_dir.join("summary.json"),
+                source: std::io::Error::other(e.to_string()),
+            },
+        })
+    };
+    let generic_json = json(serde_json::to_value(&generic))?;
+    let claims_json = json(serde_json::to_value(&claims))?;
+    let document = summary_document(d, runs, &generic_json, merit.as_ref(), &claims_json, &files);
     write_summary(&document, &p.out_dir).map_err(write)?;
     Ok(Finished {
         section: ReportSection {

@@ -8,8 +8,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
+use iorac_paper::report::report_markdown;
 use iorac_paper::tawe::overview::{overview, Entry};
-use iorac_sim::report::report_markdown;
 
 use crate::error::CliError;
 use crate::pipeline::{check_output_dir, finish, prepare, run, Finished, Prepared};

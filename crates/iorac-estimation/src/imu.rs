@@ -120,6 +120,23 @@ pub fn hand_body_rate(
     rotation_matrix(hand_orientation).transpose() * angular_velocity_world
 }
 
+/// The world pose of the IMU at frame `frame` of a multibody model at configuration `q`:
+/// the frame's position (from `data`, whose placements must be current for `q`, e.g. after
+/// [`iorac_dynamics::forward_kinematics`]) and its chain-propagated orientation quaternion.
+pub fn frame_imu_pose(
+    model: &iorac_dynamics::Model,
+    data: &iorac_dynamics::Data,
+    q: &[f64],
+    frame: usize,
+) -> Result<ImuPose, iorac_dynamics::DynamicsError> {
+    let p = iorac_dynamics::frame_pose(model, data, frame)?;
+    let mu = iorac_dynamics::frame_quaternion(model, q, frame)?;
+    Ok(ImuPose {
+        position: p.translation,
+        orientation: Vector4::new(mu[0], mu[1], mu[2], mu[3]),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,15 +1,17 @@
-//! Estimation side of the iorac TAWE case study: the wrist kinematic identification (WKI)
-//! extended Kalman filter of spec `estimation.md` section 1 (paper Sec. IV-B, supplement
-//! Eqs. 25-27).
+//! iorac-estimation: state estimation for exoskeleton control, the wrist kinematic
+//! identification (WKI) extended Kalman filter (paper Sec. IV-B, supplement Eqs. 25-27;
+//! docs/estimators.md).
 //!
 //! * [`quaternion`]: Hamilton product, product matrices, the unit-form rotation matrix,
 //!   z-y-x Euler maps `Q(e)`/`E(p)` and their Jacobian, elementary rotations, the
-//!   Euler-rate matrix `T(κ)` (spec 1.1, 1.4, 1.5, 1.11);
+//!   Euler-rate matrix `T(κ)`;
 //! * [`ekf`]: a generic, allocation-free EKF step with input-noise and additive
-//!   auxiliary covariances (spec 1.8), validated covariances and typed errors;
-//! * [`wki`]: the 17-state WKI model with analytic Jacobians (spec 1.2-1.6), the reference
-//!   settings of 1.7 and the controller outputs of 1.11;
-//! * [`imu`]: simulated relative IMU measurements `u = [q_AB; d_AB]` (spec 1.3).
+//!   auxiliary covariances, validated covariances and typed errors;
+//! * [`wki`]: the 17-state WKI model with analytic Jacobians, the authors' settings and the
+//!   controller outputs;
+//! * [`imu`]: simulated relative IMU measurements `u = [q_AB; d_AB]`, also from the frames
+//!   of a multibody model;
+//! * [`wrist_coupling`]: supplement Eq. 25 as a joint-space constraint of a multibody model.
 //!
 //! ```
 //! use iorac_estimation::imu::{hand_pose, relative_measurement, ImuPose};
@@ -37,6 +39,7 @@ pub mod ekf;
 pub mod imu;
 pub mod quaternion;
 pub mod wki;
+pub mod wrist_coupling;
 
 pub use ekf::{Ekf, EkfCovariances, EkfError, EkfModel, EkfOptions, ModelError};
 pub use imu::{ImuError, ImuPose};

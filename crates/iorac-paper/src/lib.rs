@@ -7,7 +7,8 @@
 //!
 //! * [`arm4d`]: Figs. 2, 3 (with numerical identifiability, paper Eq. 22) and 4;
 //! * [`tawe`]: Fig. 6 per scenario and the overview;
-//! * [`common`]: the paper body's centre of mass (paper Eq. 21) and shared helpers.
+//! * [`common`]: the paper body's centre of mass (paper Eq. 21) and shared helpers;
+//! * [`report`]: claims, tables and the Markdown of `REPORT.md`.
 
 #![deny(missing_docs)]
 // `ScenarioError` is returned once per load (never in a loop).
@@ -15,9 +16,12 @@
 
 pub mod arm4d;
 pub mod common;
+pub mod report;
 pub mod tawe;
 
-use iorac_sim::report::{Claim, FigureOut, Table};
+use iorac_sim::plot::FigureOut;
+
+use crate::report::{Claim, Table};
 use iorac_sim::runner::RunOutput;
 use iorac_sim::scenario::{RunDescription, ScenarioError};
 use serde::Deserialize;

@@ -40,7 +40,7 @@ fn windows(w: &[[f64; 2]]) -> toml::Value {
     )
 }
 
-fn claims(d: &RunDescription, jobs: usize) -> (Vec<iorac_sim::report::Claim>, serde_json::Value) {
+fn claims(d: &RunDescription, jobs: usize) -> (Vec<iorac_paper::report::Claim>, serde_json::Value) {
     let runs = run_all(d, jobs, &WarmupCache::new(), &|_, _, _| {}).expect("run");
     let a = compile_analysis(d)
         .expect("analysis keys")

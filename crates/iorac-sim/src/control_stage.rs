@@ -24,8 +24,8 @@ use crate::closure_rate::ClosureRate;
 use crate::scenario::description::{
     CoriolisForm, EstimatorDescription, GeometryTargets, JwRule, RunDescription,
 };
-use crate::wrist_coupling::{CouplingGain, IdentifiedSpCoupling};
 use crate::wrist_estimator::WristEstimate;
+use iorac_estimation::wrist_coupling::{CouplingGain, IdentifiedSpCoupling};
 
 /// The closed-chain part of the stage: the controller's own model, its reduction and the
 /// workspaces of `T`, `Tdot`.

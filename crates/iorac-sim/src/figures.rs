@@ -5,8 +5,7 @@
 
 use crate::analysis::RunView;
 use crate::error::SimResult;
-use crate::plot::{Figure, Panel};
-use crate::report::FigureOut;
+use crate::plot::{Figure, FigureOut, Panel};
 use crate::runner::RunOutput;
 use crate::scenario::description::RunDescription;
 

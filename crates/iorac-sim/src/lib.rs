@@ -9,10 +9,10 @@
 //!   [`warmup`] (an estimator-only phase before the run), [`runner`] (the multi-rate
 //!   loop and the recorder layout);
 //! * [`analysis`] (generic figures of merit as data), [`figures`] (the generic figure),
-//!   [`report`] (claims, tables and Markdown), [`output`] (CSV, figures, summary.json);
+//!   [`output`] (CSV, figures, summary.json);
 //! * building blocks: [`signals`] (multi-harmonic generators), [`integrate`] (RK4),
 //!   [`recorder`], [`metrics`] (figures of merit over sampled signals), [`plot`] (PNG/SVG
-//!   with an embedded font), [`closure_rate`], [`wrist_coupling`].
+//!   with an embedded font), [`closure_rate`].
 
 pub mod analysis;
 pub mod closure_rate;
@@ -24,12 +24,10 @@ pub mod metrics;
 pub mod output;
 pub mod plot;
 pub mod recorder;
-pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod signals;
 pub mod sim_plant;
 pub mod uniform;
 pub mod warmup;
-pub mod wrist_coupling;
 pub mod wrist_estimator;

@@ -16,7 +16,7 @@ use std::path::Path;
 use serde_json::{json, Value};
 
 use crate::error::SimError;
-use crate::report::{Claim, FigureOut};
+use crate::plot::FigureOut;
 use crate::runner::{RecordLayout, RunOutput};
 use crate::scenario::description::RunDescription;
 
@@ -71,7 +71,7 @@ pub fn summary_document(
     runs: &[RunOutput],
     generic: &Value,
     analysis: Option<&Value>,
-    claims: &[Claim],
+    claims: &Value,
     outputs: &[String],
 ) -> Value {
     let seeds: serde_json::Map<String, Value> = d

@@ -842,6 +842,17 @@ fn emptiest_corner(
     best.0
 }
 
+/// A figure to save as `<stem>.png` and `<stem>.svg`.
+#[derive(Clone, Debug)]
+pub struct FigureOut {
+    /// File stem.
+    pub stem: String,
+    /// The figure.
+    pub figure: Figure,
+    /// Size (px).
+    pub size: (u32, u32),
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,13 +5,13 @@
 //! controller the wrist angles and rates, the identified geometry (`mu0`, `d0`, `d1`) and
 //! the coupling gain `c_w`. Allocation-free after construction.
 
-use iorac_dynamics::{frame_pose, frame_quaternion, frame_velocity, Data, DynamicsError, Model};
-use iorac_estimation::imu::{hand_body_rate, relative_measurement, ImuError, ImuPose};
+use iorac_dynamics::{frame_velocity, Data, DynamicsError, Model};
+use iorac_estimation::imu::{frame_imu_pose, hand_body_rate, relative_measurement, ImuError};
 use iorac_estimation::quaternion::{angle_between, euler_from_quaternion};
 use iorac_estimation::wki::{
     WkiCovariance, WkiError, WkiFilter, WkiInput, WkiState, WristGeometry,
 };
-use nalgebra::{Vector3, Vector4, Vector6};
+use nalgebra::{Vector3, Vector6};
 
 use crate::error::SimError;
 use crate::scenario::description::EstimatorDescription;
@@ -136,16 +136,8 @@ impl WristEstimator {
         noise: &Vector6<f64>,
     ) -> Result<(WkiInput, Vector3<f64>), EstimatorError> {
         iorac_dynamics::forward_kinematics(plant, &mut self.data, q)?;
-        let pose = |frame: usize, data: &Data| -> Result<ImuPose, DynamicsError> {
-            let p = frame_pose(plant, data, frame)?;
-            let mu = frame_quaternion(plant, q, frame)?;
-            Ok(ImuPose {
-                position: p.translation,
-                orientation: Vector4::new(mu[0], mu[1], mu[2], mu[3]),
-            })
-        };
-        let forearm = pose(self.forearm_imu, &self.data)?;
-        let hand = pose(self.hand_imu, &self.data)?;
+        let forearm = frame_imu_pose(plant, &self.data, q, self.forearm_imu)?;
+        let hand = frame_imu_pose(plant, &self.data, q, self.hand_imu)?;
         let u = relative_measurement(&forearm, &hand, noise)?;
         let (_, omega) = frame_velocity(plant, &mut self.data, q, qdot, self.hand_imu)?;
         Ok((u, hand_body_rate(&hand.orientation, &omega)))

@@ -78,3 +78,45 @@ fn feedback_gain_at_the_zero_pose_matches_the_reference() {
         }
     }
 }
+
+#[test]
+fn both_exact_factorisations_run_on_a_closed_chain() {
+    // The factorisation setting means the same for trees and closed chains: the reduced
+    // plant is built on the full model in the chosen factorisation (the authors' form is an
+    // error for closed chains, see closed_chain_errors.rs).
+    let path = root().join("scenarios/fig6abc.toml");
+    let rms = |factorisation: &str| {
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("duration_s = 60.0", "duration_s = 6.0")
+            .replace(
+                "windows = [[0.0, 10.0], [10.0, 60.0]]",
+                "windows = [[3.0, 6.0]]",
+            )
+            .replace(
+                "factorisation = \"christoffel\"",
+                &format!("factorisation = \"{factorisation}\""),
+            );
+        let file = iorac_sim::scenario::parse(&text, "fig6abc.toml").unwrap();
+        let d = iorac_sim::scenario::compile(file, &path, &text, None).unwrap();
+        let runs = iorac_sim::runner::run_all(
+            &d,
+            1,
+            &iorac_sim::warmup::WarmupCache::new(),
+            &|_, _, _| {},
+        )
+        .unwrap();
+        iorac_sim::analysis::generic_merit(&d, &runs)
+            .unwrap()
+            .variants[0]
+            .tracking[0]
+            .rms_rad
+            .clone()
+    };
+    let (a, b) = (rms("christoffel"), rms("body_jacobian"));
+    println!("RMS eps on [3, 6] s: christoffel {a:?}, body_jacobian {b:?}");
+    for j in 0..2 {
+        assert!(a[j] < 0.01 && b[j] < 0.01);
+        assert!((a[j] / b[j] - 1.0).abs() < 0.2, "{a:?} vs {b:?}");
+    }
+}

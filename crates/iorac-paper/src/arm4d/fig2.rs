@@ -4,8 +4,10 @@
 //! p̂ - p, the COM error from paper Eq. 21 (docs/experiments.md, Fig. 2).
 
 use iorac_sim::analysis::RunView;
+use iorac_sim::plot::FigureOut;
 use iorac_sim::plot::{Figure, Panel};
-use iorac_sim::report::{sig4, sig4_list, sig4_row, Claim, ClaimKind, FigureOut, Table};
+
+use crate::report::{sig4, sig4_list, sig4_row, Claim, ClaimKind, Table};
 use iorac_sim::runner::RunOutput;
 use iorac_sim::scenario::RunDescription;
 use serde::{Deserialize, Serialize};

@@ -4,8 +4,10 @@
 //! (docs/experiments.md, Fig. 3). The bodies are the scenario's first two paper-body blocks.
 
 use iorac_sim::analysis::RunView;
+use iorac_sim::plot::FigureOut;
 use iorac_sim::plot::{Figure, Panel};
-use iorac_sim::report::{sig4, sig4_list, Claim, ClaimKind, FigureOut, Table};
+
+use crate::report::{sig4, sig4_list, Claim, ClaimKind, Table};
 use iorac_sim::runner::RunOutput;
 use iorac_sim::scenario::RunDescription;
 use serde::{Deserialize, Serialize};

@@ -4,10 +4,10 @@
 //! to all of them. Also the rank of dM/dφ (the six moments) over poses of the run, and the
 //! change of M along the paper's null direction.
 
+use crate::report::{sig4, sig4_list, Claim, ClaimKind, Table};
 use iorac_control::{CoriolisMode, PlantModel, TreePlant};
 use iorac_dynamics::Factorisation;
 use iorac_sim::analysis::RunView;
-use iorac_sim::report::{sig4, sig4_list, Claim, ClaimKind, Table};
 use iorac_sim::runner::RunOutput;
 use iorac_sim::scenario::RunDescription;
 use nalgebra::{DMatrix, DVector};

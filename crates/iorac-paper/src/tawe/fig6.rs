@@ -10,8 +10,10 @@ use iorac_control::ParameterBlock;
 use iorac_estimation::quaternion::euler_from_quaternion;
 use iorac_sim::analysis::{generic_merit, RunView, VariantMerit};
 use iorac_sim::metrics::amplitude_spectrum;
+use iorac_sim::plot::FigureOut;
 use iorac_sim::plot::{Figure, Panel};
-use iorac_sim::report::{sig4, sig4_row, Claim, ClaimKind, FigureOut, Table};
+
+use crate::report::{sig4, sig4_row, Claim, ClaimKind, Table};
 use iorac_sim::runner::RunOutput;
 use iorac_sim::scenario::RunDescription;
 use serde::{Deserialize, Serialize};
@@ -321,8 +323,8 @@ pub fn claims(m: &Merit, s: &Settings) -> Vec<Claim> {
                 ),
                 measured: format!(
                     "RMS ε = {} mrad; max |ε| = {} mrad",
-                    iorac_sim::report::sig4_list(&w.rms_rad.iter().map(|x| x * 1e3).collect::<Vec<_>>()),
-                    iorac_sim::report::sig4_list(&w.max_abs_rad.iter().map(|x| x * 1e3).collect::<Vec<_>>())
+                    crate::report::sig4_list(&w.rms_rad.iter().map(|x| x * 1e3).collect::<Vec<_>>()),
+                    crate::report::sig4_list(&w.max_abs_rad.iter().map(|x| x * 1e3).collect::<Vec<_>>())
                 ),
                 holds: w.rms_rad.iter().all(|r| *r < s.converged_rms_rad),
                 note: None,

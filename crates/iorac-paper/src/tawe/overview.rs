@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 
-use iorac_sim::report::{sig4, Claim, ClaimKind, ReportSection, Table};
+use crate::report::{sig4, Claim, ClaimKind, ReportSection, Table};
 
 use super::fig6::{Merit, Role, Settings};
 

@@ -1,14 +1,13 @@
-//! The report of a scenario as text: claims with verdicts, tables, figure references, the
-//! settings line, the tables of the generic figures of merit, and the Markdown of
-//! `REPORT.md`. Only formatting: every number comes from an analysis.
+//! The reproduction report as text: claims with verdicts, tables, figure references, the
+//! settings line of a scenario, the tables of the generic figures of merit, and the Markdown
+//! of `REPORT.md`. Only formatting: every number comes from an analysis.
 
 use std::path::PathBuf;
 
 use serde::Serialize;
 
-use crate::analysis::GenericMerit;
-use crate::plot::Figure;
-use crate::scenario::description::{CoriolisForm, RunDescription};
+use iorac_sim::analysis::GenericMerit;
+use iorac_sim::scenario::description::{CoriolisForm, RunDescription};
 
 /// What a claim is measured against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -48,17 +47,6 @@ pub struct Table {
     pub header: Vec<String>,
     /// Rows of cells.
     pub rows: Vec<Vec<String>>,
-}
-
-/// A figure to save as `<stem>.png` and `<stem>.svg`.
-#[derive(Clone, Debug)]
-pub struct FigureOut {
-    /// File stem.
-    pub stem: String,
-    /// The figure.
-    pub figure: Figure,
-    /// Size (px).
-    pub size: (u32, u32),
 }
 
 /// One scenario's part of `REPORT.md`.

@@ -145,7 +145,7 @@ impl JointSpaceFunction for IdentifiedSpCoupling {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use iorac_estimation::wki::{sp_constraint, sp_constraint_gradient};
+    use crate::wki::{sp_constraint, sp_constraint_gradient};
     use nalgebra::Vector3;
 
     fn coupling(c: f64) -> IdentifiedSpCoupling {
