@@ -47,6 +47,14 @@ pub enum CliError {
         #[source]
         source: iorac_sim::error::SimError,
     },
+    /// Runs ended early (diverging loops); their outputs up to the failure are written.
+    #[error("{first}{more}")]
+    Failed {
+        /// The first failure, one line.
+        first: String,
+        /// How many more.
+        more: String,
+    },
     /// Writing the results failed.
     #[error("cannot write the output: {0}")]
     Output(#[source] std::io::Error),
@@ -59,6 +67,16 @@ impl From<iorac_sim::scenario::ScenarioError> for CliError {
 }
 
 impl CliError {
+    /// The error of a command whose runs listed in `failures` ended early (`None` if none did).
+    pub fn failed(failures: &[String]) -> Option<Self> {
+        let first = failures.first()?.clone();
+        let more = match failures.len() {
+            1 => String::new(),
+            n => format!(" (and {} more failed run(s))", n - 1),
+        };
+        Some(CliError::Failed { first, more })
+    }
+
     /// An input error at `location`.
     pub fn input(location: impl Into<String>, message: impl Into<String>) -> Self {
         CliError::Input {

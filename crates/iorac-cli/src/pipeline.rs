@@ -164,10 +164,87 @@ pub struct Finished {
     pub claims: Vec<Claim>,
     /// Its entry of the Fig. 6 overview, if any.
     pub overview: Option<Entry>,
+    /// One line per run that ended early (its samples before the failure are written).
+    pub failures: Vec<String>,
 }
 
-/// Analyses `runs` of `p` (generic and case-study figures of merit) and writes its outputs.
+/// The one-line description of a run that ended early.
+fn failure_line(d: &RunDescription, r: &RunOutput, out_dir: &Path) -> Option<String> {
+    let f = r.failure.as_ref()?;
+    let mut line = format!("{}: {}", d.path.display(), f.message);
+    if let Some(h) = &f.hint {
+        line.push_str(&format!(" ({h})"));
+    }
+    line.push_str(&format!(
+        "; the {} samples before the failure are in {}",
+        f.samples,
+        out_dir.join("timeseries.csv").display()
+    ));
+    Some(line)
+}
+
+/// Writes the outputs of a scenario with a run that ended early: the CSV of every run (NaN
+/// after a failure) and a summary naming the failure; no figures of merit or claims.
+fn finish_failed(
+    p: &Prepared,
+    runs: &[RunOutput],
+    wall_s: Option<f64>,
+) -> Result<Finished, CliError> {
+    let d = &p.description;
+    let write = |source| CliError::Write {
+        scenario: d.path.display().to_string(),
+        source,
+    };
+    let files = write_data(d, runs, &[], &p.out_dir).map_err(write)?;
+    let document = summary_document(
+        d,
+        runs,
+        &serde_json::Value::Null,
+        None,
+        &serde_json::Value::Array(Vec::new()),
+        &files,
+    );
+    write_summary(&document, &p.out_dir).map_err(write)?;
+    let failures: Vec<String> = runs
+        .iter()
+        .filter_map(|r| failure_line(d, r, &p.out_dir))
+        .collect();
+    Ok(Finished {
+        section: ReportSection {
+            name: d.name().to_string(),
+            description: d.file.description.clone().unwrap_or_default(),
+            scenario_file: d.path.clone(),
+            output_dir: p.report_dir.clone(),
+            figures: Vec::new(),
+            settings: settings_line(d),
+            claims: Vec::new(),
+            tables: vec![iorac_paper::report::Table {
+                title: "Runs that ended early (no figures of merit or claims for this scenario)"
+                    .into(),
+                header: vec!["controller".into(), "what failed".into()],
+                rows: runs
+                    .iter()
+                    .filter_map(|r| {
+                        r.failure
+                            .as_ref()
+                            .map(|f| vec![r.name.clone(), f.message.clone()])
+                    })
+                    .collect(),
+            }],
+            wall_time_s: wall_s,
+        },
+        claims: Vec::new(),
+        overview: None,
+        failures,
+    })
+}
+
+/// Analyses `runs` of `p` (generic and case-study figures of merit) and writes its outputs;
+/// a scenario with a run that ended early gets its data and a summary naming the failure.
 pub fn finish(p: &Prepared, runs: &[RunOutput], wall_s: Option<f64>) -> Result<Finished, CliError> {
+    if runs.iter().any(|r| r.failure.is_some()) {
+        return finish_failed(p, runs, wall_s);
+    }
     let d = &p.description;
     let scenario = d.path.display().to_string();
     let write = |source| CliError::Write {
@@ -220,5 +297,6 @@ pub fn finish(p: &Prepared, runs: &[RunOutput], wall_s: Option<f64>) -> Result<F
         },
         claims,
         overview,
+        failures: Vec::new(),
     })
 }

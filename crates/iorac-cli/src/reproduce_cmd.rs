@@ -171,6 +171,7 @@ pub fn run_reproduce(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<()
     let mut sections = Vec::new();
     let mut entries: Vec<Entry> = Vec::new();
     let mut seed_rows: Vec<SeedRow> = Vec::new();
+    let mut failures = Vec::new();
     for (i, (p, f)) in prepared.iter().zip(finished).enumerate() {
         let name = if i < base {
             p.report_dir.clone()
@@ -187,6 +188,7 @@ pub fn run_reproduce(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<()
             let verdict = if c.holds { "holds" } else { "does not hold" };
             writeln!(stdout, "  [{verdict}] {}", c.id).map_err(w)?;
         }
+        failures.extend(f.failures.iter().cloned());
         if !args.seeds.is_empty() {
             seed_rows.push((
                 p.description.name().to_string(),
@@ -231,5 +233,8 @@ pub fn run_reproduce(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<()
     let path = args.out.join("REPORT.md");
     std::fs::write(&path, text).map_err(CliError::Output)?;
     writeln!(stdout, "report: {} (wall {wall:.1} s)", path.display()).map_err(w)?;
-    Ok(())
+    match CliError::failed(&failures) {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
 }

@@ -60,6 +60,9 @@ pub fn run(args: &RunArgs, stdout: &mut impl Write) -> Result<(), CliError> {
     let mut runs = run_all(std::slice::from_ref(&prepared), args.jobs, args.quiet)?;
     let (runs, _) = runs.remove(0);
     let finished = finish(&prepared, &runs, None)?;
+    if let Some(e) = CliError::failed(&finished.failures) {
+        return Err(e);
+    }
     let d = &prepared.description;
     let w = CliError::Output;
     writeln!(

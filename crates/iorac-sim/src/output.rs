@@ -8,7 +8,8 @@
 //! qdot.<joint>.., [q_hat.<c>.., qdot_hat.<c>..], p_hat.<block>.<parameter>..,
 //! u.<motor>.., u_b.<motor>.., [residual], [est.<quantity>..]` (see [`crate::runner`] for
 //! the meaning at a sample). Numbers use the shortest round-trip formatting, so the file is
-//! bit-reproducible.
+//! bit-reproducible. A run that ended early (a diverging loop) has `NaN` after its last
+//! sample, and `summary.json` lists it under `failed_runs`.
 
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -35,7 +36,8 @@ pub fn write_timeseries<W: Write>(
 ) -> std::io::Result<()> {
     let mut w = BufWriter::with_capacity(1 << 20, writer);
     let shared = RecordLayout::of(d).shared;
-    let Some(first) = runs.first() else {
+    // The shared columns come from the longest run (a run may have ended early).
+    let Some(first) = runs.iter().max_by_key(|r| r.recorder.len()) else {
         return Ok(());
     };
     let mut header: Vec<String> = first.recorder.column_names()[..shared].to_vec();
@@ -51,13 +53,17 @@ pub fn write_timeseries<W: Write>(
             (shared..r.recorder.column_count()).filter_map(move |c| r.recorder.column_at(c))
         }))
         .collect();
-    let rows = runs.iter().map(|r| r.recorder.len()).min().unwrap_or(0);
+    // A run that ended early (see `RunOutput::failure`) has NaN after its last sample.
+    let rows = runs.iter().map(|r| r.recorder.len()).max().unwrap_or(0);
     for k in (0..rows).step_by(d.output.csv_stride.max(1)) {
         for (c, col) in columns.iter().enumerate() {
             if c > 0 {
                 w.write_all(b",")?;
             }
-            write!(w, "{:?}", col[k])?;
+            match col.get(k) {
+                Some(x) => write!(w, "{x:?}")?,
+                None => w.write_all(b"NaN")?,
+            }
         }
         w.write_all(b"\n")?;
     }
@@ -65,7 +71,8 @@ pub fn write_timeseries<W: Write>(
 }
 
 /// The `summary.json` document: the scenario's settings, the generic figures of merit, a
-/// case-study analysis's own figures of merit (if any), the claims and the output files.
+/// case-study analysis's own figures of merit (if any), the claims, the runs that ended
+/// early and the output files.
 pub fn summary_document(
     d: &RunDescription,
     runs: &[RunOutput],
@@ -99,6 +106,7 @@ pub fn summary_document(
         "figures_of_merit": generic,
         "analysis": analysis,
         "claims": claims,
+        "failed_runs": runs.iter().filter_map(|r| r.failure.as_ref().map(|f| json!({"controller": r.name, "failure": f}))).collect::<Vec<_>>(),
         "outputs": outputs,
     })
 }

@@ -82,6 +82,29 @@ pub enum RunError {
 }
 
 impl RunError {
+    /// The time of the failure (s), if it happened during a phase.
+    pub fn time(&self) -> Option<f64> {
+        match self {
+            Self::Control { t, .. } | Self::Plant { t, .. } | Self::Estimator { t, .. } => Some(*t),
+            Self::Sim(_) | Self::Setup { .. } => None,
+        }
+    }
+
+    /// The usual cause of a run that failed part-way, in the user's terms.
+    pub fn hint(&self) -> Option<&'static str> {
+        let diverging = "the closed loop diverged; usual causes: an adaptation gain (controller.gamma_inv) too large for the excitation, feedback gains (controller.k1, k2, c1) too small for the plant, or a controller model far from the plant";
+        match self {
+            Self::Control { source, .. } => match source.as_ref() {
+                ControlError::NonFinite { .. } => Some(diverging),
+                ControlError::Dynamics(_) => Some(diverging),
+                _ => None,
+            },
+            Self::Plant { .. } => Some(diverging),
+            Self::Estimator { .. } => Some("the estimator failed; usual causes: covariances ([estimator.covariances]) that do not match the noise, or a wrist pose near the Euler singularity"),
+            Self::Sim(_) | Self::Setup { .. } => None,
+        }
+    }
+
     pub(crate) fn plant(phase: &str, t: f64, source: PlantError) -> Self {
         Self::Plant {
             phase: phase.to_string(),
@@ -179,6 +202,32 @@ pub struct RunOutput {
     pub geometry_updates: usize,
     /// The estimates after the last update.
     pub final_estimates: Vec<f64>,
+    /// Why the run ended before its last sample (the record holds the samples before).
+    pub failure: Option<RunFailure>,
+}
+
+/// How a run that ended early failed.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct RunFailure {
+    /// Time of the failure (s).
+    pub t_s: Option<f64>,
+    /// What failed.
+    pub message: String,
+    /// Its usual cause.
+    pub hint: Option<String>,
+    /// Samples recorded before it.
+    pub samples: usize,
+}
+
+impl RunFailure {
+    fn of(e: &RunError, samples: usize) -> Self {
+        Self {
+            t_s: e.time(),
+            message: e.to_string(),
+            hint: e.hint().map(String::from),
+            samples,
+        }
+    }
 }
 
 /// Column names of a run's record and where each group starts.
@@ -518,13 +567,14 @@ impl<'a> Simulation<'a> {
         &self.stage
     }
 
-    /// The record of the run.
-    pub fn into_output(self) -> RunOutput {
+    /// The record of the run (`failure`: why it ended early, if it did).
+    pub fn into_output(self, failure: Option<&RunError>) -> RunOutput {
         let t_end = self
             .description
             .timing
             .time_of(self.description.timing.samples);
         RunOutput {
+            failure: failure.map(|e| RunFailure::of(e, self.recorder.len())),
             quality_after_run: self.estimator.as_ref().map(|e| e.quality(t_end)),
             quality_after_warmup: self.warmup_quality,
             geometry_updates: self.stage.geometry_updates(),
@@ -551,7 +601,25 @@ pub fn run_variant(
     };
     let mut sim = Simulation::new(description, variant, warmup.as_ref())?;
     sim.run(observer, progress)?;
-    Ok(sim.into_output())
+    Ok(sim.into_output(None))
+}
+
+/// As [`run_variant`], but a run that fails part-way (e.g. a diverging loop) is returned with
+/// the samples before the failure and [`RunOutput::failure`] set; only a run that cannot be
+/// set up is an error.
+pub fn attempt_variant(
+    description: &RunDescription,
+    variant: usize,
+    cache: &WarmupCache,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<RunOutput, RunError> {
+    let warmup = match &description.warmup {
+        Some(_) => Some(cache.warm_up(description)?),
+        None => None,
+    };
+    let mut sim = Simulation::new(description, variant, warmup.as_ref())?;
+    let result = sim.run(None, progress);
+    Ok(sim.into_output(result.as_ref().err()))
 }
 
 /// One unit of work of [`run_tasks`]: a variant of a scenario.
@@ -566,7 +634,7 @@ pub struct Task<'a> {
 /// The result of one task of [`run_tasks`] and its wall time.
 #[derive(Debug)]
 pub struct TaskResult {
-    /// The run, or why it failed.
+    /// The run (with [`RunOutput::failure`] if it ended early), or why it could not be set up.
     pub output: Result<RunOutput, RunError>,
     /// Wall time of the task (s).
     pub seconds: f64,
@@ -596,7 +664,7 @@ pub fn run_tasks(
                 let task = tasks[i];
                 let start = std::time::Instant::now();
                 let mut report = |done: usize, total: usize| progress(i, done, total);
-                let output = run_variant(task.description, task.variant, cache, None, &mut report);
+                let output = attempt_variant(task.description, task.variant, cache, &mut report);
                 let result = TaskResult {
                     output,
                     seconds: start.elapsed().as_secs_f64(),
@@ -639,6 +707,17 @@ pub fn run_all(
         .collect();
     run_tasks(&tasks, jobs, cache, progress)
         .into_iter()
-        .map(|r| r.output)
+        .map(|r| {
+            let out = r.output?;
+            match &out.failure {
+                Some(f) => Err(RunError::Setup {
+                    message: match &f.hint {
+                        Some(h) => format!("{} ({h})", f.message),
+                        None => f.message.clone(),
+                    },
+                }),
+                None => Ok(out),
+            }
+        })
         .collect()
 }

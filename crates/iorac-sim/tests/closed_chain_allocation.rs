@@ -45,7 +45,7 @@ fn closed_chain_runs_allocate_nothing() {
         let mut sim = Simulation::new(&d, 0, warmup.as_ref()).unwrap();
         let (n, result) = count_allocations(|| sim.run(None, &mut |_, _| {}));
         result.unwrap();
-        let out = sim.into_output();
+        let out = sim.into_output(None);
         assert_eq!(out.recorder.len(), 1001);
         assert_eq!(n, 0, "{name}: {n} allocations during the run");
         if name == "fig6f" {

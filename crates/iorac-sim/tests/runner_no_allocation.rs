@@ -78,7 +78,7 @@ fn closed_loop_run_allocates_nothing() {
         let mut progress = |_: usize, _: usize| calls += 1;
         let (n, result) = count_allocations(|| sim.run(None, &mut progress));
         result.expect("run completes");
-        let out = sim.into_output();
+        let out = sim.into_output(None);
         assert_eq!(out.recorder.len(), 1001);
         assert_eq!(out.regressors.len(), 20);
         assert!(calls >= 1);
