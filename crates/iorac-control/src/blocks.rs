@@ -179,7 +179,7 @@ impl ParameterBlock {
                     let Some(f) = model.frames().get(v) else {
                         return Err(bad(format!("vertex frame index {v} out of range")));
                     };
-                    if model.support(f.body) != model.support(*body) {
+                    if model.frame_support(v) != model.support(*body) {
                         return Err(bad(format!(
                             "vertex frame '{}' does not move rigidly with body '{}'",
                             f.name,

@@ -246,24 +246,33 @@ impl TreePlant {
     }
 
     /// Generalized weight (left-hand side) of a unit mass at every tetrahedron vertex:
-    /// `G_c = -(a_c x (x - o_c)) . g` for each joint c supporting the vertex. World poses in
-    /// the workspace must be current (the regressor and the body Jacobians update them).
+    /// `G_c = -(a_c x (x - o_c)) . g` for each revolute joint c supporting the vertex,
+    /// `G_c = -a_c . g` for a prismatic one. World poses in the workspace must be current
+    /// (the regressor and the body Jacobians update them).
     fn update_vertex_gravity(&mut self) {
-        // G_c(x) = -(a_c x (x - o_c)) . g = -a_c . (x x g) + a_c . (o_c x g)
+        // Revolute: G_c(x) = -(a_c x (x - o_c)) . g = -a_c . (x x g) + a_c . (o_c x g), i.e.
+        // axis a_c and offset a_c . (o_c x g); prismatic: axis 0 and offset -a_c . g.
         let g = self.model.gravity();
         let ws = &mut self.ws;
         for c in 0..self.model.nq() {
             let Some(bc) = self.model.coordinate_body(c) else {
                 continue;
             };
-            let (JointKind::Revolute { axis }, Some(pc)) =
-                (self.model.bodies()[bc].joint.kind, ws.data.body_pose(bc))
-            else {
+            let Some(pc) = ws.data.body_pose(bc) else {
                 continue;
             };
-            let a = pc.rotation * axis;
-            ws.joint_axis[c] = a;
-            ws.joint_offset[c] = a.dot(&pc.translation.cross(&g));
+            match self.model.bodies()[bc].joint.kind {
+                JointKind::Revolute { axis } => {
+                    let a = pc.rotation * axis;
+                    ws.joint_axis[c] = a;
+                    ws.joint_offset[c] = a.dot(&pc.translation.cross(&g));
+                }
+                JointKind::Prismatic { axis } => {
+                    ws.joint_axis[c] = Vector3::zeros();
+                    ws.joint_offset[c] = -(pc.rotation * axis).dot(&g);
+                }
+                JointKind::Fixed => {}
+            }
         }
         for b in &self.blocks {
             let Some(vertices) = b.tetrahedron_vertices() else {
@@ -273,11 +282,11 @@ impl TreePlant {
                 let frame = &self.model.frames()[v];
                 let out = &mut ws.vertex_gravity[v];
                 out.fill(0.0);
-                let Some(pose) = ws.data.body_pose(frame.body) else {
+                let Some(pose) = frame.body.and_then(|body| ws.data.body_pose(body)) else {
                     continue;
                 };
                 let xg = pose.transform_point(&frame.placement.translation).cross(&g);
-                for &c in self.model.support(frame.body) {
+                for &c in self.model.frame_support(v) {
                     out[c] = ws.joint_offset[c] - ws.joint_axis[c].dot(&xg);
                 }
             }

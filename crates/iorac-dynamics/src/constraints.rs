@@ -259,9 +259,14 @@ pub fn frame_quaternion(model: &Model, q: &[f64], frame: usize) -> Result<Quater
     Ok(chain_quaternion(model, q, f.body, &f.placement.rotation))
 }
 
-fn chain_quaternion(model: &Model, q: &[f64], body: usize, placement: &Matrix3<f64>) -> Quaternion {
+fn chain_quaternion(
+    model: &Model,
+    q: &[f64],
+    body: Option<usize>,
+    placement: &Matrix3<f64>,
+) -> Quaternion {
     let mut mu = quaternion_from_rotation(placement);
-    let mut b = Some(body);
+    let mut b = body;
     while let Some(i) = b {
         mu = quat_mul(link_quaternion(model, i, q), mu);
         b = model.bodies[i].parent;
@@ -679,17 +684,18 @@ struct FrameState {
 
 fn frame_state(model: &Model, data: &Data, frame: usize, rates: bool) -> FrameState {
     let f = &model.frames[frame];
-    let pose = &data.body_in_world[f.body];
-    let local = f.placement.translation;
-    let position = pose.transform_point(&local);
-    let (velocity, angular_velocity) = if rates {
-        let v = &data.velocity[f.body];
-        (
-            pose.rotation * (v.v + v.w.cross(&local)),
-            pose.rotation * v.w,
-        )
-    } else {
-        (Vector3::zeros(), Vector3::zeros())
+    let position = crate::kinematics::frame_origin(data, f);
+    let (velocity, angular_velocity) = match (f.body, rates) {
+        (Some(b), true) => {
+            let pose = &data.body_in_world[b];
+            let local = f.placement.translation;
+            let v = &data.velocity[b];
+            (
+                pose.rotation * (v.v + v.w.cross(&local)),
+                pose.rotation * v.w,
+            )
+        }
+        _ => (Vector3::zeros(), Vector3::zeros()),
     };
     FrameState {
         position,
@@ -700,7 +706,8 @@ fn frame_state(model: &Model, data: &Data, frame: usize, rates: bool) -> FrameSt
 
 /// Visits the non-zero columns of the Jacobian of frame `frame` and, with `rates`, of its
 /// derivative: for a revolute coordinate `c` with world axis `a` through `o`,
-/// `J_w = a`, `J_v = a x (p - o)`, `Jdot_w = w_c x a`, `Jdot_v = Jdot_w x (p - o) + a x (pdot - odot)`.
+/// `J_w = a`, `J_v = a x (p - o)`, `Jdot_w = w_c x a`, `Jdot_v = Jdot_w x (p - o) + a x (pdot - odot)`;
+/// for a prismatic coordinate `J_w = 0`, `J_v = a`, `Jdot_w = 0`, `Jdot_v = w_c x a`.
 fn frame_columns(
     model: &Model,
     data: &Data,
@@ -708,12 +715,16 @@ fn frame_columns(
     rates: bool,
     mut visit: impl FnMut(usize, &FrameColumn),
 ) {
-    let body = model.frames[frame].body;
+    let Some(body) = model.frames[frame].body else {
+        return;
+    };
     let s = frame_state(model, data, frame, rates);
     for &c in &model.support[body] {
         let bc = model.coordinate_body[c];
-        let JointKind::Revolute { axis } = model.bodies[bc].joint.kind else {
-            continue;
+        let (axis, prismatic) = match model.bodies[bc].joint.kind {
+            JointKind::Revolute { axis } => (axis, false),
+            JointKind::Prismatic { axis } => (axis, true),
+            JointKind::Fixed => continue,
         };
         let pose = &data.body_in_world[bc];
         let a = pose.rotation * axis;
@@ -721,21 +732,32 @@ fn frame_columns(
         let (linear_dot, angular_dot) = if rates {
             let v = &data.velocity[bc];
             let w = pose.rotation * v.w;
-            let odot = pose.rotation * v.v;
             let ad = w.cross(&a);
-            (ad.cross(&d) + a.cross(&(s.velocity - odot)), ad)
+            if prismatic {
+                (ad, Vector3::zeros())
+            } else {
+                let odot = pose.rotation * v.v;
+                (ad.cross(&d) + a.cross(&(s.velocity - odot)), ad)
+            }
         } else {
             (Vector3::zeros(), Vector3::zeros())
         };
-        visit(
-            c,
-            &FrameColumn {
+        let column = if prismatic {
+            FrameColumn {
+                linear: a,
+                angular: Vector3::zeros(),
+                linear_dot,
+                angular_dot,
+            }
+        } else {
+            FrameColumn {
                 linear: a.cross(&d),
                 angular: a,
                 linear_dot,
                 angular_dot,
-            },
-        );
+            }
+        };
+        visit(c, &column);
     }
 }
 
@@ -792,7 +814,9 @@ impl FrameCoincidence {
                 constraint: name.to_string(),
                 frame_a: fa.name.clone(),
                 frame_b: fb.name.clone(),
-                body: model.bodies[fa.body].name.clone(),
+                body: fa
+                    .body
+                    .map_or_else(|| "the world".to_string(), |b| model.bodies[b].name.clone()),
             });
         }
         Ok(Self {
@@ -1224,7 +1248,8 @@ impl HalfRotationCoupling {
             let (JointKind::Revolute { axis }, Some(c)) = (&body.joint.kind, body.joint.coordinate)
             else {
                 return Err(bad(format!(
-                    "joint '{name}' is fixed; all joints must be revolute"
+                    "joint '{name}' is {}; all joints must be revolute",
+                    body.joint.kind.name()
                 )));
             };
             if let Some(p) = previous {

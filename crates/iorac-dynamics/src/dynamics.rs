@@ -47,7 +47,7 @@ pub(crate) fn gravity_wrench(
     }
     for pw in &model.point_weights {
         let fr = &model.frames[pw.frame];
-        if fr.body == i {
+        if fr.body == Some(i) {
             let p = fr.placement.translation;
             let force = -g * pw.mass;
             f.n += p.cross(&force);
@@ -460,8 +460,7 @@ pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64
         }
     }
     for pw in &model.point_weights {
-        let fr = &model.frames[pw.frame];
-        let p = data.body_in_world[fr.body].transform_point(&fr.placement.translation);
+        let p = crate::kinematics::frame_origin(data, &model.frames[pw.frame]);
         e -= pw.mass * g.dot(&p);
     }
     Ok(e)

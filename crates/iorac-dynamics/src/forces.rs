@@ -30,7 +30,7 @@ pub fn point_force_generalized(
             got: frame,
         })?;
     update_placements(model, data, q);
-    let point = data.body_in_world[f.body].transform_point(&f.placement.translation);
+    let point = crate::kinematics::frame_origin(data, f);
     point_jacobian_into(model, data, f.body, &point);
     for c in 0..model.nq() {
         out[c] = (0..3).map(|k| data.jacobian[(k, c)] * force[k]).sum();

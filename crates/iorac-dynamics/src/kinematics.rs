@@ -1,5 +1,6 @@
-//! Forward kinematics: body and frame poses, twists and spatial accelerations, frame
-//! Jacobians (translational and rotational, world axes) and `Jdot qdot`.
+//! Forward kinematics of revolute, prismatic and fixed joints: body and frame poses, twists
+//! and spatial accelerations, frame Jacobians (translational and rotational, world axes) and
+//! `Jdot qdot`.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -15,6 +16,10 @@ pub(crate) fn joint_motion(kind: &JointKind) -> Motion {
         JointKind::Revolute { axis } => Motion {
             w: *axis,
             v: Vector3::zeros(),
+        },
+        JointKind::Prismatic { axis } => Motion {
+            w: Vector3::zeros(),
+            v: *axis,
         },
         JointKind::Fixed => Motion::zero(),
     }
@@ -48,6 +53,10 @@ pub(crate) fn update_local_placements(model: &Model, data: &mut Data, q: &[f64])
             (JointKind::Revolute { axis }, Some(c)) => Pose {
                 rotation: rotate_about_axis(&body.placement.rotation, axis, q[c]),
                 translation: body.placement.translation,
+            },
+            (JointKind::Prismatic { axis }, Some(c)) => Pose {
+                rotation: body.placement.rotation,
+                translation: body.placement.translation + body.placement.rotation * (axis * q[c]),
             },
             _ => body.placement,
         };
@@ -104,7 +113,10 @@ pub(crate) fn update_velocities(model: &Model, data: &mut Data, qdot: &[f64]) {
 pub fn frame_pose(model: &Model, data: &Data, frame: usize) -> Result<Pose> {
     data.check_matches(model)?;
     let f = frame_checked(model, frame)?;
-    Ok(data.body_in_world[f.body].compose(&f.placement))
+    Ok(match f.body {
+        Some(b) => data.body_in_world[b].compose(&f.placement),
+        None => f.placement,
+    })
 }
 
 fn frame_checked(model: &Model, frame: usize) -> Result<&crate::model::Frame> {
@@ -118,8 +130,17 @@ fn frame_checked(model: &Model, frame: usize) -> Result<&crate::model::Frame> {
         })
 }
 
+/// World position of the origin of frame `f` (placements current).
+#[inline]
+pub(crate) fn frame_origin(data: &Data, f: &crate::model::Frame) -> Vector3<f64> {
+    match f.body {
+        Some(b) => data.body_in_world[b].transform_point(&f.placement.translation),
+        None => f.placement.translation,
+    }
+}
+
 /// Linear velocity of the origin of frame `frame` and angular velocity of the frame, both
-/// in world axes, at `(q, qdot)`. Returns `(linear, angular)`.
+/// in world axes, at `(q, qdot)`. Returns `(linear, angular)`; zero for a world frame.
 pub fn frame_velocity(
     model: &Model,
     data: &mut Data,
@@ -133,7 +154,9 @@ pub fn frame_velocity(
     let f = frame_checked(model, frame)?;
     update_placements(model, data, q);
     update_velocities(model, data, qdot);
-    let b = f.body;
+    let Some(b) = f.body else {
+        return Ok((Vector3::zeros(), Vector3::zeros()));
+    };
     let p = f.placement.translation;
     let v = &data.velocity[b];
     let r = &data.body_in_world[b].rotation;
@@ -152,29 +175,38 @@ pub fn frame_jacobian<'a>(
     check_vector("q", q, model.nq())?;
     let f = frame_checked(model, frame)?;
     update_placements(model, data, q);
-    let point = data.body_in_world[f.body].transform_point(&f.placement.translation);
+    let point = frame_origin(data, f);
     point_jacobian_into(model, data, f.body, &point);
     Ok(&data.jacobian)
 }
 
-/// Jacobian of a world point rigidly attached to body `body` (placements current).
+/// Jacobian of a world point rigidly attached to body `body` (the world for `None`;
+/// placements current): column `c` is `(a x (p - o), a)` for a revolute joint of world axis
+/// `a` through `o`, `(a, 0)` for a prismatic joint.
 pub(crate) fn point_jacobian_into(
     model: &Model,
     data: &mut Data,
-    body: usize,
+    body: Option<usize>,
     point: &Vector3<f64>,
 ) {
     data.jacobian.fill(0.0);
+    let Some(body) = body else {
+        return;
+    };
     for &c in &model.support[body] {
         let bc = model.coordinate_body[c];
-        if let JointKind::Revolute { axis } = model.bodies[bc].joint.kind {
-            let pose = &data.body_in_world[bc];
-            let a = pose.rotation * axis;
-            let lin = a.cross(&(point - pose.translation));
-            for k in 0..3 {
-                data.jacobian[(k, c)] = lin[k];
-                data.jacobian[(k + 3, c)] = a[k];
+        let pose = &data.body_in_world[bc];
+        let (lin, ang) = match model.bodies[bc].joint.kind {
+            JointKind::Revolute { axis } => {
+                let a = pose.rotation * axis;
+                (a.cross(&(point - pose.translation)), a)
             }
+            JointKind::Prismatic { axis } => (pose.rotation * axis, Vector3::zeros()),
+            JointKind::Fixed => continue,
+        };
+        for k in 0..3 {
+            data.jacobian[(k, c)] = lin[k];
+            data.jacobian[(k + 3, c)] = ang[k];
         }
     }
 }
@@ -206,7 +238,9 @@ pub fn frame_jdot_qdot(
         }
         data.acceleration[i] = a;
     }
-    let b = f.body;
+    let Some(b) = f.body else {
+        return Ok((Vector3::zeros(), Vector3::zeros()));
+    };
     let p = f.placement.translation;
     let v = &data.velocity[b];
     let a = &data.acceleration[b];
@@ -234,6 +268,6 @@ pub fn body_origin_jacobian<'a>(
     }
     update_placements(model, data, q);
     let point = data.body_in_world[body].translation;
-    point_jacobian_into(model, data, body, &point);
+    point_jacobian_into(model, data, Some(body), &point);
     Ok(&data.jacobian)
 }

@@ -47,6 +47,7 @@ pub mod data;
 pub mod dynamics;
 pub mod error;
 pub mod forces;
+pub mod input;
 pub mod kinematics;
 pub mod model;
 pub mod model_file;
@@ -75,15 +76,21 @@ pub use kinematics::{
     frame_velocity,
 };
 pub use model::{
-    check_physical_inertia, Body, BodySpec, Frame, Joint, JointKind, Model, ModelBuilder,
-    PointWeight,
+    check_physical_inertia, Body, BodySpec, Frame, Joint, JointKind, JointLimits, MergedLink,
+    Model, ModelBuilder, PointWeight,
 };
+pub use model_file::{load_constrained_model_file, load_model_file};
 pub use reduction::{
     consistent_state, reduced_dynamics, reduced_input_jacobian, reduced_inverse_dynamics,
     reduced_regressor, solve_dependent_coordinates, tangent_basis, tangent_basis_derivative,
     NewtonReport, NewtonSettings, ReducedData, Reduction,
 };
-pub use regressor::{inverse_dynamics_and_regressor, regressor, regressor_subset};
+pub use regressor::{inverse_dynamics_and_regressor, link_regressor, regressor, regressor_subset};
 pub use spatial::{
-    Factorisation, Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY, PARAMETER_SUFFIXES,
+    parameter_map, Factorisation, Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY,
+    PARAMETER_SUFFIXES,
+};
+pub use urdf::{
+    load_urdf_file, load_urdf_str, model_from_urdf_file, model_from_urdf_str, UrdfModel,
+    UrdfOptions,
 };

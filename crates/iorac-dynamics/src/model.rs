@@ -10,13 +10,105 @@ use crate::spatial::{Pose, SpatialInertia};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum JointKind {
     /// Rotation about a unit axis through the body frame origin, given in body (= joint)
-    /// axes; one degree of freedom. Positive angles are right-handed about the axis.
+    /// axes; one degree of freedom (rad). Positive angles are right-handed about the axis.
     Revolute {
+        /// Unit axis in the body frame.
+        axis: Vector3<f64>,
+    },
+    /// Translation along a unit axis given in body (= joint) axes; one degree of freedom
+    /// (m). The body frame moves by `q axis` from its placement.
+    Prismatic {
         /// Unit axis in the body frame.
         axis: Vector3<f64>,
     },
     /// No relative motion.
     Fixed,
+}
+
+impl JointKind {
+    /// The axis of a moving joint, `None` for a fixed joint.
+    pub fn axis(&self) -> Option<Vector3<f64>> {
+        match self {
+            JointKind::Revolute { axis } | JointKind::Prismatic { axis } => Some(*axis),
+            JointKind::Fixed => None,
+        }
+    }
+    /// Whether the joint has a coordinate.
+    pub fn is_moving(&self) -> bool {
+        !matches!(self, JointKind::Fixed)
+    }
+    /// `"revolute"`, `"prismatic"` or `"fixed"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            JointKind::Revolute { .. } => "revolute",
+            JointKind::Prismatic { .. } => "prismatic",
+            JointKind::Fixed => "fixed",
+        }
+    }
+}
+
+/// Limits of one joint coordinate, kept for a safety layer (the dynamics never use them).
+/// Units follow the joint: rad, rad/s, N m for revolute joints; m, m/s, N for prismatic
+/// joints. An infinite value means no limit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLimits {
+    /// Lowest allowed coordinate (`-inf`: none).
+    pub lower: f64,
+    /// Highest allowed coordinate (`+inf`: none).
+    pub upper: f64,
+    /// Largest allowed `|qdot|` (`+inf`: none).
+    pub velocity: f64,
+    /// Largest allowed `|tau|` (`+inf`: none).
+    pub effort: f64,
+}
+
+impl Default for JointLimits {
+    fn default() -> Self {
+        Self::unlimited()
+    }
+}
+
+impl JointLimits {
+    /// No limit at all.
+    pub const fn unlimited() -> Self {
+        Self {
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+            velocity: f64::INFINITY,
+            effort: f64::INFINITY,
+        }
+    }
+
+    /// Checks the limits of joint `joint`: no NaN, `lower <= upper`, velocity and effort
+    /// limits `>= 0`.
+    pub fn check(&self, joint: &str) -> Result<()> {
+        let bad = |what: &str, value: f64, allowed: &'static str| DynamicsError::InvalidValue {
+            what: format!("{what} limit of joint '{joint}'"),
+            value,
+            allowed,
+        };
+        for (what, value) in [
+            ("lower position", self.lower),
+            ("upper position", self.upper),
+        ] {
+            if value.is_nan() {
+                return Err(bad(what, value, "a number (an infinity means no limit)"));
+            }
+        }
+        if self.lower > self.upper {
+            return Err(bad(
+                "lower position",
+                self.lower,
+                "at most the upper position limit",
+            ));
+        }
+        for (what, value) in [("velocity", self.velocity), ("effort", self.effort)] {
+            if value.is_nan() || value < 0.0 {
+                return Err(bad(what, value, "a number >= 0 (+inf means no limit)"));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A joint: its name, kind and, for a moving joint, its index in `q`.
@@ -33,8 +125,9 @@ pub struct Joint {
 /// A rigid body of the tree, attached to its parent by one joint.
 ///
 /// The body frame is the joint frame: at `q = 0` it sits at `placement` in the parent
-/// frame, and a revolute joint rotates it about its axis through its origin:
-/// `pose_in_parent(q) = placement * Rot(axis, q)`.
+/// frame; a revolute joint rotates it about its axis through its origin,
+/// `pose_in_parent(q) = placement * Rot(axis, q)`, a prismatic joint translates it,
+/// `pose_in_parent(q) = placement * Trans(q axis)`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Body {
     /// Body name (unique).
@@ -45,21 +138,24 @@ pub struct Body {
     pub joint: Joint,
     /// Placement of the joint frame in the parent body frame (at q = 0).
     pub placement: Pose,
-    /// Spatial inertia about the body frame origin, body axes.
+    /// Spatial inertia about the body frame origin, body axes (including the links merged
+    /// into the body, see [`Model::merged_links`]).
     pub inertia: SpatialInertia,
     /// Whether the body's own weight acts (at its centre of mass). When `false` the body
     /// still has inertia but no gravity; weight can then be placed with point weights.
     pub gravity_enabled: bool,
 }
 
-/// A named frame fixed on a body (sensor, attachment point, load point).
+/// A named frame fixed on a body or in the world (sensor, tool, attachment point, load
+/// point, a massless or merged link).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
     /// Frame name (unique among frames).
     pub name: String,
-    /// Body the frame is fixed to.
-    pub body: usize,
-    /// Placement of the frame in the body frame.
+    /// Body the frame is fixed to; `None` for a frame fixed in the world (e.g. a link on a
+    /// fixed joint to the root link, merged into the world).
+    pub body: Option<usize>,
+    /// Placement of the frame in the body frame (in the world frame for `body = None`).
     pub placement: Pose,
 }
 
@@ -73,6 +169,22 @@ pub struct PointWeight {
     pub mass: f64,
 }
 
+/// A link on a fixed joint that [`Model::merge_fixed_links`] folded into a body: it is a
+/// frame of that body now, and its inertia is part of the body's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MergedLink {
+    /// Link (former body) name; a frame of the same name marks it.
+    pub name: String,
+    /// Name of its fixed joint.
+    pub joint_name: String,
+    /// The body it was merged into; `None`: fixed in the world (its inertia never acts).
+    pub body: Option<usize>,
+    /// Placement of the link frame in the frame of `body` (of the world for `None`).
+    pub placement: Pose,
+    /// The link's own spatial inertia about its frame origin, in its axes.
+    pub inertia: SpatialInertia,
+}
+
 /// Immutable description of a multibody tree. Build it with [`ModelBuilder`] or
 /// [`crate::urdf::model_from_urdf_str`]; evaluate it with the free functions of this crate
 /// on a [`crate::Data`] workspace.
@@ -83,11 +195,15 @@ pub struct Model {
     pub(crate) point_weights: Vec<PointWeight>,
     pub(crate) gravity: Vector3<f64>,
     pub(crate) damping: Vec<f64>,
+    /// Limits of each coordinate.
+    pub(crate) limits: Vec<JointLimits>,
     /// Body index of each coordinate.
     pub(crate) coordinate_body: Vec<usize>,
     /// For each body, the chain of coordinates from the root to the body (indices into q),
     /// ordered root first; used by Jacobians.
     pub(crate) support: Vec<Vec<usize>>,
+    /// Links on fixed joints folded into bodies.
+    pub(crate) merged_links: Vec<MergedLink>,
 }
 
 impl Model {
@@ -115,9 +231,34 @@ impl Model {
     pub fn gravity(&self) -> Vector3<f64> {
         self.gravity
     }
-    /// Viscous damping coefficient of each coordinate (N m s/rad).
+    /// Viscous damping coefficient of each coordinate (N m s/rad for revolute, N s/m for
+    /// prismatic joints).
     pub fn damping(&self) -> &[f64] {
         &self.damping
+    }
+    /// Limits of each coordinate, in `q` order (kept for a safety layer; the dynamics do not
+    /// use them).
+    pub fn joint_limits(&self) -> &[JointLimits] {
+        &self.limits
+    }
+    /// The kind (and axis) of the joint of coordinate `i`.
+    pub fn coordinate_kind(&self, i: usize) -> Option<JointKind> {
+        self.coordinate_body
+            .get(i)
+            .map(|&b| self.bodies[b].joint.kind)
+    }
+    /// The links on fixed joints folded into bodies ([`Model::merge_fixed_links`]), in tree
+    /// order.
+    pub fn merged_links(&self) -> &[MergedLink] {
+        &self.merged_links
+    }
+    /// Coordinates that move frame `frame`, root first (empty for a frame fixed in the
+    /// world or an unknown index).
+    pub fn frame_support(&self, frame: usize) -> &[usize] {
+        match self.frames.get(frame).and_then(|f| f.body) {
+            Some(b) => self.support(b),
+            None => &[],
+        }
     }
     /// Body index of coordinate `i`.
     pub fn coordinate_body(&self, i: usize) -> Option<usize> {
@@ -234,6 +375,162 @@ impl Model {
         Ok(())
     }
 
+    /// Names of the per-link regressor columns of [`crate::link_regressor`]: the ten
+    /// parameters of every body ([`Model::parameter_names`]), then those of every merged
+    /// link ([`Model::merged_links`]), `<link>.<parameter>`.
+    pub fn link_parameter_names(&self) -> Vec<String> {
+        let mut names = self.parameter_names();
+        for l in &self.merged_links {
+            for s in crate::spatial::PARAMETER_SUFFIXES {
+                names.push(format!("{}.{}", l.name, s));
+            }
+        }
+        names
+    }
+    /// The per-link standard parameters, in the order of [`Model::link_parameter_names`]:
+    /// each body's own part (its inertia minus those of the links merged into it, moved to
+    /// its frame) and each merged link's own inertia about its frame origin, its axes.
+    /// `link_regressor * link_parameters = regressor * parameters`.
+    pub fn link_parameters(&self) -> Vec<f64> {
+        let mut own: Vec<SpatialInertia> = self.bodies.iter().map(|b| b.inertia).collect();
+        for l in &self.merged_links {
+            if let Some(b) = l.body {
+                let part = l.inertia.to_parent(&l.placement);
+                own[b] = own[b] - part;
+            }
+        }
+        own.iter()
+            .chain(self.merged_links.iter().map(|l| &l.inertia))
+            .flat_map(|i| i.parameters())
+            .collect()
+    }
+
+    /// The model with every link on a fixed joint folded into the body it is fixed to
+    /// (Featherstone, "Rigid Body Dynamics Algorithms", 2008, Sec. 4.1: a rigid assembly is
+    /// one body): the link becomes a frame of that body (a link already has a frame of its
+    /// name), its inertia is added to the body's, its children, frames and point weights
+    /// move with it, and it is listed in [`Model::merged_links`]. Links fixed to the world
+    /// become world frames (their inertia never acts). The coordinates and their order do
+    /// not change; the bodies keep their order.
+    ///
+    /// A fixed link stays a body when its name is in `keep` (e.g. an uncertain body whose
+    /// inertia a controller replaces, or a body whose placement is identified online), or
+    /// when it has mass and its own weight switch differs from its parent's (merging would
+    /// lose the switch). Every name in `keep` must be a body.
+    pub fn merge_fixed_links(&self, keep: &[&str]) -> Result<Model> {
+        for name in keep {
+            self.body_index(name)
+                .map_err(|_| DynamicsError::UnknownName {
+                    kind: "body to keep unmerged",
+                    name: name.to_string(),
+                })?;
+        }
+        let nb = self.bodies.len();
+        // Each old body's representative in the new model (a kept body, or the world) and the
+        // placement of the old body frame in the representative's frame (`None`: identity).
+        let mut target: Vec<Option<usize>> = vec![None; nb];
+        let mut in_target: Vec<Option<Pose>> = vec![None; nb];
+        let mut bodies: Vec<Body> = Vec::with_capacity(nb);
+        let mut merged_links = Vec::new();
+        // Links merged before (a model merged twice) move with their bodies.
+        let relocate = |target: &[Option<usize>],
+                        in_target: &[Option<Pose>],
+                        body: Option<usize>,
+                        placement: &Pose| match body {
+            None => (None, *placement),
+            Some(b) => (
+                target[b],
+                in_target[b].map_or(*placement, |p| p.compose(placement)),
+            ),
+        };
+        for (i, body) in self.bodies.iter().enumerate() {
+            let (parent, placement) = match body.parent {
+                None => (None, body.placement),
+                Some(p) => (
+                    target[p],
+                    in_target[p].map_or(body.placement, |x| x.compose(&body.placement)),
+                ),
+            };
+            let parent_weight = parent.map(|p| bodies[p].gravity_enabled);
+            let merge = body.joint.kind == JointKind::Fixed
+                && !keep.contains(&body.name.as_str())
+                && (body.inertia.is_zero()
+                    || parent_weight.is_none_or(|w: bool| w == body.gravity_enabled));
+            if merge {
+                target[i] = parent;
+                in_target[i] = Some(placement);
+                if let Some(p) = parent {
+                    if !body.inertia.is_zero() {
+                        bodies[p].inertia += body.inertia.to_parent(&placement);
+                    }
+                }
+                merged_links.push(MergedLink {
+                    name: body.name.clone(),
+                    joint_name: body.joint.name.clone(),
+                    body: parent,
+                    placement,
+                    inertia: body.inertia,
+                });
+            } else {
+                target[i] = Some(bodies.len());
+                bodies.push(Body {
+                    parent,
+                    placement,
+                    ..body.clone()
+                });
+            }
+        }
+        let mut previous: Vec<MergedLink> = self
+            .merged_links
+            .iter()
+            .map(|l| {
+                let (body, placement) = relocate(&target, &in_target, l.body, &l.placement);
+                MergedLink {
+                    body,
+                    placement,
+                    ..l.clone()
+                }
+            })
+            .collect();
+        previous.extend(merged_links);
+        let frames = self
+            .frames
+            .iter()
+            .map(|f| {
+                let (body, placement) = relocate(&target, &in_target, f.body, &f.placement);
+                Frame {
+                    name: f.name.clone(),
+                    body,
+                    placement,
+                }
+            })
+            .collect();
+        let coordinate_body: Vec<usize> = self
+            .coordinate_body
+            .iter()
+            .map(|&b| target[b].unwrap_or(0))
+            .collect();
+        let mut support: Vec<Vec<usize>> = Vec::with_capacity(bodies.len());
+        for b in &bodies {
+            let mut s = b.parent.map(|p| support[p].clone()).unwrap_or_default();
+            if let Some(c) = b.joint.coordinate {
+                s.push(c);
+            }
+            support.push(s);
+        }
+        Ok(Model {
+            bodies,
+            frames,
+            point_weights: self.point_weights.clone(),
+            gravity: self.gravity,
+            damping: self.damping.clone(),
+            limits: self.limits.clone(),
+            coordinate_body,
+            support,
+            merged_links: previous,
+        })
+    }
+
     /// A copy of the model with the inertia of body `body` replaced.
     pub fn with_body_inertia(&self, body: usize, inertia: SpatialInertia) -> Result<Model> {
         let mut m = self.clone();
@@ -268,9 +565,11 @@ fn check_placement(placement: &Pose, what: &'static str) -> Result<()> {
     Ok(())
 }
 
-/// Checks that a spatial inertia is physically consistent: positive mass and a symmetric
-/// positive-definite inertia tensor about the centre of mass satisfying the triangle
-/// inequalities. `body` names the body in the error.
+/// Checks that a spatial inertia is physically consistent: either all-zero (a massless
+/// frame), or a positive mass with a symmetric positive-semidefinite inertia tensor about
+/// the centre of mass whose principal moments satisfy the triangle inequalities (each at
+/// most the sum of the other two). Point masses (zero tensor) and thin rods (moments
+/// `0, I, I`) are valid. `body` names the body in the error.
 pub fn check_physical_inertia(body: &str, inertia: &SpatialInertia) -> Result<()> {
     let bad = |reason: String| DynamicsError::InvalidInertia {
         body: body.to_string(),
@@ -280,11 +579,22 @@ pub fn check_physical_inertia(body: &str, inertia: &SpatialInertia) -> Result<()
     if p.iter().any(|x| !x.is_finite()) {
         return Err(bad("inertial values must be finite".into()));
     }
-    if inertia.mass <= 0.0 {
+    if inertia.is_zero() {
+        return Ok(());
+    }
+    if inertia.mass < 0.0 {
         return Err(bad(format!(
-            "mass {} kg is not positive; a body needs mass > 0",
+            "mass {} kg is not positive; a body needs mass > 0 (or all-zero inertial values \
+             for a massless frame)",
             inertia.mass
         )));
+    }
+    if inertia.mass == 0.0 {
+        return Err(bad(
+            "mass 0 kg with a non-zero first moment or inertia tensor; a massless frame needs \
+             all-zero inertial values, a body mass > 0"
+                .into(),
+        ));
     }
     let ic = inertia
         .inertia_about_com()
@@ -304,13 +614,16 @@ pub fn check_physical_inertia(body: &str, inertia: &SpatialInertia) -> Result<()
     if a > b {
         std::mem::swap(&mut a, &mut b);
     }
-    if a <= 0.0 {
+    // Round-off of moving the tensor to the centre of mass scales with m |c|^2.
+    let com = inertia.com().unwrap_or_default();
+    let tol = 1e-12 * (c.abs() + inertia.mass * com.norm_squared());
+    if a < -tol {
         return Err(bad(format!(
-            "inertia tensor about the centre of mass is not positive definite \
-             (principal moments {a:.6e}, {b:.6e}, {c:.6e}); all must be > 0"
+            "inertia tensor about the centre of mass is not positive definite, not even \
+             semidefinite (principal moments {a:.6e}, {b:.6e}, {c:.6e}); a physical body has \
+             all principal moments >= 0 (zero only for a point mass or a thin rod)"
         )));
     }
-    let tol = 1e-12 * c;
     if a + b < c - tol {
         return Err(bad(format!(
             "principal moments {a:.6e}, {b:.6e}, {c:.6e} violate the triangle inequality \
@@ -329,7 +642,7 @@ pub struct BodySpec {
     pub parent: Option<String>,
     /// Joint name (unique).
     pub joint_name: String,
-    /// Joint kind (a revolute axis need not be normalised; it is normalised here).
+    /// Joint kind (an axis need not be normalised; it is normalised here).
     pub joint: JointKind,
     /// Placement of the joint frame in the parent frame at q = 0.
     pub placement: Pose,
@@ -337,8 +650,10 @@ pub struct BodySpec {
     pub inertia: SpatialInertia,
     /// Whether the body's own weight acts.
     pub gravity_enabled: bool,
-    /// Viscous damping of the joint (N m s/rad; ignored for a fixed joint).
+    /// Viscous damping of the joint (N m s/rad or N s/m; ignored for a fixed joint).
     pub damping: f64,
+    /// Limits of the joint coordinate (ignored for a fixed joint).
+    pub limits: JointLimits,
 }
 
 impl BodySpec {
@@ -359,6 +674,21 @@ impl BodySpec {
             inertia,
             gravity_enabled: true,
             damping: 0.0,
+            limits: JointLimits::unlimited(),
+        }
+    }
+    /// A prismatic body (translation along `axis`) with default settings (gravity on, no
+    /// damping, no limits).
+    pub fn prismatic(
+        name: &str,
+        parent: Option<&str>,
+        placement: Pose,
+        axis: Vector3<f64>,
+        inertia: SpatialInertia,
+    ) -> Self {
+        Self {
+            joint: JointKind::Prismatic { axis },
+            ..Self::revolute(name, parent, placement, axis, inertia)
         }
     }
     /// A body rigidly fixed to its parent.
@@ -388,6 +718,11 @@ impl BodySpec {
         self.gravity_enabled = enabled;
         self
     }
+    /// Sets the joint limits.
+    pub fn with_limits(mut self, limits: JointLimits) -> Self {
+        self.limits = limits;
+        self
+    }
 }
 
 /// Builds a [`Model`] body by body (parents before children).
@@ -413,17 +748,19 @@ impl ModelBuilder {
                 point_weights: Vec::new(),
                 gravity: Vector3::new(0.0, 0.0, -9.81),
                 damping: Vec::new(),
+                limits: Vec::new(),
                 coordinate_body: Vec::new(),
                 support: Vec::new(),
+                merged_links: Vec::new(),
             },
             validate_inertia: true,
         }
     }
 
     /// Whether [`ModelBuilder::add_body`] rejects physically inconsistent inertias
-    /// (default `true`). Switch off to represent partial inertias, e.g. the known part of a
-    /// link whose unknown part is adapted (such parts can be indefinite on their own).
-    /// Massless bodies are always accepted.
+    /// ([`check_physical_inertia`], default `true`). Switch off to represent partial
+    /// inertias, e.g. the known part of a link whose unknown part is adapted (such parts can
+    /// be indefinite on their own). Massless bodies and point masses are always accepted.
     pub fn validate_inertia(mut self, on: bool) -> Self {
         self.validate_inertia = on;
         self
@@ -494,7 +831,7 @@ impl ModelBuilder {
             check_physical_inertia(&spec.name, &spec.inertia)?;
         }
         let joint = match spec.joint {
-            JointKind::Revolute { axis } => {
+            JointKind::Revolute { axis } | JointKind::Prismatic { axis } => {
                 let n = axis.norm();
                 if !n.is_finite() || n < 1e-12 {
                     return Err(DynamicsError::InvalidAxis {
@@ -502,18 +839,24 @@ impl ModelBuilder {
                         axis: [axis.x, axis.y, axis.z],
                     });
                 }
-                JointKind::Revolute { axis: axis / n }
+                match spec.joint {
+                    JointKind::Prismatic { .. } => JointKind::Prismatic { axis: axis / n },
+                    _ => JointKind::Revolute { axis: axis / n },
+                }
             }
             JointKind::Fixed => JointKind::Fixed,
         };
+        if joint.is_moving() {
+            spec.limits.check(&spec.joint_name)?;
+        }
         let index = m.bodies.len();
-        let coordinate = match joint {
-            JointKind::Revolute { .. } => {
-                m.coordinate_body.push(index);
-                m.damping.push(spec.damping);
-                Some(m.coordinate_body.len() - 1)
-            }
-            JointKind::Fixed => None,
+        let coordinate = if joint.is_moving() {
+            m.coordinate_body.push(index);
+            m.damping.push(spec.damping);
+            m.limits.push(spec.limits);
+            Some(m.coordinate_body.len() - 1)
+        } else {
+            None
         };
         let mut support = parent.map(|p| m.support[p].clone()).unwrap_or_default();
         if let Some(c) = coordinate {
@@ -537,14 +880,8 @@ impl ModelBuilder {
 
     /// Adds a named frame fixed on body `body`; returns its index.
     pub fn add_frame(&mut self, name: &str, body: &str, placement: Pose) -> Result<usize> {
-        let m = &mut self.model;
-        if m.frames.iter().any(|f| f.name == name) {
-            return Err(DynamicsError::DuplicateName {
-                kind: "frame",
-                name: name.to_string(),
-            });
-        }
-        let b = m
+        let b = self
+            .model
             .bodies
             .iter()
             .position(|x| x.name == body)
@@ -552,9 +889,26 @@ impl ModelBuilder {
                 kind: "body",
                 name: body.to_string(),
             })?;
+        self.push_frame(name, Some(b), placement)
+    }
+
+    /// Adds a named frame fixed in the world at `placement`; returns its index.
+    pub fn add_world_frame(&mut self, name: &str, placement: Pose) -> Result<usize> {
+        self.push_frame(name, None, placement)
+    }
+
+    fn push_frame(&mut self, name: &str, body: Option<usize>, placement: Pose) -> Result<usize> {
+        let m = &mut self.model;
+        if m.frames.iter().any(|f| f.name == name) {
+            return Err(DynamicsError::DuplicateName {
+                kind: "frame",
+                name: name.to_string(),
+            });
+        }
+        check_placement(&placement, "frame placement")?;
         m.frames.push(Frame {
             name: name.to_string(),
-            body: b,
+            body,
             placement,
         });
         Ok(m.frames.len() - 1)
@@ -574,6 +928,14 @@ impl ModelBuilder {
             .point_weights
             .push(PointWeight { frame: f, mass });
         Ok(self.model.point_weights.len() - 1)
+    }
+
+    /// Sets the limits of the moving joint named `joint`.
+    pub fn set_limits(&mut self, joint: &str, limits: JointLimits) -> Result<()> {
+        limits.check(joint)?;
+        let c = self.model.coordinate_index(joint)?;
+        self.model.limits[c] = limits;
+        Ok(())
     }
 
     /// Sets the viscous damping of the joint named `joint`.

@@ -8,15 +8,20 @@
 //!
 //! ```toml
 //! urdf = "arm.urdf"            # optional: start from a URDF (path relative to this file)
+//! merge_fixed_links = true     # optional: fold URDF links on fixed joints into their bodies
+//! keep_links = ["sensor"]      # optional: URDF links on fixed joints kept as bodies
+//! allow_nonphysical_inertia = false  # optional: load non-physical URDF inertias, warning
 //! gravity = [0.0, 0.0, -9.81]  # optional, world coordinates (m/s^2); default (0, 0, -9.81)
-//! validate_inertia = true      # optional; false accepts partial or indefinite inertias
+//! validate_inertia = true      # optional; false accepts partial or indefinite [[bodies]]
 //!
 //! [[bodies]]                   # appended after the URDF bodies, parents before children
 //! name = "link1"
 //! parent = "base"              # optional; omitted (or the URDF root link) = the world
 //! joint = "q1"                 # optional joint name; default "<name>_joint"
-//! type = "revolute"            # "revolute" | "fixed"
-//! axis = [0.0, 1.0, 0.0]       # required for (and only allowed with) "revolute"
+//! type = "revolute"            # "revolute" | "prismatic" | "fixed"
+//! axis = [0.0, 1.0, 0.0]       # required for (and only allowed with) a moving joint
+//! limit = { lower = -1.5, upper = 1.5, velocity = 2.0, effort = 40.0 }  # optional, moving
+//!                              # joints; each key optional (omitted: no limit)
 //! xyz = [0.0, 0.0, 0.0]        # joint-frame origin in the parent frame at q = 0 (default 0)
 //! rpy = [0.0, 0.0, 0.0]        # joint-frame rotation, R = Rz(yaw) Ry(pitch) Rx(roll)
 //! mass = 1.0                   # kg, default 0
@@ -24,7 +29,7 @@
 //! inertia = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # ixx, ixy, ixz, iyy, iyz, izz (default 0)
 //! inertia_about = "com"        # "com" (URDF-like, default) or "origin" (body frame origin)
 //! gravity = true               # whether the body's own weight acts (default true)
-//! damping = 0.0                # joint viscous damping (N m s/rad), revolute only
+//! damping = 0.0                # joint viscous damping (N m s/rad, N s/m), moving joints only
 //!
 //! [[frames]]                   # named frames fixed on bodies
 //! name = "tool"
@@ -39,7 +44,7 @@
 //! [[body_overrides]]           # adjust bodies imported from the URDF
 //! name = "link1"
 //! gravity = false              # optional
-//! damping = 0.1                # optional, revolute joints only
+//! damping = 0.1                # optional, moving joints only
 //! ```
 //!
 //! The inertia tensor is symmetric; with `inertia_about = "com"` it is taken about the centre
@@ -48,9 +53,14 @@
 //! about the body frame origin in body axes, and `com` only sets the first moment `m c`.
 //!
 //! Sections are applied in the order URDF, `body_overrides`, `bodies`, `frames`,
-//! `point_weights`. Every problem is a [`DynamicsError::ModelFile`] whose `location` names
-//! the file and the entry (problems inside the URDF are [`DynamicsError::Urdf`] errors
-//! naming the URDF file).
+//! `point_weights`; then the URDF links on fixed joints are merged into the bodies they are
+//! fixed to ([`Model::merge_fixed_links`], unless `merge_fixed_links = false`). A URDF link
+//! stays a body when it is listed in `keep_links`, named by `[[body_overrides]]` or by an
+//! `[[uncertain]]` entry's `body`; `[[bodies]]` entries are never merged. Frames,
+//! `[[bodies]]` and point weights may refer to a merged link by name: they move with it.
+//! Every problem is a [`DynamicsError::ModelFile`] whose `location` names the file and the
+//! entry (problems inside the URDF are [`DynamicsError::Urdf`] errors naming the URDF
+//! file). A file over [`crate::input::MAX_MODEL_FILE_BYTES`] is refused.
 //!
 //! # Closed chains
 //!
@@ -92,10 +102,11 @@ use crate::constraints::{
     LinearCoupling,
 };
 use crate::error::{DynamicsError, Result};
-use crate::model::{BodySpec, JointKind, Model, ModelBuilder};
+use crate::input::{read_text_file, MAX_MODEL_FILE_BYTES};
+use crate::model::{BodySpec, JointKind, JointLimits, Model, ModelBuilder};
 use crate::reduction::Reduction;
 use crate::spatial::{Pose, SpatialInertia};
-use crate::urdf::{model_from_urdf_file, rotation_from_rpy};
+use crate::urdf::{load_urdf_file, rotation_from_rpy, UrdfOptions};
 
 /// The contents of a TOML model description (see the module documentation).
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
@@ -103,6 +114,13 @@ use crate::urdf::{model_from_urdf_file, rotation_from_rpy};
 pub struct ModelFile {
     /// URDF document to start from, relative to the TOML file's directory.
     pub urdf: Option<String>,
+    /// Whether the URDF links on fixed joints are merged into their bodies; default `true`.
+    pub merge_fixed_links: Option<bool>,
+    /// URDF links on fixed joints kept as bodies.
+    #[serde(default)]
+    pub keep_links: Vec<String>,
+    /// Whether non-physical URDF inertias load anyway (with a warning); default `false`.
+    pub allow_nonphysical_inertia: Option<bool>,
     /// Gravity in world coordinates (m/s^2); default (0, 0, -9.81).
     pub gravity: Option<[f64; 3]>,
     /// Whether inertias must be physically consistent; default `true`.
@@ -236,6 +254,8 @@ impl ConstrainedModel {
 /// vertices = ["t1", "t2", "t3", "t4"]   # paper_body: the load-tetrahedron vertex frames
 /// joints = ["q1", "q2"]      # joint_damping, bmflc
 /// frequencies_hz = [3.0]     # bmflc
+/// nominal = "zero"           # paper_body, rigid_body: the controller's known inertia of
+///                            # the body, see [`Nominal`] (default "model")
 /// ```
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -252,6 +272,123 @@ pub struct UncertainEntry {
     pub joints: Option<Vec<String>>,
     /// Frequencies of a BMFLC block (Hz).
     pub frequencies_hz: Option<Vec<f64>>,
+    /// The controller's known (nominal) inertia of the body; `None` = [`Nominal::Model`].
+    pub nominal: Option<Nominal>,
+}
+
+/// What the controller's model holds for the inertia of an uncertain body (the known part
+/// of paper Eq. 3; the block's parameters are the rest). One description then serves as
+/// the plant (true values) and, through [`controller_model`], as the controller's model.
+///
+/// ```toml
+/// nominal = "zero"     # the controller knows nothing: the parameters are the whole inertia
+/// nominal = "model"    # (default; "urdf" is the same) the description's own inertia is
+///                      # known: the parameters are the offset from it
+/// nominal = { mass = 1.2, com = [0.0, 0.0, 0.1], inertia = [0.01, 0.0, 0.0, 0.01, 0.0, 0.005] }
+///                      # given numbers: kg, m (body frame), kg m^2 about the centre of
+///                      # mass in body axes (ixx, ixy, ixz, iyy, iyz, izz), like a URDF
+/// ```
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum Nominal {
+    /// No known inertia: the controller's model has a massless body.
+    Zero,
+    /// The model's own inertia (from the URDF or `[[bodies]]`) is the known part.
+    #[default]
+    Model,
+    /// The given inertia (about the body frame origin, body axes) is the known part.
+    Inertia(SpatialInertia),
+}
+
+impl Nominal {
+    /// The controller's inertia of a body whose description holds `model_value`.
+    pub fn inertia(&self, model_value: &SpatialInertia) -> SpatialInertia {
+        match self {
+            Nominal::Zero => SpatialInertia::zero(),
+            Nominal::Model => *model_value,
+            Nominal::Inertia(i) => *i,
+        }
+    }
+}
+
+/// The table form of a [`Nominal`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NominalTable {
+    mass: f64,
+    #[serde(default)]
+    com: [f64; 3],
+    #[serde(default)]
+    inertia: [f64; 6],
+}
+
+impl<'de> Deserialize<'de> for Nominal {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        use serde::de::Error;
+        let value = toml::Value::deserialize(d)?;
+        match value {
+            toml::Value::String(s) => match s.as_str() {
+                "zero" => Ok(Nominal::Zero),
+                "model" | "urdf" => Ok(Nominal::Model),
+                other => Err(D::Error::custom(format!(
+                    "nominal = \"{other}\" is unknown; allowed: \"zero\", \"model\" (or \
+                     \"urdf\"), or a table {{ mass, com, inertia }}"
+                ))),
+            },
+            toml::Value::Table(t) => {
+                let table: NominalTable =
+                    toml::Value::Table(t)
+                        .try_into()
+                        .map_err(|e: toml::de::Error| {
+                            D::Error::custom(format!("nominal: {}", e.message()))
+                        })?;
+                let [ixx, ixy, ixz, iyy, iyz, izz] = table.inertia;
+                let tensor = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
+                Ok(Nominal::Inertia(SpatialInertia::from_com(
+                    table.mass,
+                    Vector3::from(table.com),
+                    tensor,
+                )))
+            }
+            other => Err(D::Error::custom(format!(
+                "nominal = {other} is not allowed; give \"zero\", \"model\" or a table \
+                 {{ mass, com, inertia }}"
+            ))),
+        }
+    }
+}
+
+/// The controller's model of a description: `model` with the inertia of every uncertain
+/// body of `entries` replaced by its entry's [`Nominal`] (entries without `body` are left
+/// alone). `source` names the file in errors. With `nominal = "zero"` on the uncertain
+/// links, one URDF is both the plant and the controller's model.
+pub fn controller_model(model: &Model, entries: &[UncertainEntry], source: &str) -> Result<Model> {
+    let mut out = model.clone();
+    for (k, e) in entries.iter().enumerate() {
+        let at = format!("{source}, uncertain[{k}] '{}'", e.name);
+        let Some(nominal) = &e.nominal else {
+            continue;
+        };
+        let Some(body) = &e.body else {
+            return Err(DynamicsError::ModelFile {
+                location: at,
+                message: format!(
+                    "nominal is given, but kind '{}' has no body; nominal applies to \
+                     paper_body and rigid_body entries",
+                    e.kind
+                ),
+            });
+        };
+        let b = out.body_index(body).map_err(|_| DynamicsError::ModelFile {
+            location: at.clone(),
+            message: format!(
+                "the model has no body '{body}' (a link merged into its body is a frame; keep \
+                 it with keep_links)"
+            ),
+        })?;
+        let inertia = nominal.inertia(&out.bodies()[b].inertia);
+        out = out.with_body_inertia(b, inertia)?;
+    }
+    Ok(out)
 }
 
 /// The joint of a [`BodyEntry`].
@@ -260,8 +397,37 @@ pub struct UncertainEntry {
 pub enum JointType {
     /// One rotational degree of freedom about `axis`.
     Revolute,
+    /// One translational degree of freedom along `axis`.
+    Prismatic,
     /// Rigidly fixed to the parent.
     Fixed,
+}
+
+/// The `limit` table of a moving [`BodyEntry`]: each omitted key means no limit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitEntry {
+    /// Lowest coordinate (rad or m).
+    pub lower: Option<f64>,
+    /// Highest coordinate (rad or m).
+    pub upper: Option<f64>,
+    /// Largest |qdot| (rad/s or m/s).
+    pub velocity: Option<f64>,
+    /// Largest |tau| (N m or N).
+    pub effort: Option<f64>,
+}
+
+impl LimitEntry {
+    /// The [`JointLimits`] of this table.
+    pub fn limits(&self) -> JointLimits {
+        let u = JointLimits::unlimited();
+        JointLimits {
+            lower: self.lower.unwrap_or(u.lower),
+            upper: self.upper.unwrap_or(u.upper),
+            velocity: self.velocity.unwrap_or(u.velocity),
+            effort: self.effort.unwrap_or(u.effort),
+        }
+    }
 }
 
 /// The reference point of a [`BodyEntry`]'s inertia tensor.
@@ -288,8 +454,10 @@ pub struct BodyEntry {
     /// Joint type.
     #[serde(rename = "type")]
     pub joint_type: JointType,
-    /// Revolute axis in the joint frame (required for revolute joints only).
+    /// Joint axis in the joint frame (required for moving joints only).
     pub axis: Option<[f64; 3]>,
+    /// Joint limits (moving joints only).
+    pub limit: Option<LimitEntry>,
     /// Joint-frame origin in the parent frame at q = 0 (m).
     #[serde(default)]
     pub xyz: [f64; 3],
@@ -310,7 +478,7 @@ pub struct BodyEntry {
     pub inertia_about: InertiaAbout,
     /// Whether the body's own weight acts; default `true`.
     pub gravity: Option<bool>,
-    /// Joint viscous damping (N m s/rad); revolute joints only.
+    /// Joint viscous damping (N m s/rad or N s/m); moving joints only.
     pub damping: Option<f64>,
 }
 
@@ -348,20 +516,33 @@ pub struct BodyOverride {
     pub name: String,
     /// New setting of the body's own weight.
     pub gravity: Option<bool>,
-    /// New joint damping (revolute joints only).
+    /// New joint damping (moving joints only).
     pub damping: Option<f64>,
 }
 
 /// Reads a TOML model description and builds its [`Model`]; a `urdf` path is relative to
-/// the file's directory. Errors name the file.
+/// the file's directory. Errors name the file. Warnings (non-physical URDF inertias loaded
+/// with `allow_nonphysical_inertia = true`) are dropped; see
+/// [`load_model_file_with_warnings`].
 pub fn load_model_file(path: &Path) -> Result<Model> {
+    Ok(load_model_file_with_warnings(path)?.0)
+}
+
+/// [`load_model_file`] with the warnings of the import (one line each, naming the link).
+pub fn load_model_file_with_warnings(path: &Path) -> Result<(Model, Vec<String>)> {
     let source = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| DynamicsError::ModelFile {
-        location: source.clone(),
-        message: format!("cannot read the file: {e}"),
-    })?;
+    let text = read_model_text(path)?;
     let base_dir = path.parent().unwrap_or_else(|| Path::new("."));
-    model_from_toml_str(&text, &source, base_dir)
+    let file = parse_model_file(&text, &source)?;
+    build_model_with_warnings(&file, &source, base_dir)
+}
+
+/// The text of a model file, at most [`MAX_MODEL_FILE_BYTES`].
+fn read_model_text(path: &Path) -> Result<String> {
+    read_text_file(path, MAX_MODEL_FILE_BYTES).map_err(|message| DynamicsError::ModelFile {
+        location: path.display().to_string(),
+        message,
+    })
 }
 
 /// Builds the [`Model`] of a TOML model description given as text. `source` names the
@@ -389,8 +570,18 @@ pub fn parse_model_file(text: &str, source: &str) -> Result<ModelFile> {
     })
 }
 
-/// Builds the [`Model`] of a parsed description (see the module documentation).
+/// Builds the [`Model`] of a parsed description (see the module documentation); warnings
+/// are dropped (see [`build_model_with_warnings`]).
 pub fn build_model(file: &ModelFile, source: &str, base_dir: &Path) -> Result<Model> {
+    Ok(build_model_with_warnings(file, source, base_dir)?.0)
+}
+
+/// [`build_model`] with the warnings of the URDF import (one line each, naming the link).
+pub fn build_model_with_warnings(
+    file: &ModelFile,
+    source: &str,
+    base_dir: &Path,
+) -> Result<(Model, Vec<String>)> {
     let err = |location: String, message: String| DynamicsError::ModelFile {
         location: format!("{source}, {location}"),
         message,
@@ -409,20 +600,54 @@ pub fn build_model(file: &ModelFile, source: &str, base_dir: &Path) -> Result<Mo
     };
     let mut builder = ModelBuilder::new().validate_inertia(file.validate_inertia.unwrap_or(true));
     let mut urdf_root: Option<String> = None;
+    let mut warnings = Vec::new();
 
     if let Some(urdf) = &file.urdf {
         let path = base_dir.join(urdf);
-        let imported = model_from_urdf_file(&path)?;
-        urdf_root = urdf_root_link(&path);
-        builder = builder.gravity(imported.gravity());
-        replay_urdf(&mut builder, &imported, &file.body_overrides, &err)?;
-    } else if let Some(o) = file.body_overrides.first() {
-        return Err(err(
-            format!("body_overrides '{}'", o.name),
-            "body_overrides adjust URDF bodies, but the file has no urdf key; \
-             set gravity and damping on [[bodies]] directly"
-                .into(),
-        ));
+        // Imported unmerged: the model file's own entries may refer to any link; the merge
+        // comes last.
+        let options = UrdfOptions {
+            merge_fixed_links: false,
+            keep_links: Vec::new(),
+            allow_nonphysical_inertia: file.allow_nonphysical_inertia.unwrap_or(false),
+        };
+        let imported = load_urdf_file(&path, &options)?;
+        urdf_root = Some(imported.root_link.clone());
+        warnings = imported.warnings;
+        builder = builder.gravity(imported.model.gravity());
+        replay_urdf(&mut builder, &imported.model, &file.body_overrides, &err)?;
+        for name in &file.keep_links {
+            if imported.model.body_index(name).is_err() {
+                return Err(err(
+                    "keep_links".into(),
+                    format!("'{name}' is not a link of the URDF (other than its root)"),
+                ));
+            }
+        }
+    } else {
+        if let Some(o) = file.body_overrides.first() {
+            return Err(err(
+                format!("body_overrides '{}'", o.name),
+                "body_overrides adjust URDF bodies, but the file has no urdf key; \
+                 set gravity and damping on [[bodies]] directly"
+                    .into(),
+            ));
+        }
+        for (key, given) in [
+            ("keep_links", !file.keep_links.is_empty()),
+            ("merge_fixed_links", file.merge_fixed_links.is_some()),
+            (
+                "allow_nonphysical_inertia",
+                file.allow_nonphysical_inertia.is_some(),
+            ),
+        ] {
+            if given {
+                return Err(err(
+                    key.into(),
+                    format!("{key} applies to the links of a URDF, but the file has no urdf key"),
+                ));
+            }
+        }
     }
     if let Some(g) = gravity {
         builder = builder.gravity(g);
@@ -450,25 +675,32 @@ pub fn build_model(file: &ModelFile, source: &str, base_dir: &Path) -> Result<Mo
             (JointType::Revolute, Some(a)) => JointKind::Revolute {
                 axis: Vector3::from(a),
             },
-            (JointType::Revolute, None) => {
+            (JointType::Prismatic, Some(a)) => JointKind::Prismatic {
+                axis: Vector3::from(a),
+            },
+            (JointType::Revolute | JointType::Prismatic, None) => {
                 return Err(err(
                     at,
-                    "a revolute joint needs axis = [x, y, z] (joint-frame coordinates)".into(),
+                    "a revolute or prismatic joint needs axis = [x, y, z] (joint-frame \
+                     coordinates)"
+                        .into(),
                 ))
             }
             (JointType::Fixed, None) => JointKind::Fixed,
             (JointType::Fixed, Some(_)) => {
                 return Err(err(
                     at,
-                    "axis is only allowed for type = \"revolute\"; remove it for a fixed joint"
+                    "axis is only allowed for a revolute or prismatic joint; remove it for a \
+                     fixed joint"
                         .into(),
                 ))
             }
         };
-        if b.joint_type == JointType::Fixed && b.damping.is_some() {
+        if b.joint_type == JointType::Fixed && (b.damping.is_some() || b.limit.is_some()) {
             return Err(err(
                 at,
-                "damping is only allowed for type = \"revolute\"; a fixed joint does not move"
+                "damping and limit are only allowed for a revolute or prismatic joint; a fixed \
+                 joint does not move"
                     .into(),
             ));
         }
@@ -484,6 +716,7 @@ pub fn build_model(file: &ModelFile, source: &str, base_dir: &Path) -> Result<Mo
             inertia: body_inertia(b),
             gravity_enabled: b.gravity.unwrap_or(true),
             damping: b.damping.unwrap_or(0.0),
+            limits: b.limit.map_or_else(JointLimits::unlimited, |l| l.limits()),
         };
         builder
             .add_body(spec)
@@ -513,7 +746,24 @@ pub fn build_model(file: &ModelFile, source: &str, base_dir: &Path) -> Result<Mo
             .add_point_weight(&w.frame, w.mass)
             .map_err(|e| err(at, e.to_string()))?;
     }
-    Ok(builder.build())
+    let model = builder.build();
+    if file.urdf.is_none() || !file.merge_fixed_links.unwrap_or(true) {
+        return Ok((model, warnings));
+    }
+    // Kept as bodies: [[bodies]] entries, keep_links, overridden and uncertain bodies.
+    let mut keep: Vec<&str> = file.bodies.iter().map(|b| b.name.as_str()).collect();
+    keep.extend(file.keep_links.iter().map(String::as_str));
+    keep.extend(file.body_overrides.iter().map(|o| o.name.as_str()));
+    keep.extend(
+        file.uncertain
+            .iter()
+            .filter_map(|u| u.body.as_deref())
+            .filter(|b| model.body_index(b).is_ok()),
+    );
+    let model = model
+        .merge_fixed_links(&keep)
+        .map_err(|e| err("keep_links".into(), e.to_string()))?;
+    Ok((model, warnings))
 }
 
 /// Re-adds the bodies, frames and point weights of an imported URDF model to `builder`,
@@ -537,7 +787,7 @@ fn replay_urdf(
                 at,
                 format!(
                     "damping given, but the joint '{}' of body '{}' is fixed; damping applies \
-                     to revolute joints only",
+                     to revolute and prismatic joints only",
                     body.joint.name, body.name
                 ),
             ));
@@ -558,6 +808,11 @@ fn replay_urdf(
                 .coordinate
                 .and_then(|c| imported.damping().get(c).copied())
                 .unwrap_or(0.0),
+            limits: body
+                .joint
+                .coordinate
+                .and_then(|c| imported.joint_limits().get(c).copied())
+                .unwrap_or_default(),
         };
         for o in overrides.iter().filter(|o| o.name == body.name) {
             if let Some(g) = o.gravity {
@@ -571,10 +826,11 @@ fn replay_urdf(
         builder.add_body(spec).map_err(|e| err(at, e.to_string()))?;
     }
     for f in imported.frames() {
-        let body = &bodies[f.body].name;
-        builder
-            .add_frame(&f.name, body, f.placement)
-            .map_err(|e| err(format!("urdf frame '{}'", f.name), e.to_string()))?;
+        let added = match f.body {
+            Some(b) => builder.add_frame(&f.name, &bodies[b].name, f.placement),
+            None => builder.add_world_frame(&f.name, f.placement),
+        };
+        added.map_err(|e| err(format!("urdf frame '{}'", f.name), e.to_string()))?;
     }
     for w in imported.point_weights() {
         let frame = &imported.frames()[w.frame].name;
@@ -583,17 +839,6 @@ fn replay_urdf(
             .map_err(|e| err(format!("urdf point weight '{frame}'"), e.to_string()))?;
     }
     Ok(())
-}
-
-/// Name of the root link of a URDF file (the link that is no joint's child), which stands
-/// for the world. The file has already been imported successfully.
-fn urdf_root_link(path: &Path) -> Option<String> {
-    let robot = urdf_rs::read_file(path).ok()?;
-    robot
-        .links
-        .iter()
-        .find(|l| !robot.joints.iter().any(|j| j.child.link == l.name))
-        .map(|l| l.name.clone())
 }
 
 /// The placement of translation `xyz` and fixed-axis angles `rpy`.
@@ -628,10 +873,7 @@ fn one_line(text: &str) -> String {
 /// `[reduction]` sections (see the module documentation).
 pub fn load_constrained_model_file(path: &Path) -> Result<ConstrainedModel> {
     let source = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| DynamicsError::ModelFile {
-        location: source.clone(),
-        message: format!("cannot read the file: {e}"),
-    })?;
+    let text = read_model_text(path)?;
     let base_dir = path.parent().unwrap_or_else(|| Path::new("."));
     constrained_model_from_toml_str(&text, &source, base_dir)
 }
@@ -802,7 +1044,7 @@ mass = 0.5
         assert_eq!(model.point_weights().len(), 1);
         assert_eq!(model.point_weights()[0].mass, 0.5);
         let tip = model.frame_index("tip")?;
-        assert_eq!(model.frames()[tip].body, model.body_index("link2")?);
+        assert_eq!(model.frames()[tip].body, Some(model.body_index("link2")?));
 
         // Planar 2-link arm: closed-form inertia matrix.
         let (m1, m2, l1, c1, c2, i1, i2) = (1.0, 2.0, 0.5, 0.25, 0.25, 0.02, 0.03);

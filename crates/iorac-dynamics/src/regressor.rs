@@ -14,7 +14,7 @@ use crate::error::{check_vector, Result};
 use crate::kinematics::{update_gravity_in_body, update_placements};
 use crate::model::JointKind;
 use crate::model::Model;
-use crate::spatial::{skew, Factorisation, Force, Motion, PARAMETERS_PER_BODY};
+use crate::spatial::{parameter_map, skew, Factorisation, Force, Motion, PARAMETERS_PER_BODY};
 
 /// Computes the inertial part `Y_I` (with `Y_I pi = M a + C v`), the gravity part `Y_g`
 /// (`Y_g pi = g` without point weights) and their sum `Y`, all nq x 10 nbodies; returns `Y`.
@@ -221,14 +221,21 @@ fn project_parameter_forces(model: &Model, data: &mut Data, include: Option<&[bo
         for &c in &model.support[b] {
             let bc = model.coordinate_body[c];
             let pose_c = &data.body_in_world[bc];
-            let axis = match model.bodies[bc].joint.kind {
-                JointKind::Revolute { axis } => pose_c.rotation * axis,
+            // World twist of unit joint rate (about the axis through o_c, or along the axis),
+            // then in body-b axes at o_b.
+            let vw = match model.bodies[bc].joint.kind {
+                JointKind::Revolute { axis } => {
+                    let axis = pose_c.rotation * axis;
+                    Motion {
+                        w: axis,
+                        v: pose_c.translation.cross(&axis),
+                    }
+                }
+                JointKind::Prismatic { axis } => Motion {
+                    w: Vector3::zeros(),
+                    v: pose_c.rotation * axis,
+                },
                 JointKind::Fixed => continue,
-            };
-            // World twist of unit joint rate about the axis through o_c, in body-b axes at o_b.
-            let vw = Motion {
-                w: axis,
-                v: pose_c.translation.cross(&axis),
             };
             let s = pose_b.motion_to_child(&vw);
             let mut gravity = [0.0; 4];
@@ -248,4 +255,49 @@ fn project_parameter_forces(model: &Model, data: &mut Data, include: Option<&[bo
             }
         }
     }
+}
+
+/// The per-link regressor (columns as [`Model::link_parameter_names`]: ten per body, then
+/// ten per link merged into a body by [`Model::merge_fixed_links`]) from the regressor of
+/// the last [`regressor()`] or [`inverse_dynamics_and_regressor`] call held in `data`,
+/// written into `out` (`nq x 10 (nbodies + merged links)`). A merged link's columns are
+/// its body's columns times the constant map of its placement ([`parameter_map`]):
+/// `Y_link = Y_body A`, so `out * model.link_parameters() = Y * model.parameters()`.
+/// The columns of a link fixed in the world are zero. No allocation.
+pub fn link_regressor(model: &Model, data: &Data, out: &mut DMatrix<f64>) -> Result<()> {
+    data.check_matches(model)?;
+    let nq = model.nq();
+    let body_columns = model.nbodies() * PARAMETERS_PER_BODY;
+    let columns = body_columns + model.merged_links().len() * PARAMETERS_PER_BODY;
+    crate::error::check_len("link regressor rows", out.nrows(), nq)?;
+    crate::error::check_len("link regressor columns", out.ncols(), columns)?;
+    let y = &data.regressor;
+    for c in 0..body_columns {
+        for r in 0..nq {
+            out[(r, c)] = y[(r, c)];
+        }
+    }
+    for (l, link) in model.merged_links().iter().enumerate() {
+        let col0 = body_columns + l * PARAMETERS_PER_BODY;
+        let Some(b) = link.body else {
+            for k in 0..PARAMETERS_PER_BODY {
+                for r in 0..nq {
+                    out[(r, col0 + k)] = 0.0;
+                }
+            }
+            continue;
+        };
+        let map = parameter_map(&link.placement);
+        let body0 = b * PARAMETERS_PER_BODY;
+        for k in 0..PARAMETERS_PER_BODY {
+            for r in 0..nq {
+                let mut s = 0.0;
+                for (j, row) in map.iter().enumerate() {
+                    s += y[(r, body0 + j)] * row[k];
+                }
+                out[(r, col0 + k)] = s;
+            }
+        }
+    }
+    Ok(())
 }

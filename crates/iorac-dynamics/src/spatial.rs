@@ -353,6 +353,22 @@ impl SpatialInertia {
     }
 }
 
+/// The linear map `A` of the ten standard parameters under a change of frame: for a body
+/// whose frame sits at `pose` in a parent frame, `pi_parent = A pi` with `pi` its parameters
+/// about its own origin in its axes and `pi_parent` those of the same body about the parent
+/// origin in parent axes ([`SpatialInertia::to_parent`]). Row `j`, column `k`:
+/// `A[j][k]` = parameter `j` of the unit inertia `k` moved to the parent.
+pub fn parameter_map(pose: &Pose) -> [[f64; PARAMETERS_PER_BODY]; PARAMETERS_PER_BODY] {
+    let mut a = [[0.0; PARAMETERS_PER_BODY]; PARAMETERS_PER_BODY];
+    for k in 0..PARAMETERS_PER_BODY {
+        let column = SpatialInertia::basis(k).to_parent(pose).parameters();
+        for (j, x) in column.iter().enumerate() {
+            a[j][k] = *x;
+        }
+    }
+    a
+}
+
 impl std::ops::Add for SpatialInertia {
     type Output = SpatialInertia;
     fn add(self, o: SpatialInertia) -> SpatialInertia {
@@ -360,6 +376,17 @@ impl std::ops::Add for SpatialInertia {
             mass: self.mass + o.mass,
             first_moment: self.first_moment + o.first_moment,
             rotational: self.rotational + o.rotational,
+        }
+    }
+}
+
+impl std::ops::Sub for SpatialInertia {
+    type Output = SpatialInertia;
+    fn sub(self, o: SpatialInertia) -> SpatialInertia {
+        SpatialInertia {
+            mass: self.mass - o.mass,
+            first_moment: self.first_moment - o.first_moment,
+            rotational: self.rotational - o.rotational,
         }
     }
 }

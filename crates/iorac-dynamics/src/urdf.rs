@@ -1,5 +1,5 @@
-//! URDF import: builds a [`Model`] (kinematic tree, Eq. 1 inertial data, joint damping,
-//! one named frame per link) from a URDF document, with the `urdf-rs` parser.
+//! URDF import: builds a [`Model`] (kinematic tree, Eq. 1 inertial data, joint damping and
+//! limits, one named frame per link) from a URDF document, with the `urdf-rs` parser.
 //!
 //! # Mapping
 //!
@@ -10,26 +10,41 @@
 //!   of their joints in the file, so a parent always precedes its children and `q` follows
 //!   the file order of a serial chain.
 //! * **Joints.** `revolute` and `continuous` become [`JointKind::Revolute`] about the
-//!   `<axis>` (default `1 0 0`, normalised), `fixed` becomes [`JointKind::Fixed`]. Every
-//!   other type (`prismatic`, `floating`, `planar`, `spherical`) and `<mimic>` joints are
-//!   errors. `<limit>`, `<calibration>`, `<safety_controller>` and the `friction` of
-//!   `<dynamics>` are ignored; `<dynamics damping>` is the joint's viscous damping.
+//!   `<axis>` (default `1 0 0`, normalised), `prismatic` becomes [`JointKind::Prismatic`]
+//!   along it (q in m), `fixed` becomes [`JointKind::Fixed`]. `floating`, `planar`,
+//!   `spherical` and `<mimic>` joints are errors naming the joint. `<dynamics damping>` is
+//!   the joint's viscous damping (N m s/rad, or N s/m for a prismatic joint); `friction`,
+//!   `<calibration>` and `<safety_controller>` are ignored.
+//! * **Limits.** `<limit lower upper velocity effort>` of a moving joint is kept in the model
+//!   ([`Model::joint_limits`], [`JointLimits`]) for a safety layer. Without `<limit>`, and
+//!   for the position of a `continuous` joint, there is no limit (infinite); attributes the
+//!   URDF version leaves out default as in urdf-rs (0 for `lower`, `upper` and `effort`
+//!   before URDF 1.2, no limit from 1.2 on).
 //! * **Frames.** A URDF link frame is its joint frame: the joint `<origin>` (xyz, and
 //!   fixed-axis roll-pitch-yaw, `R = Rz(yaw) Ry(pitch) Rx(roll)`) places the child link
 //!   frame in the parent link frame at `q = 0`. Every non-root link also becomes a named
-//!   frame (same name, identity placement on its body). The root link has no frame: it is
-//!   the world.
+//!   frame (same name). The root link has no frame: it is the world.
 //! * **Inertia.** `<inertial>` gives the mass, the centre-of-mass frame (`<origin>` xyz,
 //!   rpy in the link frame) and the inertia tensor `ixx..izz` about the centre of mass in
 //!   that frame's axes; it is rotated to link axes (`R I R^T`) and moved to the link origin
-//!   ([`SpatialInertia::from_com`]). Every non-root link must have `<inertial>`; it must be
-//!   physically consistent ([`check_physical_inertia`]), except that an explicit all-zero
-//!   `<inertial>` (mass 0, inertia 0) declares a massless link.
+//!   ([`SpatialInertia::from_com`]). A link without `<inertial>`, or with an all-zero one,
+//!   is a massless frame (tool, sensor and intermediate frames of multi-axis joints). A
+//!   positive mass with a positive-semidefinite tensor that satisfies the triangle
+//!   inequality is a body, point masses (zero tensor) included
+//!   ([`check_physical_inertia`]); any other inertia is an error naming the link, unless
+//!   [`UrdfOptions::allow_nonphysical_inertia`] loads it anyway with a warning.
+//! * **Fixed links are merged** ([`UrdfOptions::merge_fixed_links`], on by default): a link
+//!   on a fixed joint becomes a frame of the body it is fixed to and its inertia is added to
+//!   that body's ([`Model::merge_fixed_links`]), so the kernels walk one body per moving
+//!   joint; links fixed to the root become world frames. [`UrdfOptions::keep_links`] keeps
+//!   chosen links as bodies. The per-link regressor stays available
+//!   ([`crate::link_regressor`]).
 //! * **Gravity** is (0, 0, -9.81) m/s^2 in the root (world) frame; URDF has no gravity.
 //!
-//! Every problem is a [`DynamicsError::Urdf`] whose `location` names the source and the
-//! element (with its line) and whose one-line `message` says what is wrong and what is
-//! supported.
+//! Input is bounded: a file over [`MAX_URDF_BYTES`] or elements nested deeper than
+//! [`MAX_XML_DEPTH`] are refused before parsing. Every problem is a [`DynamicsError::Urdf`]
+//! whose `location` names the source and the element (with its line) and whose one-line
+//! `message` says what is wrong and what is supported.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -37,27 +52,94 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{DynamicsError, Result};
-use crate::model::{check_physical_inertia, BodySpec, JointKind, Model, ModelBuilder};
+pub use crate::input::{MAX_URDF_BYTES, MAX_XML_DEPTH};
+use crate::model::{check_physical_inertia, BodySpec, JointKind, JointLimits, Model, ModelBuilder};
 use crate::spatial::{Pose, SpatialInertia};
 
 /// The joint types the importer accepts, for error messages.
-const SUPPORTED_JOINTS: &str = "supported joint types: revolute, continuous, fixed";
+const SUPPORTED_JOINTS: &str = "supported joint types: revolute, continuous, prismatic, fixed";
 
-/// Reads a URDF file and builds its [`Model`] (see the module documentation for the
-/// mapping). Errors name the file.
-pub fn model_from_urdf_file(path: &Path) -> Result<Model> {
-    let source = path.display().to_string();
-    let xml = std::fs::read_to_string(path).map_err(|e| DynamicsError::Urdf {
-        location: source.clone(),
-        message: format!("cannot read the file: {}", one_line(&e.to_string())),
-    })?;
-    model_from_urdf_str(&xml, &source)
+/// How a URDF document becomes a [`Model`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct UrdfOptions {
+    /// Fold every link on a fixed joint into the body it is fixed to (default `true`).
+    pub merge_fixed_links: bool,
+    /// Links on fixed joints kept as bodies when merging (e.g. an uncertain body whose
+    /// inertia a controller replaces); each must be a link of the document.
+    pub keep_links: Vec<String>,
+    /// Load inertias that are not physically consistent anyway, with one warning per link
+    /// in [`UrdfModel::warnings`] (default `false`: they are errors). Many published
+    /// descriptions carry such tensors.
+    pub allow_nonphysical_inertia: bool,
 }
 
-/// Builds the [`Model`] of a URDF document given as text; `source` names the document in
-/// error messages (a file name, or e.g. `"<string>"`).
+impl Default for UrdfOptions {
+    fn default() -> Self {
+        Self {
+            merge_fixed_links: true,
+            keep_links: Vec::new(),
+            allow_nonphysical_inertia: false,
+        }
+    }
+}
+
+/// A URDF document imported with [`load_urdf_file`] / [`load_urdf_str`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct UrdfModel {
+    /// The model.
+    pub model: Model,
+    /// Name of the root link (the world).
+    pub root_link: String,
+    /// One line per non-physical inertia loaded anyway, naming the link.
+    pub warnings: Vec<String>,
+}
+
+/// Reads a URDF file and builds its [`Model`] with the default [`UrdfOptions`] (fixed
+/// links merged, non-physical inertias refused; see the module documentation). Errors name
+/// the file.
+pub fn model_from_urdf_file(path: &Path) -> Result<Model> {
+    Ok(load_urdf_file(path, &UrdfOptions::default())?.model)
+}
+
+/// Builds the [`Model`] of a URDF document given as text with the default [`UrdfOptions`];
+/// `source` names the document in error messages (a file name, or e.g. `"<string>"`).
 pub fn model_from_urdf_str(xml: &str, source: &str) -> Result<Model> {
+    Ok(load_urdf_str(xml, source, &UrdfOptions::default())?.model)
+}
+
+/// Reads a URDF file (at most [`MAX_URDF_BYTES`]) and imports it with `options`.
+pub fn load_urdf_file(path: &Path, options: &UrdfOptions) -> Result<UrdfModel> {
+    let source = path.display().to_string();
+    let xml = crate::input::read_text_file(path, MAX_URDF_BYTES).map_err(|message| {
+        DynamicsError::Urdf {
+            location: source.clone(),
+            message,
+        }
+    })?;
+    load_urdf_str(&xml, &source, options)
+}
+
+/// Imports a URDF document given as text with `options`; `source` names it in errors.
+pub fn load_urdf_str(xml: &str, source: &str, options: &UrdfOptions) -> Result<UrdfModel> {
+    if xml.len() as u64 > MAX_URDF_BYTES {
+        return Err(DynamicsError::Urdf {
+            location: source.to_string(),
+            message: format!(
+                "the document is larger than {MAX_URDF_BYTES} bytes, the most a URDF may have"
+            ),
+        });
+    }
     let outline = Outline::scan(xml);
+    if let Some((depth, line)) = outline.too_deep {
+        return Err(DynamicsError::Urdf {
+            location: source.to_string(),
+            message: format!(
+                "elements are nested more than {MAX_XML_DEPTH} levels deep (level {depth} at \
+                 line {line}); a robot description nests a few levels, at most {MAX_XML_DEPTH} \
+                 are accepted"
+            ),
+        });
+    }
     let robot = match urdf_rs::read_from_string(xml) {
         Ok(robot) => robot,
         Err(e) => return Err(parse_error(&outline, source, &e.to_string())),
@@ -66,6 +148,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str) -> Result<Model> {
         robot: &robot,
         outline: &outline,
         source,
+        options,
     }
     .build()
 }
@@ -131,6 +214,8 @@ struct Outline {
     joints: Vec<JointOutline>,
     /// The first badly nested or unclosed element, with its line.
     nesting_error: Option<String>,
+    /// Depth and line of the first element nested deeper than [`MAX_XML_DEPTH`].
+    too_deep: Option<(usize, usize)>,
 }
 
 #[derive(Debug)]
@@ -145,6 +230,7 @@ struct JointOutline {
     name: String,
     line: usize,
     joint_type: Option<String>,
+    has_limit: bool,
 }
 
 impl Outline {
@@ -239,7 +325,13 @@ impl Outline {
                         .to_string(),
                     line,
                     joint_type: attribute(attributes, "type").map(str::to_string),
+                    has_limit: false,
                 }),
+                (2, Some("robot"), Some("joint"), "limit") => {
+                    if let Some(joint) = out.joints.last_mut() {
+                        joint.has_limit = true;
+                    }
+                }
                 (2, Some("robot"), Some("link"), "inertial") => {
                     if let Some(link) = out.links.last_mut() {
                         link.has_inertial = true;
@@ -249,6 +341,10 @@ impl Outline {
             }
             if !self_closing {
                 stack.push((name, line));
+                if stack.len() > MAX_XML_DEPTH {
+                    out.too_deep = Some((stack.len(), line));
+                    return out;
+                }
             }
         }
         if let Some((open, open_line)) = stack.last() {
@@ -262,8 +358,8 @@ impl Outline {
         self.links.iter().find(|l| l.name == name)
     }
 
-    fn joint_line(&self, name: &str) -> Option<usize> {
-        self.joints.iter().find(|j| j.name == name).map(|j| j.line)
+    fn joint(&self, name: &str) -> Option<&JointOutline> {
+        self.joints.iter().find(|j| j.name == name)
     }
 }
 
@@ -292,6 +388,7 @@ struct Importer<'a> {
     robot: &'a urdf_rs::Robot,
     outline: &'a Outline,
     source: &'a str,
+    options: &'a UrdfOptions,
 }
 
 impl Importer<'_> {
@@ -303,8 +400,8 @@ impl Importer<'_> {
     }
 
     fn joint_location(&self, joint: &str) -> String {
-        match self.outline.joint_line(joint) {
-            Some(line) => format!("{}, joint '{joint}' (line {line})", self.source),
+        match self.outline.joint(joint) {
+            Some(j) => format!("{}, joint '{joint}' (line {})", self.source, j.line),
             None => format!("{}, joint '{joint}'", self.source),
         }
     }
@@ -313,7 +410,7 @@ impl Importer<'_> {
         DynamicsError::Urdf { location, message }
     }
 
-    fn build(&self) -> Result<Model> {
+    fn build(&self) -> Result<UrdfModel> {
         let robot = self.robot;
         if robot.links.is_empty() {
             return Err(Self::error(
@@ -425,9 +522,11 @@ impl Importer<'_> {
         }
 
         let root_name = &robot.links[root].name;
-        let mut builder = ModelBuilder::new();
+        // Inertias are checked (or let through with a warning) link by link above.
+        let mut builder = ModelBuilder::new().validate_inertia(false);
+        let mut warnings = Vec::new();
         for &j in &order {
-            let spec = self.body_spec(&robot.joints[j], root_name)?;
+            let spec = self.body_spec(&robot.joints[j], root_name, &mut warnings)?;
             let link_name = spec.name.clone();
             let joint_name = spec.joint_name.clone();
             builder
@@ -437,27 +536,65 @@ impl Importer<'_> {
                 .add_frame(&link_name, &link_name, Pose::identity())
                 .map_err(|e| Self::error(self.link_location(&link_name), e.to_string()))?;
         }
-        Ok(builder.build())
+        let model = builder.build();
+        for name in &self.options.keep_links {
+            if name == root_name {
+                return Err(Self::error(
+                    self.link_location(name),
+                    format!(
+                        "keep_links names the root link '{name}', which is the world; list \
+                         links on fixed joints"
+                    ),
+                ));
+            }
+            if !link_index.contains_key(name.as_str()) {
+                return Err(Self::error(
+                    self.source.to_string(),
+                    format!("keep_links names '{name}', which is not a link of the document"),
+                ));
+            }
+        }
+        let model = if self.options.merge_fixed_links {
+            let keep: Vec<&str> = self.options.keep_links.iter().map(String::as_str).collect();
+            model
+                .merge_fixed_links(&keep)
+                .map_err(|e| Self::error(self.source.to_string(), e.to_string()))?
+        } else {
+            model
+        };
+        Ok(UrdfModel {
+            model,
+            root_link: root_name.clone(),
+            warnings,
+        })
     }
 
     /// The body of the child link of `joint`.
-    fn body_spec(&self, joint: &urdf_rs::Joint, root: &str) -> Result<BodySpec> {
+    fn body_spec(
+        &self,
+        joint: &urdf_rs::Joint,
+        root: &str,
+        warnings: &mut Vec<String>,
+    ) -> Result<BodySpec> {
         let at_joint = |message: String| Self::error(self.joint_location(&joint.name), message);
+        let axis = || {
+            let axis = Vector3::from(joint.axis.xyz.0);
+            if !axis.iter().all(|x| x.is_finite()) || axis.norm() < 1e-12 {
+                return Err(at_joint(format!(
+                    "<axis xyz=\"{} {} {}\"> is invalid; the axis must be a finite non-zero vector",
+                    axis.x, axis.y, axis.z
+                )));
+            }
+            Ok(axis)
+        };
         let kind = match joint.joint_type {
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                let axis = Vector3::from(joint.axis.xyz.0);
-                if !axis.iter().all(|x| x.is_finite()) || axis.norm() < 1e-12 {
-                    return Err(at_joint(format!(
-                        "<axis xyz=\"{} {} {}\"> is invalid; the axis must be a finite non-zero vector",
-                        axis.x, axis.y, axis.z
-                    )));
-                }
-                JointKind::Revolute { axis }
+                JointKind::Revolute { axis: axis()? }
             }
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic { axis: axis()? },
             urdf_rs::JointType::Fixed => JointKind::Fixed,
             ref other => {
                 let name = match other {
-                    urdf_rs::JointType::Prismatic => "prismatic",
                     urdf_rs::JointType::Floating => "floating",
                     urdf_rs::JointType::Planar => "planar",
                     urdf_rs::JointType::Spherical => "spherical",
@@ -477,10 +614,11 @@ impl Importer<'_> {
         let placement = pose(&joint.origin)
             .ok_or_else(|| at_joint("<origin> xyz and rpy must be finite numbers".into()))?;
         let damping = match (&kind, &joint.dynamics) {
-            (JointKind::Revolute { .. }, Some(d)) => {
+            (JointKind::Revolute { .. } | JointKind::Prismatic { .. }, Some(d)) => {
                 if !d.damping.is_finite() || d.damping < 0.0 {
                     return Err(at_joint(format!(
-                        "<dynamics damping=\"{}\"> is invalid; damping must be a finite number >= 0 (N m s/rad)",
+                        "<dynamics damping=\"{}\"> is invalid; damping must be a finite number >= 0 \
+                         (N m s/rad, N s/m for a prismatic joint)",
                         d.damping
                     )));
                 }
@@ -488,6 +626,7 @@ impl Importer<'_> {
             }
             _ => 0.0,
         };
+        let limits = self.joint_limits(joint)?;
         let link_name = joint.child.link.as_str();
         let link = self
             .robot
@@ -495,17 +634,57 @@ impl Importer<'_> {
             .iter()
             .find(|l| l.name == link_name)
             .ok_or_else(|| at_joint(format!("child link '{link_name}' is not defined")))?;
-        let inertia = self.link_inertia(link, root)?;
+        let inertia = self.link_inertia(link, warnings)?;
         let parent = (joint.parent.link != root).then_some(joint.parent.link.as_str());
         let mut spec = BodySpec::fixed(link_name, parent, placement, inertia)
             .with_joint_name(&joint.name)
-            .with_damping(damping);
+            .with_damping(damping)
+            .with_limits(limits);
         spec.joint = kind;
         Ok(spec)
     }
 
-    /// The spatial inertia of `link` about its origin in link axes.
-    fn link_inertia(&self, link: &urdf_rs::Link, root: &str) -> Result<SpatialInertia> {
+    /// The limits of a moving joint (see the module documentation).
+    fn joint_limits(&self, joint: &urdf_rs::Joint) -> Result<JointLimits> {
+        let has_limit = self.outline.joint(&joint.name).is_some_and(|j| j.has_limit);
+        let mut limits = JointLimits::unlimited();
+        if has_limit {
+            let l = &joint.limit;
+            limits.velocity = l.velocity;
+            limits.effort = l.effort;
+            if !matches!(joint.joint_type, urdf_rs::JointType::Continuous) {
+                limits.lower = l.lower;
+                limits.upper = l.upper;
+            }
+        }
+        if matches!(joint.joint_type, urdf_rs::JointType::Fixed) {
+            return Ok(JointLimits::unlimited());
+        }
+        limits.check(&joint.name).map_err(|e| {
+            Self::error(
+                format!("{} <limit>", self.joint_location(&joint.name)),
+                match e {
+                    DynamicsError::InvalidValue {
+                        what,
+                        value,
+                        allowed,
+                    } => {
+                        format!("{what} = {value} is invalid; it must be {allowed}")
+                    }
+                    other => other.to_string(),
+                },
+            )
+        })?;
+        Ok(limits)
+    }
+
+    /// The spatial inertia of `link` about its origin in link axes (zero for a link without
+    /// `<inertial>`).
+    fn link_inertia(
+        &self,
+        link: &urdf_rs::Link,
+        warnings: &mut Vec<String>,
+    ) -> Result<SpatialInertia> {
         let inertial = &link.inertial;
         let i = &inertial.inertia;
         let all_zero = inertial.mass.value == 0.0
@@ -516,14 +695,8 @@ impl Importer<'_> {
             .outline
             .link(&link.name)
             .map_or(!all_zero, |l| l.has_inertial);
-        if !present {
-            return Err(Self::error(
-                self.link_location(&link.name),
-                format!(
-                    "no <inertial> element; every link except the root '{root}' needs one with \
-                     <mass> and <inertia> (an all-zero one declares a massless link)"
-                ),
-            ));
+        if !present || all_zero {
+            return Ok(SpatialInertia::zero());
         }
         let at_inertial = |message: String| {
             Self::error(
@@ -533,8 +706,19 @@ impl Importer<'_> {
         };
         let com_frame = pose(&inertial.origin)
             .ok_or_else(|| at_inertial("<origin> xyz and rpy must be finite numbers".into()))?;
-        if all_zero {
-            return Ok(SpatialInertia::zero());
+        let values = [
+            inertial.mass.value,
+            i.ixx,
+            i.ixy,
+            i.ixz,
+            i.iyy,
+            i.iyz,
+            i.izz,
+        ];
+        if values.iter().any(|x| !x.is_finite()) {
+            return Err(at_inertial(
+                "mass and inertia values must be finite numbers".into(),
+            ));
         }
         let tensor = Matrix3::new(
             i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
@@ -545,10 +729,22 @@ impl Importer<'_> {
             com_frame.translation,
             r * tensor * r.transpose(),
         );
-        check_physical_inertia(&link.name, &inertia).map_err(|e| match e {
-            DynamicsError::InvalidInertia { reason, .. } => at_inertial(reason),
-            other => at_inertial(other.to_string()),
-        })?;
+        if let Err(e) = check_physical_inertia(&link.name, &inertia) {
+            let reason = match e {
+                DynamicsError::InvalidInertia { reason, .. } => reason,
+                other => other.to_string(),
+            };
+            if !self.options.allow_nonphysical_inertia {
+                return Err(at_inertial(format!(
+                    "{reason} (set allow_nonphysical_inertia to load it anyway, with a \
+                     warning)"
+                )));
+            }
+            warnings.push(format!(
+                "URDF {} <inertial>: {reason}; loaded anyway (allow_nonphysical_inertia)",
+                self.link_location(&link.name)
+            ));
+        }
         Ok(inertia)
     }
 }

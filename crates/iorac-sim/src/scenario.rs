@@ -296,6 +296,7 @@ impl BlockSection {
             vertices: None,
             joints: None,
             frequencies_hz: None,
+            nominal: None,
         };
         match self {
             Self::PaperBody { body, vertices, .. } => {
