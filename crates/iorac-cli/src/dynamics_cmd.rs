@@ -6,15 +6,14 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use iorac_dynamics::urdf::model_from_urdf_file;
 use iorac_dynamics::{
-    coriolis_matrix, generalized_gravity, inertia_matrix, inverse_dynamics, regressor, Data,
-    Factorisation, Model,
+    coriolis_matrix, generalized_gravity, inertia_matrix, inverse_dynamics, link_regressor,
+    load_urdf_file, regressor, Data, Factorisation, JointKind, Model, UrdfOptions,
 };
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-use iorac_control::{blocks_from_entries, CoriolisMode, PlantModel, TreePlant};
+use iorac_control::{controller_from_entries, CoriolisMode, PlantModel, TreePlant};
 use iorac_dynamics::reduction::{reduced_dynamics, ReducedData, Reduction};
 
 use crate::error::CliError;
@@ -25,10 +24,15 @@ pub const LONG_ABOUT: &str = "\
 Evaluate the rigid-body dynamics of a URDF model at given joint states and print them as JSON.
 
 INPUTS
-  --urdf FILE      URDF robot with revolute, continuous and fixed joints. The root link (the
-                   one link that is no joint's child) is the fixed world; every other link is
-                   a body and needs an <inertial>. Joint <dynamics damping> is read as viscous
-                   damping. Gravity is (0, 0, -9.81) m/s^2 in the root frame.
+  --urdf FILE      URDF robot with revolute, continuous, prismatic and fixed joints. The root
+                   link (the one link that is no joint's child) is the fixed world. A link
+                   without <inertial> (or with an all-zero one) is a massless frame; point
+                   masses are bodies; other non-physical inertias are errors unless
+                   --allow-nonphysical-inertia (then a warning on stderr names the link).
+                   Links on fixed joints are merged into the body they are fixed to (a frame
+                   of it, its inertia added) unless --no-merge or --keep-link NAME. Joint
+                   <dynamics damping> is read as viscous damping, <limit> as joint limits.
+                   Gravity is (0, 0, -9.81) m/s^2 in the root frame.
   --model FILE     instead of --urdf: a TOML model description (see models/), which may
                    declare [[uncertain]] parameter groups (paper Eq. 3); then states that
                    carry \"zeta\" and \"zeta_dot\" also get the parameter Jacobian J_p.
@@ -41,18 +45,28 @@ INPUTS
 
 OUTPUT (stdout, pretty-printed JSON)
   joint_names      moving joints, the order of q and of every row below
+  joints           per moving joint: name, type (revolute | prismatic), axis (joint frame),
+                   limits {lower, upper, velocity, effort} (null = no limit)
+  merged_links     links on fixed joints merged into bodies: link, joint, body (null: the
+                   world)
   parameter_names  regressor columns, ten per body: <link>.m, .mx, .my, .mz (m times the
                    centre of mass), .Ixx, .Ixy, .Iyy, .Ixz, .Iyz, .Izz (inertia about the link
                    frame origin, link axes)
   parameters       the model's values of those parameters (pi)
   damping          viscous damping per joint (N m s/rad); not included in tau
   factorisation    christoffel or body_jacobian
+  link_parameter_names, link_parameters
+                   when links were merged: ten per body (its own link's part), then ten per
+                   merged link, with link_regressor per state (link_regressor times
+                   link_parameters = tau)
   states           per input state: q, qdot, v, a (as used), M (inertia matrix, list of rows),
                    C (Coriolis matrix, list of rows), C_qdot (C qdot), gravity (g(q)),
                    tau (M a + C v + g), regressor (Y, one row per joint, Y pi = tau);
                    with uncertain parameters and zeta: J_p (one row per uncertain
                    parameter, one column per joint; J_p^T p + u_f = M zeta_dot + C zeta + h,
-                   Eq. 16) and u_f (the known part M0 zeta_dot + C0 zeta + h0)
+                   Eq. 16) and u_f (the known part M0 zeta_dot + C0 zeta + h0 of the
+                   controller's model: the description with each uncertain body's inertia
+                   set to its entry's nominal, \"zero\", \"model\" (default) or numbers)
   uncertain_parameter_names  rows of J_p, when the model declares uncertain parameters
   closed chains    for a model with [[closures]] / [[joint_constraints]] and [reduction]:
                    independent_joints, and per state constraint_residual r(q),
@@ -65,10 +79,11 @@ OUTPUT (stdout, pretty-printed JSON)
 
 CONVENTIONS
   Generalized forces on the left-hand side: M(q) qddot + C(q, qdot) qdot + g(q) = tau (plus
-  damping D qdot, reported separately). SI units, angles in rad. C is the
-  Christoffel-consistent factorisation unless --factorisation body_jacobian; both make
-  Mdot - 2C skew-symmetric and give the same C qdot, but C, and tau and Y when v != qdot,
-  depend on the choice.
+  damping D qdot, reported separately). SI units: rad and N m for revolute joints, m and N
+  for prismatic ones. C is the Christoffel-consistent factorisation unless --factorisation
+  body_jacobian; both make Mdot - 2C skew-symmetric and give the same C qdot, but C, and tau
+  and Y when v != qdot, depend on the choice (the body-Jacobian C also on the body frames,
+  so on merging).
 
 Errors are printed as one line 'error: ...' on stderr, with exit code 1.";
 
@@ -76,9 +91,18 @@ Errors are printed as one line 'error: ...' on stderr, with exit code 1.";
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("source").required(true).args(["urdf", "model"])))]
 pub struct DynamicsArgs {
-    /// URDF file of the robot (revolute, continuous and fixed joints).
+    /// URDF file of the robot (revolute, continuous, prismatic and fixed joints).
     #[arg(long, value_name = "FILE")]
     pub urdf: Option<PathBuf>,
+    /// Keep every link on a fixed joint a body (do not merge fixed links).
+    #[arg(long, requires = "urdf")]
+    pub no_merge: bool,
+    /// Keep this link on a fixed joint a body (repeatable).
+    #[arg(long, value_name = "LINK", requires = "urdf")]
+    pub keep_link: Vec<String>,
+    /// Load non-physical URDF inertias anyway (a warning on stderr names each link).
+    #[arg(long, requires = "urdf")]
+    pub allow_nonphysical_inertia: bool,
     /// TOML model description (models/*.toml); may declare `[[uncertain]]` parameters.
     #[arg(long, value_name = "MODEL.toml")]
     pub model: Option<PathBuf>,
@@ -117,14 +141,47 @@ impl FactorisationArg {
     }
 }
 
+/// One moving joint of the report.
+#[derive(Debug, Serialize)]
+struct JointReport {
+    name: String,
+    #[serde(rename = "type")]
+    kind: &'static str,
+    axis: [f64; 3],
+    limits: LimitsReport,
+}
+
+/// Joint limits; `None` (null) for no limit.
+#[derive(Debug, Serialize)]
+struct LimitsReport {
+    lower: Option<f64>,
+    upper: Option<f64>,
+    velocity: Option<f64>,
+    effort: Option<f64>,
+}
+
+/// A link merged into a body.
+#[derive(Debug, Serialize)]
+struct MergedLinkReport {
+    link: String,
+    joint: String,
+    body: Option<String>,
+}
+
 /// The JSON document printed by `iorac dynamics`.
 #[derive(Debug, Serialize)]
 struct Report {
     joint_names: Vec<String>,
+    joints: Vec<JointReport>,
+    merged_links: Vec<MergedLinkReport>,
     parameter_names: Vec<String>,
     parameters: Vec<f64>,
     damping: Vec<f64>,
     factorisation: &'static str,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    link_parameter_names: Vec<String>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    link_parameters: Vec<f64>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     uncertain_parameter_names: Vec<String>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -165,6 +222,8 @@ struct StateReport {
     gravity: Vec<f64>,
     tau: Vec<f64>,
     regressor: Vec<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    link_regressor: Option<Vec<Vec<f64>>>,
     #[serde(rename = "J_p", skip_serializing_if = "Option::is_none")]
     parameter_jacobian: Option<Vec<Vec<f64>>>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -176,19 +235,31 @@ struct StateReport {
 /// Runs `iorac dynamics`, writing the JSON report to `out`.
 pub fn run(args: &DynamicsArgs, out: &mut impl Write) -> Result<(), CliError> {
     let (model, entries) = match (&args.urdf, &args.model) {
-        (Some(urdf), _) => (model_from_urdf_file(urdf)?, Vec::new()),
+        (Some(urdf), _) => {
+            let options = UrdfOptions {
+                merge_fixed_links: !args.no_merge,
+                keep_links: args.keep_link.clone(),
+                allow_nonphysical_inertia: args.allow_nonphysical_inertia,
+            };
+            let imported = load_urdf_file(urdf, &options)?;
+            for w in &imported.warnings {
+                eprintln!("warning: {w}");
+            }
+            (imported.model, Vec::new())
+        }
         (None, Some(path)) => load_model_with_uncertain(path)?,
         (None, None) => return Err(CliError::input("iorac dynamics", "give --urdf or --model")),
     };
     let mut plant = if entries.is_empty() {
         None
     } else {
-        let blocks = blocks_from_entries(&model, &entries, true)
-            .map_err(|e| CliError::input(model_source(args), e.to_string()))?;
+        let (controller, blocks) =
+            controller_from_entries(&model, &entries, true, &model_source(args))
+                .map_err(|e| CliError::input(model_source(args), e.to_string()))?;
         let nq = model.nq();
         Some(
             TreePlant::new(
-                model.clone(),
+                controller,
                 blocks,
                 CoriolisMode::Exact(args.factorisation.factorisation()),
                 DMatrix::identity(nq, nq),
@@ -229,7 +300,28 @@ pub fn run(args: &DynamicsArgs, out: &mut impl Write) -> Result<(), CliError> {
             .map_err(|e| CliError::input(format!("{source}: state {i}"), e))
         })
         .collect::<Result<Vec<StateReport>, CliError>>()?;
+    let merged = !model.merged_links().is_empty();
     let report = Report {
+        joints: joint_reports(&model),
+        merged_links: model
+            .merged_links()
+            .iter()
+            .map(|l| MergedLinkReport {
+                link: l.name.clone(),
+                joint: l.joint_name.clone(),
+                body: l.body.map(|b| model.bodies()[b].name.clone()),
+            })
+            .collect(),
+        link_parameter_names: if merged {
+            model.link_parameter_names()
+        } else {
+            Vec::new()
+        },
+        link_parameters: if merged {
+            model.link_parameters()
+        } else {
+            Vec::new()
+        },
         joint_names,
         parameter_names: model.parameter_names(),
         parameters: model.parameters(),
@@ -302,6 +394,7 @@ fn evaluate(
         gravity: terms.3,
         tau: terms.4,
         regressor: terms.5,
+        link_regressor: terms.6,
         parameter_jacobian,
         u_f,
         reduced,
@@ -349,7 +442,7 @@ fn closed_chain(path: &std::path::Path) -> Result<Option<(Reduction, ReducedData
     Ok(Some((reduction, rd)))
 }
 
-/// M, C, C qdot, g, tau and Y at one state.
+/// M, C, C qdot, g, tau, Y and (with merged links) the per-link Y at one state.
 type Terms = (
     Vec<Vec<f64>>,
     Vec<Vec<f64>>,
@@ -357,7 +450,34 @@ type Terms = (
     Vec<f64>,
     Vec<f64>,
     Vec<Vec<f64>>,
+    Option<Vec<Vec<f64>>>,
 );
+
+/// Kind, axis and limits of every moving joint.
+fn joint_reports(model: &Model) -> Vec<JointReport> {
+    let finite = |x: f64| x.is_finite().then_some(x);
+    model
+        .coordinate_names()
+        .into_iter()
+        .enumerate()
+        .map(|(c, name)| {
+            let kind = model.coordinate_kind(c).unwrap_or(JointKind::Fixed);
+            let axis = kind.axis().unwrap_or_default();
+            let l = model.joint_limits()[c];
+            JointReport {
+                name,
+                kind: kind.name(),
+                axis: [axis.x, axis.y, axis.z],
+                limits: LimitsReport {
+                    lower: finite(l.lower),
+                    upper: finite(l.upper),
+                    velocity: finite(l.velocity),
+                    effort: finite(l.effort),
+                },
+            }
+        })
+        .collect()
+}
 
 fn dynamics_terms(
     model: &Model,
@@ -387,6 +507,13 @@ fn dynamics_terms(
         .copied()
         .collect();
     let regressor = rows(regressor(model, data, q, qdot, v, a, factorisation)?);
+    let per_link = if model.merged_links().is_empty() {
+        None
+    } else {
+        let mut y = DMatrix::zeros(model.nq(), model.link_parameter_names().len());
+        link_regressor(model, data, &mut y)?;
+        Some(rows(&y))
+    };
     Ok((
         inertia,
         rows(&coriolis),
@@ -394,6 +521,7 @@ fn dynamics_terms(
         gravity,
         tau,
         regressor,
+        per_link,
     ))
 }
 
@@ -401,7 +529,10 @@ fn dynamics_terms(
 fn load_model_with_uncertain(
     path: &std::path::Path,
 ) -> Result<(Model, Vec<iorac_dynamics::model_file::UncertainEntry>), CliError> {
-    let model = iorac_dynamics::model_file::load_model_file(path)?;
+    let (model, warnings) = iorac_dynamics::model_file::load_model_file_with_warnings(path)?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
     let source = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::input(&source, format!("cannot read the file: {e}")))?;

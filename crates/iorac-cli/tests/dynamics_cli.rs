@@ -254,16 +254,120 @@ fn bad_urdf_inputs_give_one_line_errors() {
         &[
             "dynamics",
             "--urdf",
-            &data_file("prismatic.urdf"),
+            &data_file("mimic.urdf"),
             "--states",
             &states,
         ],
         None,
         &[
-            "prismatic.urdf, joint 'elbow' (line 67)",
-            "'prismatic' is not supported",
+            "mimic.urdf, joint 'elbow' (line 68)",
+            "<mimic> joints are not supported",
         ],
     );
+    bad_run(
+        &[
+            "dynamics",
+            "--urdf",
+            &data_file("arm3.urdf"),
+            "--keep-link",
+            "sensor",
+            "--states",
+            &states,
+        ],
+        None,
+        &["arm3.urdf", "keep_links names 'sensor'"],
+    );
+}
+
+/// A prismatic elbow, merged fixed links and the per-link regressor end to end; a
+/// non-physical inertia loads with --allow-nonphysical-inertia and one warning line.
+#[test]
+fn prismatic_joints_merged_links_and_warnings() {
+    let urdf = data_file("prismatic.urdf");
+    let states = r#"[{"q": [0.4, 0.05, 0.7], "qdot": [0.3, -0.2, 1.2], "v": [1.2, 0.4, -0.5], "a": [-0.5, 0.25, 0.9]}]"#;
+    let report = good_run(
+        &["dynamics", "--urdf", &urdf, "--states", "-"],
+        Some(states),
+    );
+    let joints = report["joints"].as_array().unwrap();
+    assert_eq!(joints[1]["name"], "elbow");
+    assert_eq!(joints[1]["type"], "prismatic");
+    assert_eq!(joints[0]["type"], "revolute");
+    assert_eq!(joints[0]["limits"]["effort"], 40.0);
+    assert!(
+        joints[1]["limits"]["lower"].is_null(),
+        "no <limit>: no limit"
+    );
+    assert_eq!(
+        report["merged_links"],
+        serde_json::json!([{"link": "tool", "joint": "tool_mount", "body": "link2"}])
+    );
+    assert_eq!(report["parameter_names"].as_array().unwrap().len(), 30);
+    let s = &report["states"][0];
+    let tau = numbers(&s["tau"]);
+    assert_close(
+        &mat_vec(&matrix(&s["regressor"]), &numbers(&report["parameters"])),
+        &tau,
+        "Y pi",
+    );
+    assert_eq!(report["link_parameter_names"][30], "tool.m");
+    assert_close(
+        &mat_vec(
+            &matrix(&s["link_regressor"]),
+            &numbers(&report["link_parameters"]),
+        ),
+        &tau,
+        "Y_link pi_link",
+    );
+    // --no-merge: the tool is a body and its columns are the per-link ones.
+    let unmerged = good_run(
+        &["dynamics", "--urdf", &urdf, "--no-merge", "--states", "-"],
+        Some(states),
+    );
+    assert_eq!(unmerged["merged_links"], serde_json::json!([]));
+    assert!(unmerged.get("link_regressor").is_none());
+    let y = matrix(&unmerged["states"][0]["regressor"]);
+    let yl = matrix(&s["link_regressor"]);
+    for (r, (a, b)) in y.iter().zip(&yl).enumerate() {
+        assert_close(a, b, &format!("row {r} of the per-link regressor"));
+    }
+    // A non-physical tensor: an error naming the link, or one warning line when allowed.
+    let text = std::fs::read_to_string(&urdf).unwrap().replace(
+        r#"ixx="0.0003" ixy="0" ixz="0" iyy="0.0004" iyz="0" izz="0.0005""#,
+        r#"ixx="0.0001" ixy="0" ixz="0" iyy="0.0001" iyz="0" izz="0.0005""#,
+    );
+    let dir = std::env::temp_dir().join(format!("iorac-dynamics-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad_tool.urdf").display().to_string();
+    std::fs::write(&bad, text).unwrap();
+    bad_run(
+        &["dynamics", "--urdf", &bad, "--states", "-"],
+        Some(states),
+        &[
+            "link 'tool' (line 27) <inertial>",
+            "triangle inequality",
+            "--allow-nonphysical-inertia",
+        ],
+    );
+    let out = iorac(
+        &[
+            "dynamics",
+            "--urdf",
+            &bad,
+            "--allow-nonphysical-inertia",
+            "--states",
+            "-",
+        ],
+        Some(states),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.starts_with("warning: URDF ") && stderr.contains("link 'tool'"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

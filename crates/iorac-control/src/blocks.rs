@@ -251,6 +251,20 @@ impl ParameterBlock {
         }
     }
 
+    /// The true parameters of a rigid-body block when `plant` holds the true inertia of its
+    /// body and `controller` the nominal one (the known part): the ten standard parameters
+    /// of their difference, `pi_plant - pi_controller`, so that the controller's model plus
+    /// `J_p^T p` is the plant (Eq. 16). `None` for other blocks (their parameters are not
+    /// the body's standard parameters).
+    pub fn true_offset(&self, plant: &Model, controller: &Model) -> Option<Vec<f64>> {
+        let Self::RigidBody { body, .. } = self else {
+            return None;
+        };
+        let truth = plant.bodies().get(*body)?.inertia.parameters();
+        let nominal = controller.bodies().get(*body)?.inertia.parameters();
+        Some(truth.iter().zip(&nominal).map(|(t, n)| t - n).collect())
+    }
+
     /// The tetrahedron vertex frames of a paper body of either form; `None` otherwise.
     pub fn tetrahedron_vertices(&self) -> Option<&[usize; 4]> {
         match self {
@@ -260,6 +274,24 @@ impl ParameterBlock {
             _ => None,
         }
     }
+}
+
+/// The controller's model and blocks of one description (paper Eq. 3): `model` with the
+/// inertia of every uncertain body replaced by its entry's `nominal`
+/// ([`iorac_dynamics::model_file::Nominal`]: `"zero"`, `"model"` (default) or given
+/// numbers), and the blocks of `entries` ([`blocks_from_entries`]). With `nominal = "zero"`
+/// one URDF is both the plant (true values) and the controller's model; the true parameters
+/// of a rigid-body block are then [`ParameterBlock::true_offset`]. `source` names the file in
+/// errors.
+pub fn controller_from_entries(
+    model: &Model,
+    entries: &[iorac_dynamics::model_file::UncertainEntry],
+    bmflc_time_in_regressor: bool,
+    source: &str,
+) -> Result<(Model, Vec<ParameterBlock>)> {
+    let blocks = blocks_from_entries(model, entries, bmflc_time_in_regressor)?;
+    let controller = iorac_dynamics::model_file::controller_model(model, entries, source)?;
+    Ok((controller, blocks))
 }
 
 /// Turns the `[[uncertain]]` entries of a model file into parameter blocks of `model`.

@@ -23,7 +23,7 @@ pub mod monitor;
 pub mod plant;
 pub mod reduced;
 
-pub use blocks::{blocks_from_entries, ParameterBlock};
+pub use blocks::{blocks_from_entries, controller_from_entries, ParameterBlock};
 pub use controller::{ControlOutput, Controller};
 pub use error::{ControlError, Result};
 pub use feedback::Feedback;

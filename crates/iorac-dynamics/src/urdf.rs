@@ -736,8 +736,8 @@ impl Importer<'_> {
             };
             if !self.options.allow_nonphysical_inertia {
                 return Err(at_inertial(format!(
-                    "{reason} (set allow_nonphysical_inertia to load it anyway, with a \
-                     warning)"
+                    "{reason} (to load it anyway with a warning: allow_nonphysical_inertia, \
+                     --allow-nonphysical-inertia on the command line)"
                 )));
             }
             warnings.push(format!(

@@ -125,3 +125,202 @@ pub fn chain_and_state() -> impl Strategy<Value = ChainAndState> {
 pub fn max_abs(m: &nalgebra::DMatrix<f64>) -> f64 {
     m.iter().fold(0.0f64, |a, x| a.max(x.abs()))
 }
+
+/// Joint kinds of a random tree link.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TreeJoint {
+    Revolute,
+    Continuous,
+    Prismatic,
+    Fixed,
+}
+
+impl TreeJoint {
+    fn urdf(self) -> &'static str {
+        match self {
+            TreeJoint::Revolute => "revolute",
+            TreeJoint::Continuous => "continuous",
+            TreeJoint::Prismatic => "prismatic",
+            TreeJoint::Fixed => "fixed",
+        }
+    }
+}
+
+/// Inertial data of a random tree link.
+#[derive(Clone, Copy, Debug)]
+pub enum TreeInertial {
+    /// A rigid body: mass, COM, rotation of the principal axes (rpy), principal moments
+    /// (sorted and clamped to the triangle inequality when written).
+    Body {
+        mass: f64,
+        com: [f64; 3],
+        rpy: [f64; 3],
+        moments: [f64; 3],
+    },
+    /// A point mass at `com` (zero tensor).
+    PointMass { mass: f64, com: [f64; 3] },
+    /// No `<inertial>` element: a massless frame.
+    Massless,
+}
+
+/// One link of a random tree: parent link index (0 is the root), joint, axis, placement.
+#[derive(Clone, Debug)]
+pub struct TreeLink {
+    pub parent: usize,
+    pub joint: TreeJoint,
+    pub axis: [f64; 3],
+    pub xyz: [f64; 3],
+    pub rpy: [f64; 3],
+    pub inertial: TreeInertial,
+}
+
+fn inertial_strategy() -> impl Strategy<Value = TreeInertial> {
+    prop_oneof![
+        5 => (0.2..4.0f64, v3(0.2), v3(3.0), [0.005..0.3f64, 0.005..0.3f64, 0.005..0.3f64])
+            .prop_map(|(mass, com, rpy, moments)| TreeInertial::Body { mass, com, rpy, moments }),
+        1 => (1e-4..0.5f64, v3(0.2)).prop_map(|(mass, com)| TreeInertial::PointMass { mass, com }),
+        2 => Just(TreeInertial::Massless),
+    ]
+}
+
+fn tree_joint_strategy() -> impl Strategy<Value = TreeJoint> {
+    prop_oneof![
+        3 => Just(TreeJoint::Revolute),
+        1 => Just(TreeJoint::Continuous),
+        2 => Just(TreeJoint::Prismatic),
+        2 => Just(TreeJoint::Fixed),
+    ]
+}
+
+/// Random trees of 2-9 links with revolute, continuous, prismatic and fixed joints, rigid
+/// bodies, point masses and massless frames. Every moving joint carries a rigid body in its
+/// subtree (so M is positive definite); axes are generic or along a coordinate axis.
+pub fn tree_strategy() -> impl Strategy<Value = Vec<TreeLink>> {
+    (2usize..=9)
+        .prop_flat_map(|n| {
+            let links: Vec<_> = (0..n)
+                .map(|i| {
+                    (
+                        0..=i,
+                        tree_joint_strategy(),
+                        prop_oneof![
+                            2 => v3(1.0),
+                            1 => prop_oneof![Just([1.0, 0.0, 0.0]), Just([0.0, 1.0, 0.0]), Just([0.0, 0.0, 1.0])],
+                        ],
+                        v3(0.4),
+                        v3(3.0),
+                        inertial_strategy(),
+                    )
+                })
+                .collect();
+            links
+        })
+        .prop_filter("axes not tiny", |links| {
+            links.iter().all(|l| l.2.iter().map(|x| x * x).sum::<f64>() > 0.01)
+        })
+        .prop_map(|raw| {
+            let mut links: Vec<TreeLink> = raw
+                .into_iter()
+                .map(|(parent, joint, axis, xyz, rpy, inertial)| TreeLink {
+                    parent,
+                    joint,
+                    axis,
+                    xyz,
+                    rpy,
+                    inertial,
+                })
+                .collect();
+            // A moving joint whose subtree has no rigid body gets one.
+            let n = links.len();
+            let mut has_body = vec![false; n + 1];
+            for i in (0..n).rev() {
+                let own = matches!(links[i].inertial, TreeInertial::Body { .. });
+                has_body[i + 1] |= own;
+                if links[i].joint != TreeJoint::Fixed && !has_body[i + 1] {
+                    links[i].inertial = TreeInertial::Body {
+                        mass: 1.0,
+                        com: [0.05, -0.03, 0.1],
+                        rpy: [0.3, -0.2, 0.5],
+                        moments: [0.02, 0.03, 0.04],
+                    };
+                    has_body[i + 1] = true;
+                }
+                let parent = links[i].parent;
+                has_body[parent] |= has_body[i + 1];
+            }
+            links
+        })
+        .prop_filter("at least one moving joint", |links| tree_dofs(links) > 0)
+}
+
+/// The URDF document of a random tree: root `base`, links `l1..ln`, joints `j1..jn`.
+pub fn tree_urdf(links: &[TreeLink]) -> String {
+    let f = |v: &[f64; 3]| format!("{:e} {:e} {:e}", v[0], v[1], v[2]);
+    let mut s =
+        String::from("<?xml version=\"1.0\"?>\n<robot name=\"tree\">\n<link name=\"base\"/>\n");
+    for (i, l) in links.iter().enumerate() {
+        let name = format!("l{}", i + 1);
+        match l.inertial {
+            TreeInertial::Massless => s += &format!("<link name=\"{name}\"/>\n"),
+            TreeInertial::PointMass { mass, com } => {
+                s += &format!(
+                    "<link name=\"{name}\"><inertial><origin xyz=\"{}\"/><mass value=\"{mass:e}\"/>\
+                     <inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/></inertial></link>\n",
+                    f(&com)
+                )
+            }
+            TreeInertial::Body { mass, com, rpy, moments } => {
+                let mut m = moments;
+                m.sort_by(|x, y| x.partial_cmp(y).unwrap());
+                m[2] = m[2].min(m[0] + m[1]);
+                s += &format!(
+                    "<link name=\"{name}\"><inertial><origin xyz=\"{}\" rpy=\"{}\"/><mass value=\"{mass:e}\"/>\
+                     <inertia ixx=\"{:e}\" ixy=\"0\" ixz=\"0\" iyy=\"{:e}\" iyz=\"0\" izz=\"{:e}\"/></inertial></link>\n",
+                    f(&com),
+                    f(&rpy),
+                    m[0],
+                    m[1],
+                    m[2]
+                )
+            }
+        }
+    }
+    for (i, l) in links.iter().enumerate() {
+        let parent = if l.parent == 0 {
+            "base".to_string()
+        } else {
+            format!("l{}", l.parent)
+        };
+        let limit = match l.joint {
+            TreeJoint::Revolute => "<limit lower=\"-3\" upper=\"3\" effort=\"50\" velocity=\"4\"/>",
+            TreeJoint::Prismatic => {
+                "<limit lower=\"-0.5\" upper=\"0.5\" effort=\"200\" velocity=\"1\"/>"
+            }
+            _ => "",
+        };
+        s += &format!(
+            "<joint name=\"j{}\" type=\"{}\"><parent link=\"{parent}\"/><child link=\"l{}\"/>\
+             <origin xyz=\"{}\" rpy=\"{}\"/><axis xyz=\"{}\"/>{limit}</joint>\n",
+            i + 1,
+            l.joint.urdf(),
+            i + 1,
+            f(&l.xyz),
+            f(&l.rpy),
+            f(&l.axis)
+        );
+    }
+    s + "</robot>\n"
+}
+
+/// Number of moving joints of a random tree.
+pub fn tree_dofs(links: &[TreeLink]) -> usize {
+    links.iter().filter(|l| l.joint != TreeJoint::Fixed).count()
+}
+
+/// A random tree with a state (q, qdot, v, a) of 9 entries each (use the first nq).
+pub type TreeAndState = (Vec<TreeLink>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+pub fn tree_and_state() -> impl Strategy<Value = TreeAndState> {
+    let s = || prop::collection::vec(-1.5..1.5f64, 9);
+    (tree_strategy(), s(), s(), s(), s())
+}
