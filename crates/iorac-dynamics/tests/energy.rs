@@ -119,3 +119,72 @@ fn energy_drift_of_seven_joint_chain_is_integration_error() {
     assert!(coarse / fine > 12.0, "ratio {}", coarse / fine);
     assert!(fine < 1e-6);
 }
+
+/// Largest relative energy deviation of a passive URDF model (damping removed) released
+/// from `q0`, `qdot0` and integrated with RK4 at step `h` for `duration` s.
+fn urdf_energy_drift(urdf: &str, q0: &[f64], qd0: &[f64], h: f64, duration: f64) -> f64 {
+    let mut text = urdf.to_string();
+    while let Some(k) = text.find("damping=\"") {
+        let end = k + 9 + text[k + 9..].find('"').unwrap();
+        text.replace_range(k..=end, "damping_off=\"\"");
+    }
+    let text = text.replace("damping_off=\"\"", "damping=\"0\"");
+    let model = model_from_urdf_str(&text, "<passive>").unwrap();
+    assert!(model.damping().iter().all(|&d| d == 0.0));
+    let n = model.nq();
+    let mut data = Data::new(&model);
+    let (mut q, mut qd) = (q0.to_vec(), qd0.to_vec());
+    let tau = vec![0.0; n];
+    let e0 = energy(&model, &mut data, &q, &qd);
+    let scale = kinetic_energy(&model, &mut data, &q, &qd).unwrap().abs()
+        + potential_energy(&model, &mut data, &q).unwrap().abs();
+    let mut worst = 0.0f64;
+    let mut energy_data = Data::new(&model);
+    let mut acc = |q: &[f64], qd: &[f64]| -> Vec<f64> {
+        forward_dynamics(&model, &mut data, q, qd, &tau)
+            .unwrap()
+            .as_slice()
+            .to_vec()
+    };
+    for _ in 0..(duration / h).round() as usize {
+        let k1a = acc(&q, &qd);
+        let q2: Vec<f64> = (0..n).map(|i| q[i] + 0.5 * h * qd[i]).collect();
+        let v2: Vec<f64> = (0..n).map(|i| qd[i] + 0.5 * h * k1a[i]).collect();
+        let k2a = acc(&q2, &v2);
+        let q3: Vec<f64> = (0..n).map(|i| q[i] + 0.5 * h * v2[i]).collect();
+        let v3: Vec<f64> = (0..n).map(|i| qd[i] + 0.5 * h * k2a[i]).collect();
+        let k3a = acc(&q3, &v3);
+        let q4: Vec<f64> = (0..n).map(|i| q[i] + h * v3[i]).collect();
+        let v4: Vec<f64> = (0..n).map(|i| qd[i] + h * k3a[i]).collect();
+        let k4a = acc(&q4, &v4);
+        for i in 0..n {
+            q[i] += h / 6.0 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            qd[i] += h / 6.0 * (k1a[i] + 2.0 * k2a[i] + 2.0 * k3a[i] + k4a[i]);
+        }
+        let e = energy(&model, &mut energy_data, &q, &qd);
+        worst = worst.max((e - e0).abs() / scale);
+    }
+    worst
+}
+
+/// The exoskeleton of models/upper_limb (revolute and prismatic joints, merged fixed links
+/// with mass, massless frames), passive for 4 s: RK4 at 1 kHz conserves its energy to 1e-9;
+/// at 100 Hz and 200 Hz (where truncation, not round-off, dominates) halving the step cuts
+/// the drift by at least 12 (RK4 is fourth order): the drift is integration error, M, C and
+/// g of the mixed tree are consistent.
+#[test]
+fn energy_of_the_passive_exoskeleton_is_conserved() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../models/upper_limb/upper_limb_exo.urdf");
+    let urdf = std::fs::read_to_string(path).unwrap();
+    let q0 = [0.6, 0.9, -0.4, 0.03, 1.1, 0.5, -0.3];
+    let qd0 = [0.5, -0.8, 1.0, 0.05, -1.2, 1.5, 2.0];
+    let at_1khz = urdf_energy_drift(&urdf, &q0, &qd0, 1e-3, 4.0);
+    let coarse = urdf_energy_drift(&urdf, &q0, &qd0, 1e-2, 4.0);
+    let fine = urdf_energy_drift(&urdf, &q0, &qd0, 5e-3, 4.0);
+    println!(
+        "exoskeleton: drift {at_1khz:.3e} at 1 kHz; {coarse:.3e} at 100 Hz, {fine:.3e} at 200 Hz"
+    );
+    assert!(at_1khz < 1e-9, "drift {at_1khz:e}");
+    assert!(coarse / fine > 12.0, "ratio {}", coarse / fine);
+}

@@ -324,3 +324,76 @@ pub fn tree_and_state() -> impl Strategy<Value = TreeAndState> {
     let s = || prop::collection::vec(-1.5..1.5f64, 9);
     (tree_strategy(), s(), s(), s(), s())
 }
+
+/// A closed chain with prismatic joints: a crank (revolute z) and an arm (revolute y) carry
+/// the frame `tip`; a Cartesian slider (prismatic x, y, z) carries the frame `pin`; the
+/// closure `tip = pin` (position, 3 rows) leaves the crank and arm joints independent and
+/// the three slides dependent (their Jacobian block is a rotation: never singular).
+pub fn prismatic_closed_chain() -> (Model, iorac_dynamics::Reduction) {
+    use iorac_dynamics::{Coincidence, ConstraintSet, FrameCoincidence, Reduction};
+    let body = |m: f64, c: [f64; 3]| {
+        SpatialInertia::from_com(
+            m,
+            Vector3::from(c),
+            Matrix3::new(0.02, 0.001, 0.0, 0.001, 0.03, -0.002, 0.0, -0.002, 0.025),
+        )
+    };
+    let mut b = ModelBuilder::new();
+    b.add_body(
+        BodySpec::revolute(
+            "crank",
+            None,
+            Pose::identity(),
+            Vector3::z(),
+            body(1.2, [0.15, 0.0, 0.02]),
+        )
+        .with_joint_name("q_crank"),
+    )
+    .unwrap();
+    b.add_body(
+        BodySpec::revolute(
+            "arm",
+            Some("crank"),
+            Pose::new(rotation(&[0.2, 0.1, 0.3], 0.4), Vector3::new(0.3, 0.0, 0.0)),
+            Vector3::y(),
+            body(0.8, [0.2, 0.01, 0.05]),
+        )
+        .with_joint_name("q_arm"),
+    )
+    .unwrap();
+    b.add_frame(
+        "tip",
+        "arm",
+        Pose::from_translation(Vector3::new(0.4, 0.0, 0.1)),
+    )
+    .unwrap();
+    let slides = [
+        ("slide_x", Vector3::x()),
+        ("slide_y", Vector3::y()),
+        ("slide_z", Vector3::new(0.1, 0.2, 1.0)),
+    ];
+    let mut parent: Option<&str> = None;
+    for (k, (name, axis)) in slides.iter().enumerate() {
+        let placement = if k == 0 {
+            Pose::new(rotation(&[0.0, 0.0, 1.0], 0.3), Vector3::new(0.5, 0.2, 0.0))
+        } else {
+            Pose::identity()
+        };
+        b.add_body(
+            BodySpec::prismatic(name, parent, placement, *axis, body(0.5, [0.02, 0.0, 0.01]))
+                .with_joint_name(&format!("q_{name}"))
+                .with_damping(0.3),
+        )
+        .unwrap();
+        parent = Some(name);
+    }
+    b.add_frame("pin", "slide_z", Pose::identity()).unwrap();
+    let model = b.build();
+    let mut set = ConstraintSet::new(&model);
+    set.push(
+        FrameCoincidence::new(&model, "pin_joint", "tip", "pin", Coincidence::Position).unwrap(),
+    )
+    .unwrap();
+    let reduction = Reduction::from_joint_names(&model, set, &["q_crank", "q_arm"]).unwrap();
+    (model, reduction)
+}
