@@ -1213,4 +1213,115 @@ mass = 0.5
         let _ = std::fs::remove_dir_all(&dir);
         Ok(())
     }
+    #[test]
+    fn prismatic_bodies_and_limits() -> Result<()> {
+        let text = "[[bodies]]\nname = \"slider\"\njoint = \"s\"\ntype = \"prismatic\"\n\
+            axis = [0.0, 0.0, 2.0]\nmass = 1.0\ninertia = [0.01, 0.0, 0.0, 0.01, 0.0, 0.01]\n\
+            damping = 5.0\nlimit = { lower = 0.0, upper = 0.1, velocity = 0.05 }\n";
+        let model = build(text)?;
+        assert_eq!(
+            model.coordinate_kind(0),
+            Some(JointKind::Prismatic { axis: Vector3::z() })
+        );
+        let l = model.joint_limits()[0];
+        assert_eq!((l.lower, l.upper, l.velocity), (0.0, 0.1, 0.05));
+        assert_eq!(l.effort, f64::INFINITY);
+        assert_eq!(model.damping(), &[5.0]);
+        let bad = text.replace("upper = 0.1", "upper = -0.1");
+        let msg = message_of(build(&bad).unwrap_err());
+        assert!(msg.contains("bodies[0] 'slider'") && msg.contains("lower position limit"), "{msg}");
+        let bad = "[[bodies]]\nname = \"f\"\ntype = \"fixed\"\nlimit = { lower = 0.0 }\n";
+        let msg = message_of(build(bad).unwrap_err());
+        assert!(msg.contains("limit are only allowed"), "{msg}");
+        Ok(())
+    }
+
+    #[test]
+    fn urdf_fixed_links_merge_unless_kept_and_nominals_make_the_controller_model() -> Result<()> {
+        let dir = std::env::temp_dir().join(format!("iorac-merge-{}", std::process::id()));
+        let io = |e: std::io::Error| DynamicsError::ModelFile {
+            location: "temp".into(),
+            message: e.to_string(),
+        };
+        std::fs::create_dir_all(&dir).map_err(io)?;
+        let urdf = r#"<robot name="r">
+  <link name="base"/>
+  <link name="arm"><inertial><mass value="2"/><origin xyz="0.2 0 0"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+  <link name="sensor"><inertial><mass value="0.3"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+  <link name="tool0"/>
+  <link name="load"/>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="10" velocity="1"/></joint>
+  <joint name="sensor_mount" type="fixed"><parent link="arm"/><child link="sensor"/>
+    <origin xyz="0.4 0 0"/></joint>
+  <joint name="tool_mount" type="fixed"><parent link="sensor"/><child link="tool0"/>
+    <origin xyz="0.05 0 0"/></joint>
+  <joint name="load_mount" type="fixed"><parent link="tool0"/><child link="load"/></joint>
+</robot>"#;
+        std::fs::write(dir.join("r.urdf"), urdf).map_err(io)?;
+        let base = "urdf = \"r.urdf\"\n";
+        // merged: one body; tool0 is a frame of arm, 0.45 m out
+        let model = model_from_toml_str(base, "m.toml", &dir)?;
+        assert_eq!(model.nbodies(), 1);
+        let tool = model.frame_index("tool0")?;
+        assert_eq!(model.frames()[tool].body, Some(0));
+        assert!((model.frames()[tool].placement.translation.x - 0.45).abs() < 1e-15);
+        assert!((model.bodies()[0].inertia.mass - 2.3).abs() < 1e-15);
+        // keep_links, an uncertain body and a frame on a merged link
+        let text = format!(
+            "{base}keep_links = [\"sensor\"]\n[[frames]]\nname = \"grip\"\nbody = \"tool0\"\n\
+             xyz = [0.0, 0.0, 0.1]\n[[uncertain]]\nkind = \"rigid_body\"\nname = \"u\"\n\
+             body = \"load\"\nnominal = \"zero\"\n"
+        );
+        let model = model_from_toml_str(&text, "m.toml", &dir)?;
+        let names: Vec<&str> = model.bodies().iter().map(|b| b.name.as_str()).collect();
+        assert_eq!(names, ["arm", "sensor", "load"]);
+        let grip = model.frame_index("grip")?;
+        assert_eq!(model.frames()[grip].body, Some(1), "tool0 was merged into sensor");
+        let p = model.frames()[grip].placement.translation;
+        assert!((p - Vector3::new(0.05, 0.0, 0.1)).norm() < 1e-15, "{p}");
+        // merge off
+        let off = model_from_toml_str(&format!("{base}merge_fixed_links = false\n"), "m.toml", &dir)?;
+        assert_eq!(off.nbodies(), 4);
+        // nominals: zero, model, numbers
+        let file = parse_model_file(&text, "m.toml")?;
+        let ctrl = controller_model(&model, &file.uncertain, "m.toml")?;
+        assert_eq!(ctrl.bodies()[2].inertia, SpatialInertia::zero());
+        let sensor_uncertain = |nominal: &str| {
+            format!(
+                "{base}[[uncertain]]\nkind = \"rigid_body\"\nname = \"s\"\nbody = \"sensor\"\n\
+                 nominal = {nominal}\n"
+            )
+        };
+        let text = sensor_uncertain("\"model\"");
+        let file = parse_model_file(&text, "m.toml")?;
+        let model = build_model(&file, "m.toml", &dir)?;
+        assert_eq!(controller_model(&model, &file.uncertain, "m.toml")?, model);
+        let text = sensor_uncertain("{ mass = 0.5, com = [0.0, 0.0, 0.1], inertia = [0.002, 0.0, 0.0, 0.002, 0.0, 0.001] }");
+        let file = parse_model_file(&text, "m.toml")?;
+        let model = build_model(&file, "m.toml", &dir)?;
+        let ctrl = controller_model(&model, &file.uncertain, "m.toml")?;
+        let s = model.body_index("sensor")?;
+        let expected = SpatialInertia::from_com(
+            0.5,
+            Vector3::new(0.0, 0.0, 0.1),
+            Matrix3::from_diagonal(&Vector3::new(0.002, 0.002, 0.001)),
+        );
+        assert_eq!(ctrl.bodies()[s].inertia, expected);
+        assert_eq!(ctrl.bodies()[0], model.bodies()[0], "other bodies unchanged");
+        // errors: an unknown nominal keyword names the line; keep_links of a missing link
+        let text = sensor_uncertain("\"none\"");
+        let msg = message_of(parse_model_file(&text, "m.toml").unwrap_err());
+        assert!(msg.contains("m.toml, line") && msg.contains("nominal = \"none\" is unknown"), "{msg}");
+        let msg = message_of(
+            model_from_toml_str(&format!("{base}keep_links = [\"nope\"]\n"), "m.toml", &dir).unwrap_err(),
+        );
+        assert!(msg.contains("keep_links") && msg.contains("'nope'"), "{msg}");
+        let msg = message_of(model_from_toml_str("keep_links = [\"x\"]\n", "m.toml", &dir).unwrap_err());
+        assert!(msg.contains("no urdf key"), "{msg}");
+        let _ = std::fs::remove_dir_all(&dir);
+        Ok(())
+    }
 }
