@@ -1229,7 +1229,10 @@ mass = 0.5
         assert_eq!(model.damping(), &[5.0]);
         let bad = text.replace("upper = 0.1", "upper = -0.1");
         let msg = message_of(build(&bad).unwrap_err());
-        assert!(msg.contains("bodies[0] 'slider'") && msg.contains("lower position limit"), "{msg}");
+        assert!(
+            msg.contains("bodies[0] 'slider'") && msg.contains("lower position limit"),
+            "{msg}"
+        );
         let bad = "[[bodies]]\nname = \"f\"\ntype = \"fixed\"\nlimit = { lower = 0.0 }\n";
         let msg = message_of(build(bad).unwrap_err());
         assert!(msg.contains("limit are only allowed"), "{msg}");
@@ -1279,11 +1282,19 @@ mass = 0.5
         let names: Vec<&str> = model.bodies().iter().map(|b| b.name.as_str()).collect();
         assert_eq!(names, ["arm", "sensor", "load"]);
         let grip = model.frame_index("grip")?;
-        assert_eq!(model.frames()[grip].body, Some(1), "tool0 was merged into sensor");
+        assert_eq!(
+            model.frames()[grip].body,
+            Some(1),
+            "tool0 was merged into sensor"
+        );
         let p = model.frames()[grip].placement.translation;
         assert!((p - Vector3::new(0.05, 0.0, 0.1)).norm() < 1e-15, "{p}");
         // merge off
-        let off = model_from_toml_str(&format!("{base}merge_fixed_links = false\n"), "m.toml", &dir)?;
+        let off = model_from_toml_str(
+            &format!("{base}merge_fixed_links = false\n"),
+            "m.toml",
+            &dir,
+        )?;
         assert_eq!(off.nbodies(), 4);
         // nominals: zero, model, numbers
         let file = parse_model_file(&text, "m.toml")?;
@@ -1299,7 +1310,9 @@ mass = 0.5
         let file = parse_model_file(&text, "m.toml")?;
         let model = build_model(&file, "m.toml", &dir)?;
         assert_eq!(controller_model(&model, &file.uncertain, "m.toml")?, model);
-        let text = sensor_uncertain("{ mass = 0.5, com = [0.0, 0.0, 0.1], inertia = [0.002, 0.0, 0.0, 0.002, 0.0, 0.001] }");
+        let text = sensor_uncertain(
+            "{ mass = 0.5, com = [0.0, 0.0, 0.1], inertia = [0.002, 0.0, 0.0, 0.002, 0.0, 0.001] }",
+        );
         let file = parse_model_file(&text, "m.toml")?;
         let model = build_model(&file, "m.toml", &dir)?;
         let ctrl = controller_model(&model, &file.uncertain, "m.toml")?;
@@ -1310,16 +1323,28 @@ mass = 0.5
             Matrix3::from_diagonal(&Vector3::new(0.002, 0.002, 0.001)),
         );
         assert_eq!(ctrl.bodies()[s].inertia, expected);
-        assert_eq!(ctrl.bodies()[0], model.bodies()[0], "other bodies unchanged");
+        assert_eq!(
+            ctrl.bodies()[0],
+            model.bodies()[0],
+            "other bodies unchanged"
+        );
         // errors: an unknown nominal keyword names the line; keep_links of a missing link
         let text = sensor_uncertain("\"none\"");
         let msg = message_of(parse_model_file(&text, "m.toml").unwrap_err());
-        assert!(msg.contains("m.toml, line") && msg.contains("nominal = \"none\" is unknown"), "{msg}");
-        let msg = message_of(
-            model_from_toml_str(&format!("{base}keep_links = [\"nope\"]\n"), "m.toml", &dir).unwrap_err(),
+        assert!(
+            msg.contains("m.toml, line") && msg.contains("nominal = \"none\" is unknown"),
+            "{msg}"
         );
-        assert!(msg.contains("keep_links") && msg.contains("'nope'"), "{msg}");
-        let msg = message_of(model_from_toml_str("keep_links = [\"x\"]\n", "m.toml", &dir).unwrap_err());
+        let msg = message_of(
+            model_from_toml_str(&format!("{base}keep_links = [\"nope\"]\n"), "m.toml", &dir)
+                .unwrap_err(),
+        );
+        assert!(
+            msg.contains("keep_links") && msg.contains("'nope'"),
+            "{msg}"
+        );
+        let msg =
+            message_of(model_from_toml_str("keep_links = [\"x\"]\n", "m.toml", &dir).unwrap_err());
         assert!(msg.contains("no urdf key"), "{msg}");
         let _ = std::fs::remove_dir_all(&dir);
         Ok(())

@@ -13,7 +13,10 @@ use nalgebra::{DMatrix, DVector};
 fn human() -> (Model, Model) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/human_body.urdf");
     let merged = model_from_urdf_file(&path).unwrap();
-    let options = UrdfOptions { merge_fixed_links: false, ..UrdfOptions::default() };
+    let options = UrdfOptions {
+        merge_fixed_links: false,
+        ..UrdfOptions::default()
+    };
     (merged, load_urdf_file(&path, &options).unwrap().model)
 }
 
@@ -28,19 +31,38 @@ fn whole_body_tree_loads_with_massless_intermediate_links() {
     assert_eq!(model.nq(), 41);
     assert_eq!(model.nbodies(), 41, "one body per moving joint");
     assert_eq!(unmerged.nbodies(), 47);
-    let merged: Vec<&str> = model.merged_links().iter().map(|l| l.name.as_str()).collect();
+    let merged: Vec<&str> = model
+        .merged_links()
+        .iter()
+        .map(|l| l.name.as_str())
+        .collect();
     assert_eq!(
         merged,
-        ["pelvis", "head_marker", "right_hand_marker", "left_hand_marker", "right_heel_marker", "left_heel_marker"]
+        [
+            "pelvis",
+            "head_marker",
+            "right_hand_marker",
+            "left_hand_marker",
+            "right_heel_marker",
+            "left_heel_marker"
+        ]
     );
     // the pelvis is fixed in the world: a world frame, its children hang from the world
     let pelvis = model.frame_index("pelvis").unwrap();
     assert_eq!(model.frames()[pelvis].body, None);
-    let massless = model.bodies().iter().filter(|b| b.inertia.is_zero()).count();
+    let massless = model
+        .bodies()
+        .iter()
+        .filter(|b| b.inertia.is_zero())
+        .count();
     assert_eq!(massless, 20, "intermediate links of the multi-axis joints");
     // a branching tree: the thorax carries the neck and both arms
     let thorax = model.body_index("thorax").unwrap();
-    let children = model.bodies().iter().filter(|b| b.parent == Some(thorax)).count();
+    let children = model
+        .bodies()
+        .iter()
+        .filter(|b| b.parent == Some(thorax))
+        .count();
     assert_eq!(children, 3);
 }
 
@@ -51,7 +73,12 @@ fn whole_body_dynamics_pass_the_oracles() {
     let mut data = Data::new(&model);
     let mut du = Data::new(&unmerged);
     for seed in [0.37, 1.91] {
-        let (q, qd, v, a) = (state(n, seed), state(n, seed * 1.3), state(n, seed * 0.7), state(n, seed * 2.1));
+        let (q, qd, v, a) = (
+            state(n, seed),
+            state(n, seed * 1.3),
+            state(n, seed * 0.7),
+            state(n, seed * 2.1),
+        );
         let m = inertia_matrix(&model, &mut data, &q).unwrap().clone();
         let scale = 1.0 + max_abs(&m);
         assert!(m.clone().symmetric_eigen().eigenvalues.min() > 0.0);
@@ -65,14 +92,32 @@ fn whole_body_dynamics_pass_the_oracles() {
             e
         };
         for j in 0..n {
-            let tau = inverse_dynamics(&model, &mut data, &q, &zero, &zero, &unit(j), Factorisation::Christoffel)
-                .unwrap()
-                .clone();
+            let tau = inverse_dynamics(
+                &model,
+                &mut data,
+                &q,
+                &zero,
+                &zero,
+                &unit(j),
+                Factorisation::Christoffel,
+            )
+            .unwrap()
+            .clone();
             assert!((tau - &g - m.column(j)).amax() <= 1e-12 * scale);
         }
         // Christoffel symbols from unit-velocity calls
         let mut c_of = |v: &[f64]| -> DVector<f64> {
-            inverse_dynamics(&model, &mut data, &q, v, v, &zero, Factorisation::Christoffel).unwrap() - &g
+            inverse_dynamics(
+                &model,
+                &mut data,
+                &q,
+                v,
+                v,
+                &zero,
+                Factorisation::Christoffel,
+            )
+            .unwrap()
+                - &g
         };
         let cj: Vec<DVector<f64>> = (0..n).map(|j| c_of(&unit(j))).collect();
         let mut built = DMatrix::zeros(n, n);
@@ -90,9 +135,17 @@ fn whole_body_dynamics_pass_the_oracles() {
                 }
             }
         }
-        let c = coriolis_matrix(&model, &mut data, &q, &qd, Factorisation::Christoffel).unwrap().clone();
-        assert!(max_abs(&(&c - &built)) <= 1e-11 * (1.0 + max_abs(&c)), "{}", max_abs(&(&c - &built)));
-        let cu = coriolis_matrix(&unmerged, &mut du, &q, &qd, Factorisation::Christoffel).unwrap().clone();
+        let c = coriolis_matrix(&model, &mut data, &q, &qd, Factorisation::Christoffel)
+            .unwrap()
+            .clone();
+        assert!(
+            max_abs(&(&c - &built)) <= 1e-11 * (1.0 + max_abs(&c)),
+            "{}",
+            max_abs(&(&c - &built))
+        );
+        let cu = coriolis_matrix(&unmerged, &mut du, &q, &qd, Factorisation::Christoffel)
+            .unwrap()
+            .clone();
         assert!(max_abs(&(&c - &cu)) <= 1e-12 * (1.0 + max_abs(&c)));
         // Mdot - 2C skew (central differences, step 1e-6, tolerance 1e-7 |M|)
         let h = 1e-6;
@@ -102,13 +155,25 @@ fn whole_body_dynamics_pass_the_oracles() {
             - inertia_matrix(&model, &mut data, &qm).unwrap())
             / (2.0 * h);
         for f in [Factorisation::Christoffel, Factorisation::BodyJacobian] {
-            let c = coriolis_matrix(&model, &mut data, &q, &qd, f).unwrap().clone();
+            let c = coriolis_matrix(&model, &mut data, &q, &qd, f)
+                .unwrap()
+                .clone();
             let skew = &mdot - &c * 2.0;
-            assert!(max_abs(&(&skew + skew.transpose())) <= 1e-7 * scale, "{f:?}");
+            assert!(
+                max_abs(&(&skew + skew.transpose())) <= 1e-7 * scale,
+                "{f:?}"
+            );
             let pi = DVector::from_vec(model.parameters());
-            let tau = inverse_dynamics(&model, &mut data, &q, &qd, &v, &a, f).unwrap().clone();
-            let y = regressor(&model, &mut data, &q, &qd, &v, &a, f).unwrap().clone();
-            assert!((&y * pi - &tau).amax() <= 1e-12 * (1.0 + tau.amax()), "{f:?}");
+            let tau = inverse_dynamics(&model, &mut data, &q, &qd, &v, &a, f)
+                .unwrap()
+                .clone();
+            let y = regressor(&model, &mut data, &q, &qd, &v, &a, f)
+                .unwrap()
+                .clone();
+            assert!(
+                (&y * pi - &tau).amax() <= 1e-12 * (1.0 + tau.amax()),
+                "{f:?}"
+            );
         }
     }
 }
