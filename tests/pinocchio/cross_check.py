@@ -39,6 +39,7 @@ FIXED_DESCRIPTIONS = [
     "models/upper_limb/upper_limb_exo.urdf",
     "crates/iorac-dynamics/tests/data/arm3.urdf",
     "crates/iorac-dynamics/tests/data/human_body.urdf",
+    "crates/iorac-dynamics/tests/data/ur5_like.urdf",
 ]
 
 

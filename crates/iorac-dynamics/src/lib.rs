@@ -1,8 +1,10 @@
 //! Rigid multibody dynamics for robust adaptive control (paper Eqs. 1-3, 15b, 16).
 //!
-//! An immutable [`Model`] (kinematic tree of revolute and fixed joints, bodies, named frames,
-//! gravity-only point weights, joint damping) and a preallocated [`Data`] workspace; the
-//! algorithms are free functions over the two and never allocate once `Data` exists:
+//! An immutable [`Model`] (kinematic tree of revolute, prismatic and fixed joints, bodies,
+//! named frames, gravity-only point weights, joint damping and limits; links on fixed joints
+//! merged into their bodies by the URDF importer, [`model_from_urdf_file`]) and a
+//! preallocated [`Data`] workspace; the algorithms are free functions over the two and
+//! never allocate once `Data` exists:
 //!
 //! * [`inertia_matrix`] M(q) (composite-rigid-body algorithm);
 //! * [`coriolis_matrix`] C(q, qdot), Christoffel-consistent by default
@@ -12,6 +14,7 @@
 //! * [`inverse_dynamics`]: Slotine-Li `tau = M(q) a + C(q, qdot) v + g(q)` in O(n);
 //! * [`regressor()`]: `Y(q, qdot, v, a)` with `Y pi = tau`, split into inertial and gravity
 //!   parts; `*_subset` variants give the known part (M0, C0, h0 of Eq. 3) of a body subset;
+//!   [`link_regressor`] the columns of every URDF link, merged ones included;
 //! * kinematics of frames ([`frame_pose`], [`frame_velocity`], [`frame_jacobian`],
 //!   [`frame_jdot_qdot`]) and generalized forces of loads ([`point_force_generalized`]).
 //! * closed chains ([`constraints`]): loop closures [`FrameCoincidence`] and scalar joint-space

@@ -1,5 +1,6 @@
-//! The immutable multibody description (`Model`): kinematic tree of bodies and joints,
-//! named frames, gravity-only point weights, joint damping, and its builder.
+//! The immutable multibody description (`Model`): kinematic tree of bodies on revolute,
+//! prismatic and fixed joints, named frames, gravity-only point weights, joint damping and
+//! limits, the links merged into bodies; its builder and the merging of fixed links.
 
 use nalgebra::{Matrix3, Vector3};
 
