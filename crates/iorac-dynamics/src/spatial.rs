@@ -359,14 +359,9 @@ impl SpatialInertia {
 /// origin in parent axes ([`SpatialInertia::to_parent`]). Row `j`, column `k`:
 /// `A[j][k]` = parameter `j` of the unit inertia `k` moved to the parent.
 pub fn parameter_map(pose: &Pose) -> [[f64; PARAMETERS_PER_BODY]; PARAMETERS_PER_BODY] {
-    let mut a = [[0.0; PARAMETERS_PER_BODY]; PARAMETERS_PER_BODY];
-    for k in 0..PARAMETERS_PER_BODY {
-        let column = SpatialInertia::basis(k).to_parent(pose).parameters();
-        for (j, x) in column.iter().enumerate() {
-            a[j][k] = *x;
-        }
-    }
-    a
+    let columns: [[f64; PARAMETERS_PER_BODY]; PARAMETERS_PER_BODY] =
+        std::array::from_fn(|k| SpatialInertia::basis(k).to_parent(pose).parameters());
+    std::array::from_fn(|j| std::array::from_fn(|k| columns[k][j]))
 }
 
 impl std::ops::Add for SpatialInertia {
@@ -492,5 +487,21 @@ mod tests {
         let lhs = pose.force_to_parent(&i.apply(&vc));
         let rhs = i.to_parent(&pose).apply(&vp);
         assert!((lhs.n - rhs.n).norm() < 1e-14 && (lhs.f - rhs.f).norm() < 1e-14);
+    }
+
+    #[test]
+    fn parameter_map_moves_parameters_like_to_parent() {
+        let i = sample_inertia();
+        let pose = Pose::new(
+            axis_angle_rotation(&Vector3::new(0.6, 0.0, 0.8), -1.1),
+            Vector3::new(0.3, -0.2, 0.5),
+        );
+        let a = parameter_map(&pose);
+        let p = i.parameters();
+        let moved = i.to_parent(&pose).parameters();
+        for j in 0..PARAMETERS_PER_BODY {
+            let ap: f64 = (0..PARAMETERS_PER_BODY).map(|k| a[j][k] * p[k]).sum();
+            assert!((ap - moved[j]).abs() < 1e-14, "{j}: {ap} vs {}", moved[j]);
+        }
     }
 }
