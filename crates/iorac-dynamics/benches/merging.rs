@@ -77,6 +77,32 @@ fn merged_by_hand(unmerged: &Model) -> Model {
     builder.build()
 }
 
+/// The benchmarked descriptions, each as (merged at build, merged by hand, unmerged).
+fn descriptions() -> Vec<(&'static str, [Model; 3])> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    [
+        ("ur5_like", root.join("tests/data/ur5_like.urdf")),
+        (
+            "upper_limb_exo",
+            root.join("../../models/upper_limb/upper_limb_exo.urdf"),
+        ),
+    ]
+    .into_iter()
+    .map(|(name, path)| {
+        let at_build = model_from_urdf_file(&path).unwrap();
+        let options = UrdfOptions {
+            merge_fixed_links: false,
+            ..UrdfOptions::default()
+        };
+        let unmerged = load_urdf_file(&path, &options).unwrap().model;
+        let by_hand = merged_by_hand(&unmerged);
+        assert_eq!(at_build.nbodies(), by_hand.nbodies());
+        assert_eq!(at_build.parameters().len(), by_hand.parameters().len());
+        (name, [at_build, by_hand, unmerged])
+    })
+    .collect()
+}
+
 /// The state of a bench call: q, qdot, v, a.
 fn state(n: usize) -> [Vec<f64>; 4] {
     [
@@ -133,23 +159,7 @@ const KERNELS: [(&str, Kernel); 7] = [
 ];
 
 fn bench(c: &mut Criterion) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    for (name, path) in [
-        ("ur5_like", root.join("tests/data/ur5_like.urdf")),
-        (
-            "upper_limb_exo",
-            root.join("../../models/upper_limb/upper_limb_exo.urdf"),
-        ),
-    ] {
-        let at_build = model_from_urdf_file(&path).unwrap();
-        let options = UrdfOptions {
-            merge_fixed_links: false,
-            ..UrdfOptions::default()
-        };
-        let unmerged = load_urdf_file(&path, &options).unwrap().model;
-        let by_hand = merged_by_hand(&unmerged);
-        assert_eq!(at_build.nbodies(), by_hand.nbodies());
-        assert_eq!(at_build.parameters().len(), by_hand.parameters().len());
+    for (name, [at_build, by_hand, unmerged]) in descriptions() {
         let s = state(at_build.nq());
         // the variants of one kernel run back to back, so that drifts of the machine's speed
         // affect them alike
@@ -178,22 +188,8 @@ fn interleaved(_: &mut Criterion) {
     const BATCHES: usize = 41;
     const CALLS: usize = 2000;
     const LAYOUTS: usize = 7;
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     println!("interleaved medians ({BATCHES} batches of {CALLS} calls per variant):");
-    for (name, path) in [
-        ("ur5_like", root.join("tests/data/ur5_like.urdf")),
-        (
-            "upper_limb_exo",
-            root.join("../../models/upper_limb/upper_limb_exo.urdf"),
-        ),
-    ] {
-        let at_build = model_from_urdf_file(&path).unwrap();
-        let options = UrdfOptions {
-            merge_fixed_links: false,
-            ..UrdfOptions::default()
-        };
-        let unmerged = load_urdf_file(&path, &options).unwrap().model;
-        let by_hand = merged_by_hand(&unmerged);
+    for (name, [at_build, by_hand, unmerged]) in descriptions() {
         let models = [&at_build, &by_hand, &unmerged];
         let s = state(at_build.nq());
         for (kernel, call) in KERNELS {

@@ -13,6 +13,34 @@ fn allocations_during(f: impl FnOnce()) -> usize {
     iorac_testkit::count_allocations(f).0
 }
 
+/// Calls every tree kernel once at the state `[q, qdot, v, a]` for factorisation `f`, with
+/// body selection `include` and frame `frame` (no allocation expected).
+fn call_kernels(
+    model: &Model,
+    data: &mut Data,
+    [q, qd, v, a]: [&[f64]; 4],
+    f: Factorisation,
+    include: &[bool],
+    frame: usize,
+    out: &mut nalgebra::DVector<f64>,
+) {
+    inertia_matrix(model, data, q).unwrap();
+    inertia_matrix_subset(model, data, q, Some(include)).unwrap();
+    coriolis_matrix(model, data, q, qd, f).unwrap();
+    inverse_dynamics(model, data, q, qd, v, a, f).unwrap();
+    inverse_dynamics_subset(model, data, q, qd, v, a, f, Some(include)).unwrap();
+    generalized_gravity(model, data, q).unwrap();
+    bias_force(model, data, q, qd).unwrap();
+    regressor_subset(model, data, q, qd, v, a, f, Some(include)).unwrap();
+    regressor(model, data, q, qd, v, a, f).unwrap();
+    forward_dynamics(model, data, q, qd, a).unwrap();
+    frame_jacobian(model, data, q, frame).unwrap();
+    frame_jdot_qdot(model, data, q, qd, frame).unwrap();
+    frame_velocity(model, data, q, qd, frame).unwrap();
+    point_force_generalized(model, data, q, frame, &Vector3::new(0.0, 1.0, 0.0), out).unwrap();
+    damping_force(model, qd, out).unwrap();
+}
+
 #[test]
 fn algorithms_do_not_allocate() {
     let mut b = ModelBuilder::new();
@@ -57,27 +85,15 @@ fn algorithms_do_not_allocate() {
     let mut out = nalgebra::DVector::zeros(7);
     for f in [Factorisation::Christoffel, Factorisation::BodyJacobian] {
         let n = allocations_during(|| {
-            inertia_matrix(&model, &mut data, &q).unwrap();
-            inertia_matrix_subset(&model, &mut data, &q, Some(&include)).unwrap();
-            coriolis_matrix(&model, &mut data, &q, &qd, f).unwrap();
-            inverse_dynamics(&model, &mut data, &q, &qd, &v, &a, f).unwrap();
-            inverse_dynamics_subset(&model, &mut data, &q, &qd, &v, &a, f, Some(&include)).unwrap();
-            generalized_gravity(&model, &mut data, &q).unwrap();
-            bias_force(&model, &mut data, &q, &qd).unwrap();
-            regressor(&model, &mut data, &q, &qd, &v, &a, f).unwrap();
-            forward_dynamics(&model, &mut data, &q, &qd, &a).unwrap();
-            frame_jacobian(&model, &mut data, &q, tip).unwrap();
-            frame_jdot_qdot(&model, &mut data, &q, &qd, tip).unwrap();
-            point_force_generalized(
+            call_kernels(
                 &model,
                 &mut data,
-                &q,
+                [&q, &qd, &v, &a],
+                f,
+                &include,
                 tip,
-                &Vector3::new(0.0, 1.0, 0.0),
                 &mut out,
-            )
-            .unwrap();
-            damping_force(&model, &qd, &mut out).unwrap();
+            );
         });
         assert_eq!(n, 0, "{f:?}: {n} allocations");
     }
@@ -108,21 +124,18 @@ fn prismatic_merged_and_closed_chain_kernels_do_not_allocate() {
     let mut per_link = nalgebra::DMatrix::zeros(7, model.link_parameter_names().len());
     for f in [Factorisation::Christoffel, Factorisation::BodyJacobian] {
         let n = allocations_during(|| {
-            inertia_matrix(&model, &mut data, &q).unwrap();
-            inertia_matrix_subset(&model, &mut data, &q, Some(&include)).unwrap();
-            coriolis_matrix(&model, &mut data, &q, &qd, f).unwrap();
-            inverse_dynamics(&model, &mut data, &q, &qd, &v, &a, f).unwrap();
-            generalized_gravity(&model, &mut data, &q).unwrap();
-            regressor(&model, &mut data, &q, &qd, &v, &a, f).unwrap();
-            link_regressor(&model, &data, &mut per_link).unwrap();
-            regressor_subset(&model, &mut data, &q, &qd, &v, &a, f, Some(&include)).unwrap();
-            forward_dynamics(&model, &mut data, &q, &qd, &a).unwrap();
             for frame in [tool, world_frame] {
-                frame_jacobian(&model, &mut data, &q, frame).unwrap();
-                frame_jdot_qdot(&model, &mut data, &q, &qd, frame).unwrap();
-                frame_velocity(&model, &mut data, &q, &qd, frame).unwrap();
+                call_kernels(
+                    &model,
+                    &mut data,
+                    [&q, &qd, &v, &a],
+                    f,
+                    &include,
+                    frame,
+                    &mut out,
+                );
             }
-            point_force_generalized(&model, &mut data, &q, tool, &Vector3::z(), &mut out).unwrap();
+            link_regressor(&model, &data, &mut per_link).unwrap();
         });
         assert_eq!(n, 0, "{f:?}: {n} allocations");
     }

@@ -59,39 +59,46 @@ fn energy(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> f64 {
 /// Largest relative energy deviation of an `n`-joint chain released from a fixed state and
 /// integrated with RK4 at step `h` for 10 s.
 fn energy_drift(n: usize, h: f64) -> f64 {
-    let model = chain(n);
-    let mut data = Data::new(&model);
-    let mut q: Vec<f64> = (0..n).map(|i| 0.4 - 0.2 * i as f64).collect();
-    let mut qd: Vec<f64> = (0..n).map(|i| 0.5 * (-1.0f64).powi(i as i32)).collect();
+    let q: Vec<f64> = (0..n).map(|i| 0.4 - 0.2 * i as f64).collect();
+    let qd: Vec<f64> = (0..n).map(|i| 0.5 * (-1.0f64).powi(i as i32)).collect();
+    rk4_energy_drift(&chain(n), &q, &qd, h, 10.0)
+}
+
+/// Largest relative energy deviation of `model`, passive (no torque), released from `q0`,
+/// `qd0` and integrated with RK4 at step `h` for `duration` s; relative to kinetic plus
+/// |potential| energy at the start, so that a near-zero total cannot hide drift.
+fn rk4_energy_drift(model: &Model, q0: &[f64], qd0: &[f64], h: f64, duration: f64) -> f64 {
+    let n = model.nq();
+    let mut data = Data::new(model);
+    let mut energy_data = Data::new(model);
+    let (mut q, mut qd) = (q0.to_vec(), qd0.to_vec());
     let tau = vec![0.0; n];
-    let e0 = energy(&model, &mut data, &q, &qd);
-    // energy scale: kinetic + |potential| so a near-zero total cannot hide drift
-    let scale = kinetic_energy(&model, &mut data, &q, &qd).unwrap().abs()
-        + potential_energy(&model, &mut data, &q).unwrap().abs();
+    let e0 = energy(model, &mut data, &q, &qd);
+    let scale = kinetic_energy(model, &mut data, &q, &qd).unwrap().abs()
+        + potential_energy(model, &mut data, &q).unwrap().abs();
     let mut worst = 0.0f64;
-    let acc = |data: &mut Data, q: &[f64], qd: &[f64]| -> Vec<f64> {
-        forward_dynamics(&model, data, q, qd, &tau)
+    let mut acc = |q: &[f64], qd: &[f64]| -> Vec<f64> {
+        forward_dynamics(model, &mut data, q, qd, &tau)
             .unwrap()
             .as_slice()
             .to_vec()
     };
-    for _step in 0..(10.0 / h).round() as usize {
-        let k1v = qd.clone();
-        let k1a = acc(&mut data, &q, &qd);
-        let q2: Vec<f64> = (0..n).map(|i| q[i] + 0.5 * h * k1v[i]).collect();
+    for _step in 0..(duration / h).round() as usize {
+        let k1a = acc(&q, &qd);
+        let q2: Vec<f64> = (0..n).map(|i| q[i] + 0.5 * h * qd[i]).collect();
         let v2: Vec<f64> = (0..n).map(|i| qd[i] + 0.5 * h * k1a[i]).collect();
-        let k2a = acc(&mut data, &q2, &v2);
+        let k2a = acc(&q2, &v2);
         let q3: Vec<f64> = (0..n).map(|i| q[i] + 0.5 * h * v2[i]).collect();
         let v3: Vec<f64> = (0..n).map(|i| qd[i] + 0.5 * h * k2a[i]).collect();
-        let k3a = acc(&mut data, &q3, &v3);
+        let k3a = acc(&q3, &v3);
         let q4: Vec<f64> = (0..n).map(|i| q[i] + h * v3[i]).collect();
         let v4: Vec<f64> = (0..n).map(|i| qd[i] + h * k3a[i]).collect();
-        let k4a = acc(&mut data, &q4, &v4);
+        let k4a = acc(&q4, &v4);
         for i in 0..n {
-            q[i] += h / 6.0 * (k1v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            q[i] += h / 6.0 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
             qd[i] += h / 6.0 * (k1a[i] + 2.0 * k2a[i] + 2.0 * k3a[i] + k4a[i]);
         }
-        let e = energy(&model, &mut data, &q, &qd);
+        let e = energy(model, &mut energy_data, &q, &qd);
         worst = worst.max((e - e0).abs() / scale);
     }
     worst
@@ -120,8 +127,8 @@ fn energy_drift_of_seven_joint_chain_is_integration_error() {
     assert!(fine < 1e-6);
 }
 
-/// Largest relative energy deviation of a passive URDF model (damping removed) released
-/// from `q0`, `qdot0` and integrated with RK4 at step `h` for `duration` s.
+/// Largest relative energy deviation of a URDF model with its damping removed (see
+/// [`rk4_energy_drift`]).
 fn urdf_energy_drift(urdf: &str, q0: &[f64], qd0: &[f64], h: f64, duration: f64) -> f64 {
     let mut text = urdf.to_string();
     while let Some(k) = text.find("damping=\"") {
@@ -131,40 +138,7 @@ fn urdf_energy_drift(urdf: &str, q0: &[f64], qd0: &[f64], h: f64, duration: f64)
     let text = text.replace("damping_off=\"\"", "damping=\"0\"");
     let model = model_from_urdf_str(&text, "<passive>").unwrap();
     assert!(model.damping().iter().all(|&d| d == 0.0));
-    let n = model.nq();
-    let mut data = Data::new(&model);
-    let (mut q, mut qd) = (q0.to_vec(), qd0.to_vec());
-    let tau = vec![0.0; n];
-    let e0 = energy(&model, &mut data, &q, &qd);
-    let scale = kinetic_energy(&model, &mut data, &q, &qd).unwrap().abs()
-        + potential_energy(&model, &mut data, &q).unwrap().abs();
-    let mut worst = 0.0f64;
-    let mut energy_data = Data::new(&model);
-    let mut acc = |q: &[f64], qd: &[f64]| -> Vec<f64> {
-        forward_dynamics(&model, &mut data, q, qd, &tau)
-            .unwrap()
-            .as_slice()
-            .to_vec()
-    };
-    for _ in 0..(duration / h).round() as usize {
-        let k1a = acc(&q, &qd);
-        let q2: Vec<f64> = (0..n).map(|i| q[i] + 0.5 * h * qd[i]).collect();
-        let v2: Vec<f64> = (0..n).map(|i| qd[i] + 0.5 * h * k1a[i]).collect();
-        let k2a = acc(&q2, &v2);
-        let q3: Vec<f64> = (0..n).map(|i| q[i] + 0.5 * h * v2[i]).collect();
-        let v3: Vec<f64> = (0..n).map(|i| qd[i] + 0.5 * h * k2a[i]).collect();
-        let k3a = acc(&q3, &v3);
-        let q4: Vec<f64> = (0..n).map(|i| q[i] + h * v3[i]).collect();
-        let v4: Vec<f64> = (0..n).map(|i| qd[i] + h * k3a[i]).collect();
-        let k4a = acc(&q4, &v4);
-        for i in 0..n {
-            q[i] += h / 6.0 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
-            qd[i] += h / 6.0 * (k1a[i] + 2.0 * k2a[i] + 2.0 * k3a[i] + k4a[i]);
-        }
-        let e = energy(&model, &mut energy_data, &q, &qd);
-        worst = worst.max((e - e0).abs() / scale);
-    }
-    worst
+    rk4_energy_drift(&model, q0, qd0, h, duration)
 }
 
 /// The exoskeleton of models/upper_limb (revolute and prismatic joints, merged fixed links

@@ -6,9 +6,9 @@
 
 mod common;
 
-use common::max_abs;
+use common::{christoffel_by_unit_velocities, max_abs};
 use iorac_dynamics::*;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 
 fn human() -> (Model, Model) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/human_body.urdf");
@@ -105,36 +105,7 @@ fn whole_body_dynamics_pass_the_oracles() {
             .clone();
             assert!((tau - &g - m.column(j)).amax() <= 1e-12 * scale);
         }
-        // Christoffel symbols from unit-velocity calls
-        let mut c_of = |v: &[f64]| -> DVector<f64> {
-            inverse_dynamics(
-                &model,
-                &mut data,
-                &q,
-                v,
-                v,
-                &zero,
-                Factorisation::Christoffel,
-            )
-            .unwrap()
-                - &g
-        };
-        let cj: Vec<DVector<f64>> = (0..n).map(|j| c_of(&unit(j))).collect();
-        let mut built = DMatrix::zeros(n, n);
-        for j in 0..n {
-            for k in 0..n {
-                let gamma = if j == k {
-                    cj[j].clone()
-                } else {
-                    let mut e = unit(j);
-                    e[k] = 1.0;
-                    (c_of(&e) - &cj[j] - &cj[k]) * 0.5
-                };
-                for i in 0..n {
-                    built[(i, j)] += gamma[i] * qd[k];
-                }
-            }
-        }
+        let built = christoffel_by_unit_velocities(&model, &mut data, &q, &qd);
         let c = coriolis_matrix(&model, &mut data, &q, &qd, Factorisation::Christoffel)
             .unwrap()
             .clone();

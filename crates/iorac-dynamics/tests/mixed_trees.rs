@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{max_abs, tree_and_state, tree_dofs, tree_urdf};
+use common::{christoffel_by_unit_velocities, max_abs, tree_and_state, tree_dofs, tree_urdf};
 use iorac_dynamics::*;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
@@ -117,27 +117,7 @@ proptest! {
                 prop_assert!((cqd[i] - (bias[i] - g[i])).abs() <= 1e-12 * scale, "{f:?}");
             }
         }
-        let zero = vec![0.0; n];
-        let mut c_of = |v: &[f64]| -> DVector<f64> {
-            inverse_dynamics(&model, &mut data, &q, v, v, &zero, Factorisation::Christoffel).unwrap() - &g
-        };
-        let unit = |j: usize| { let mut e = vec![0.0; n]; e[j] = 1.0; e };
-        let cj: Vec<DVector<f64>> = (0..n).map(|j| c_of(&unit(j))).collect();
-        let mut built = DMatrix::zeros(n, n);
-        for j in 0..n {
-            for k in 0..n {
-                let gamma = if j == k {
-                    cj[j].clone()
-                } else {
-                    let mut e = unit(j);
-                    e[k] = 1.0;
-                    (c_of(&e) - &cj[j] - &cj[k]) * 0.5
-                };
-                for i in 0..n {
-                    built[(i, j)] += gamma[i] * qd[k];
-                }
-            }
-        }
+        let built = christoffel_by_unit_velocities(&model, &mut data, &q, &qd);
         let c = coriolis_matrix(&model, &mut data, &q, &qd, Factorisation::Christoffel).unwrap().clone();
         let cs = 1.0 + max_abs(&c);
         prop_assert!(max_abs(&(&c - &built)) <= 1e-11 * cs, "diff {}", max_abs(&(&c - &built)));

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{build_chain, chain_and_state, max_abs};
+use common::{build_chain, chain_and_state, christoffel_by_unit_velocities, max_abs};
 use iorac_dynamics::*;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
@@ -76,31 +76,8 @@ proptest! {
     #[test]
     fn christoffel_matches_unit_velocity_calls((links, q, qd, _v, _a) in chain_and_state()) {
         let model = build_chain(&links);
-        let n = model.nq();
         let mut data = Data::new(&model);
-        let zero = vec![0.0; n];
-        let g = generalized_gravity(&model, &mut data, &q).unwrap().clone();
-        let mut c_of = |v: &[f64]| -> DVector<f64> {
-            inverse_dynamics(&model, &mut data, &q, v, v, &zero, Factorisation::Christoffel).unwrap() - &g
-        };
-        let unit = |j: usize| { let mut e = vec![0.0; n]; e[j] = 1.0; e };
-        let cj: Vec<DVector<f64>> = (0..n).map(|j| c_of(&unit(j))).collect();
-        let mut c_built = DMatrix::zeros(n, n);
-        for j in 0..n {
-            for k in 0..n {
-                // gamma[:, j, k] = Gamma_ijk (symmetric in j, k)
-                let gamma = if j == k {
-                    cj[j].clone()
-                } else {
-                    let mut e = unit(j);
-                    e[k] = 1.0;
-                    (c_of(&e) - &cj[j] - &cj[k]) * 0.5
-                };
-                for i in 0..n {
-                    c_built[(i, j)] += gamma[i] * qd[k];
-                }
-            }
-        }
+        let c_built = christoffel_by_unit_velocities(&model, &mut data, &q, &qd);
         let c = mat(coriolis_matrix(&model, &mut data, &q, &qd, Factorisation::Christoffel).unwrap());
         let scale = 1.0 + max_abs(&c);
         prop_assert!(max_abs(&(&c - &c_built)) <= 1e-11 * scale, "diff {}", max_abs(&(&c - &c_built)));

@@ -271,50 +271,41 @@ fn merged_model_has_the_dynamics_and_the_per_link_regressor_of_the_unmerged_one(
     }
 }
 
-#[test]
-fn loaded_arm_has_the_dynamics_of_the_hand_built_arm() {
-    let loaded = model_from_urdf_file(&data_file("arm3.urdf")).unwrap();
-    let by_hand = arm3_by_hand();
-    let mut dl = Data::new(&loaded);
-    let mut dh = Data::new(&by_hand);
+/// M, g and tau (at qdot = (0.3, -0.8, 1.2), a = (-0.5, 0.25, 0.9)) of two 3-joint models
+/// agree to 1e-12 at `STATES`.
+fn assert_same_dynamics(loaded: &Model, by_hand: &Model) {
+    let mut dl = Data::new(loaded);
+    let mut dh = Data::new(by_hand);
+    let (qdot, a) = ([0.3, -0.8, 1.2], [-0.5, 0.25, 0.9]);
     for q in &STATES {
-        let ml = inertia_matrix(&loaded, &mut dl, q).unwrap().clone();
-        let mh = inertia_matrix(&by_hand, &mut dh, q).unwrap().clone();
+        let ml = inertia_matrix(loaded, &mut dl, q).unwrap().clone();
+        let mh = inertia_matrix(by_hand, &mut dh, q).unwrap().clone();
         assert!(
             (&ml - &mh).amax() < 1e-12,
             "M differs at q = {q:?}: {ml} vs {mh}"
         );
         // M must depend on q (else the comparison proves little).
         assert!(ml.amax() > 1e-3);
-        let gl = generalized_gravity(&loaded, &mut dl, q).unwrap().clone();
-        let gh = generalized_gravity(&by_hand, &mut dh, q).unwrap().clone();
+        let gl = generalized_gravity(loaded, &mut dl, q).unwrap().clone();
+        let gh = generalized_gravity(by_hand, &mut dh, q).unwrap().clone();
         assert!((&gl - &gh).amax() < 1e-12, "g differs at q = {q:?}");
-        let qdot = [0.3, -0.8, 1.2];
-        let a = [-0.5, 0.25, 0.9];
-        let tl = inverse_dynamics(
-            &loaded,
-            &mut dl,
-            q,
-            &qdot,
-            &qdot,
-            &a,
-            Factorisation::Christoffel,
-        )
-        .unwrap()
-        .clone();
-        let th = inverse_dynamics(
-            &by_hand,
-            &mut dh,
-            q,
-            &qdot,
-            &qdot,
-            &a,
-            Factorisation::Christoffel,
-        )
-        .unwrap()
-        .clone();
+        let f = Factorisation::Christoffel;
+        let tl = inverse_dynamics(loaded, &mut dl, q, &qdot, &qdot, &a, f)
+            .unwrap()
+            .clone();
+        let th = inverse_dynamics(by_hand, &mut dh, q, &qdot, &qdot, &a, f)
+            .unwrap()
+            .clone();
         assert!((&tl - &th).amax() < 1e-12, "tau differs at q = {q:?}");
     }
+}
+
+#[test]
+fn loaded_arm_has_the_dynamics_of_the_hand_built_arm() {
+    let loaded = model_from_urdf_file(&data_file("arm3.urdf")).unwrap();
+    let by_hand = arm3_by_hand();
+    assert_same_dynamics(&loaded, &by_hand);
+    let mut dl = Data::new(&loaded);
     let m0 = inertia_matrix(&loaded, &mut dl, &STATES[1])
         .unwrap()
         .clone();
@@ -381,37 +372,8 @@ fn prismatic_joint_loads_as_a_translation_along_its_axis() {
         b.add_body(spec).unwrap();
     }
     let by_hand = b.build().merge_fixed_links(&[]).unwrap();
+    assert_same_dynamics(&loaded, &by_hand);
     let mut dl = Data::new(&loaded);
-    let mut dh = Data::new(&by_hand);
-    let (qdot, a) = ([0.3, -0.8, 1.2], [-0.5, 0.25, 0.9]);
-    for q in &STATES {
-        let ml = inertia_matrix(&loaded, &mut dl, q).unwrap().clone();
-        let mh = inertia_matrix(&by_hand, &mut dh, q).unwrap().clone();
-        assert!((&ml - &mh).amax() < 1e-12, "M at {q:?}: {ml} vs {mh}");
-        let tl = inverse_dynamics(
-            &loaded,
-            &mut dl,
-            q,
-            &qdot,
-            &qdot,
-            &a,
-            Factorisation::Christoffel,
-        )
-        .unwrap()
-        .clone();
-        let th = inverse_dynamics(
-            &by_hand,
-            &mut dh,
-            q,
-            &qdot,
-            &qdot,
-            &a,
-            Factorisation::Christoffel,
-        )
-        .unwrap()
-        .clone();
-        assert!((&tl - &th).amax() < 1e-12, "tau at {q:?}");
-    }
     // Moving the elbow by d translates link2 by d along its world axis.
     let link2 = loaded.frame_index("link2").unwrap();
     let at = |d: f64, data: &mut Data| {

@@ -121,6 +121,48 @@ pub fn chain_and_state() -> impl Strategy<Value = ChainAndState> {
     })
 }
 
+/// The Coriolis matrix built from Christoffel symbols of the first kind recovered by
+/// unit-velocity inverse-dynamics calls at `q`: with `c(v) = ID(q, v, v, 0) - g(q)`,
+/// `Gamma_:jk = (c(e_j + e_k) - c(e_j) - c(e_k)) / 2` (`c(e_j)` on the diagonal) and
+/// `C_ij = sum_k Gamma_ijk qdot_k`. The oracle of the Christoffel factorisation.
+pub fn christoffel_by_unit_velocities(
+    model: &Model,
+    data: &mut iorac_dynamics::Data,
+    q: &[f64],
+    qd: &[f64],
+) -> nalgebra::DMatrix<f64> {
+    use iorac_dynamics::{generalized_gravity, inverse_dynamics, Factorisation};
+    use nalgebra::{DMatrix, DVector};
+    let n = model.nq();
+    let zero = vec![0.0; n];
+    let g = generalized_gravity(model, data, q).unwrap().clone();
+    let mut c_of = |v: &[f64]| -> DVector<f64> {
+        inverse_dynamics(model, data, q, v, v, &zero, Factorisation::Christoffel).unwrap() - &g
+    };
+    let unit = |j: usize| {
+        let mut e = vec![0.0; n];
+        e[j] = 1.0;
+        e
+    };
+    let cj: Vec<DVector<f64>> = (0..n).map(|j| c_of(&unit(j))).collect();
+    let mut built = DMatrix::zeros(n, n);
+    for j in 0..n {
+        for k in 0..n {
+            let gamma = if j == k {
+                cj[j].clone()
+            } else {
+                let mut e = unit(j);
+                e[k] = 1.0;
+                (c_of(&e) - &cj[j] - &cj[k]) * 0.5
+            };
+            for i in 0..n {
+                built[(i, j)] += gamma[i] * qd[k];
+            }
+        }
+    }
+    built
+}
+
 /// Largest absolute entry.
 pub fn max_abs(m: &nalgebra::DMatrix<f64>) -> f64 {
     m.iter().fold(0.0f64, |a, x| a.max(x.abs()))
