@@ -6,7 +6,10 @@
 
 mod common;
 
-use common::{christoffel_by_unit_velocities, max_abs, tree_and_state, tree_dofs, tree_urdf};
+use common::{
+    christoffel_by_unit_velocities, max_abs, skew_and_bias_defects, tree_and_state, tree_dofs,
+    tree_urdf, unit_acceleration_defect,
+};
 use iorac_dynamics::*;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
@@ -57,15 +60,7 @@ proptest! {
         let g = generalized_gravity(&merged, &mut dm, &q).unwrap().clone();
         let gu = generalized_gravity(&unmerged, &mut du, &q).unwrap().clone();
         prop_assert!((&g - &gu).amax() <= 1e-12 * (1.0 + g.amax()));
-        let zero = vec![0.0; n];
-        for j in 0..n {
-            let mut e = vec![0.0; n];
-            e[j] = 1.0;
-            let tau = inverse_dynamics(&merged, &mut dm, &q, &zero, &zero, &e, Factorisation::Christoffel).unwrap();
-            for i in 0..n {
-                prop_assert!((tau[i] - g[i] - m[(i, j)]).abs() <= 1e-12 * scale);
-            }
-        }
+        prop_assert!(unit_acceleration_defect(&merged, &mut dm, &q, &m) <= 1e-12 * scale);
         // The Christoffel C is unique, so merging cannot change it; the body-Jacobian C is
         // taken about the body frame origins, which merging moves: only C qdot (and tau at
         // v = qdot) must agree for it.
@@ -97,25 +92,10 @@ proptest! {
         let n = model.nq();
         let (q, qd) = (first(&q, n), first(&qd, n));
         let mut data = Data::new(&model);
-        let h = 1e-6;
-        let qp: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + h * b).collect();
-        let qm: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a - h * b).collect();
-        let mp = inertia_matrix(&model, &mut data, &qp).unwrap().clone();
-        let mm = inertia_matrix(&model, &mut data, &qm).unwrap().clone();
-        let mdot = (mp - &mm) / (2.0 * h);
-        let scale = 1.0 + max_abs(&mm) * (1.0 + qd.iter().fold(0.0f64, |a, x| a.max(x.abs())));
-        let bias = bias_force(&model, &mut data, &q, &qd).unwrap().clone();
-        let g = generalized_gravity(&model, &mut data, &q).unwrap().clone();
-        let qdv = DVector::from_column_slice(&qd);
         for f in FACTORISATIONS {
-            let c = coriolis_matrix(&model, &mut data, &q, &qd, f).unwrap().clone();
-            let skew = &mdot - &c * 2.0;
-            let sym = &skew + skew.transpose();
-            prop_assert!(max_abs(&sym) <= 1e-7 * scale, "{f:?}: |N + N^T| = {}", max_abs(&sym));
-            let cqd = &c * &qdv;
-            for i in 0..n {
-                prop_assert!((cqd[i] - (bias[i] - g[i])).abs() <= 1e-12 * scale, "{f:?}");
-            }
+            let (skew, bias, scale) = skew_and_bias_defects(&model, &mut data, &q, &qd, f);
+            prop_assert!(skew <= 1e-7 * scale, "{f:?}: |N + N^T| = {skew}");
+            prop_assert!(bias <= 1e-12 * scale, "{f:?}: C qdot vs bias - g: {bias}");
         }
         let built = christoffel_by_unit_velocities(&model, &mut data, &q, &qd);
         let c = coriolis_matrix(&model, &mut data, &q, &qd, Factorisation::Christoffel).unwrap().clone();

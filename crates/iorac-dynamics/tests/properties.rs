@@ -3,7 +3,10 @@
 
 mod common;
 
-use common::{build_chain, chain_and_state, christoffel_by_unit_velocities, max_abs};
+use common::{
+    build_chain, chain_and_state, christoffel_by_unit_velocities, max_abs, skew_and_bias_defects,
+    unit_acceleration_defect,
+};
 use iorac_dynamics::*;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
@@ -22,23 +25,13 @@ proptest! {
     #[test]
     fn inertia_matrix_is_spd_and_matches_unit_accelerations((links, q, _qd, _v, _a) in chain_and_state()) {
         let model = build_chain(&links);
-        let n = model.nq();
         let mut data = Data::new(&model);
         let m = mat(inertia_matrix(&model, &mut data, &q).unwrap());
         let scale = 1.0 + max_abs(&m);
         prop_assert!(max_abs(&(&m - m.transpose())) <= 1e-13 * scale);
         let eig = m.clone().symmetric_eigen().eigenvalues;
         prop_assert!(eig.min() > 0.0, "eigenvalues {eig}");
-        let g = generalized_gravity(&model, &mut data, &q).unwrap().clone();
-        let zero = vec![0.0; n];
-        for j in 0..n {
-            let mut e = vec![0.0; n];
-            e[j] = 1.0;
-            let tau = inverse_dynamics(&model, &mut data, &q, &zero, &zero, &e, Factorisation::Christoffel).unwrap();
-            for i in 0..n {
-                prop_assert!((tau[i] - g[i] - m[(i, j)]).abs() <= 1e-12 * scale);
-            }
-        }
+        prop_assert!(unit_acceleration_defect(&model, &mut data, &q, &m) <= 1e-12 * scale);
     }
 
     /// Mdot - 2C is skew for both factorisations (Mdot by central differences along qdot,
@@ -47,27 +40,11 @@ proptest! {
     #[test]
     fn coriolis_is_skew_consistent((links, q, qd, _v, _a) in chain_and_state()) {
         let model = build_chain(&links);
-        let n = model.nq();
         let mut data = Data::new(&model);
-        let h = 1e-6;
-        let qp: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + h * b).collect();
-        let qm: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a - h * b).collect();
-        let mp = mat(inertia_matrix(&model, &mut data, &qp).unwrap());
-        let mm = mat(inertia_matrix(&model, &mut data, &qm).unwrap());
-        let mdot = (mp - &mm) / (2.0 * h);
-        let scale = 1.0 + max_abs(&mm) * (1.0 + qd.iter().fold(0.0f64, |a, x| a.max(x.abs())));
-        let bias = bias_force(&model, &mut data, &q, &qd).unwrap().clone();
-        let g = generalized_gravity(&model, &mut data, &q).unwrap().clone();
-        let qdv = DVector::from_column_slice(&qd);
         for f in FACTORISATIONS {
-            let c = mat(coriolis_matrix(&model, &mut data, &q, &qd, f).unwrap());
-            let n_skew = &mdot - &c * 2.0;
-            let sym = &n_skew + n_skew.transpose();
-            prop_assert!(max_abs(&sym) <= 1e-7 * scale, "{f:?}: |N + N^T| = {}", max_abs(&sym));
-            let cqd = &c * &qdv;
-            for i in 0..n {
-                prop_assert!((cqd[i] - (bias[i] - g[i])).abs() <= 1e-12 * scale, "{f:?}");
-            }
+            let (skew, bias, scale) = skew_and_bias_defects(&model, &mut data, &q, &qd, f);
+            prop_assert!(skew <= 1e-7 * scale, "{f:?}: |N + N^T| = {skew}");
+            prop_assert!(bias <= 1e-12 * scale, "{f:?}: C qdot vs bias - g: {bias}");
         }
     }
 

@@ -163,6 +163,62 @@ pub fn christoffel_by_unit_velocities(
     built
 }
 
+/// Largest |ID(q, 0, 0, e_j) - g(q) - M e_j| over the columns j of `m` = M(q): column j of
+/// M is the inverse dynamics of a unit acceleration.
+pub fn unit_acceleration_defect(
+    model: &Model,
+    data: &mut iorac_dynamics::Data,
+    q: &[f64],
+    m: &nalgebra::DMatrix<f64>,
+) -> f64 {
+    use iorac_dynamics::{generalized_gravity, inverse_dynamics, Factorisation};
+    let n = model.nq();
+    let g = generalized_gravity(model, data, q).unwrap().clone();
+    let zero = vec![0.0; n];
+    let mut worst = 0.0f64;
+    for j in 0..n {
+        let mut e = vec![0.0; n];
+        e[j] = 1.0;
+        let tau =
+            inverse_dynamics(model, data, q, &zero, &zero, &e, Factorisation::Christoffel).unwrap();
+        for i in 0..n {
+            worst = worst.max((tau[i] - g[i] - m[(i, j)]).abs());
+        }
+    }
+    worst
+}
+
+/// Skewness of `Mdot - 2C` for factorisation `f` at `(q, qdot)`, with `Mdot` by central
+/// differences along qdot (step 1e-6: truncation ~1e-12 |M'''|, round-off ~1e-10 |M|):
+/// returns `(max |N + N^T|, max |C qdot - (bias - g)|, scale)` with the scale
+/// `1 + |M| (1 + |qdot|)` the defects are to be compared with.
+pub fn skew_and_bias_defects(
+    model: &Model,
+    data: &mut iorac_dynamics::Data,
+    q: &[f64],
+    qd: &[f64],
+    f: iorac_dynamics::Factorisation,
+) -> (f64, f64, f64) {
+    use iorac_dynamics::{bias_force, coriolis_matrix, generalized_gravity, inertia_matrix};
+    let h = 1e-6;
+    let qp: Vec<f64> = q.iter().zip(qd).map(|(a, b)| a + h * b).collect();
+    let qm: Vec<f64> = q.iter().zip(qd).map(|(a, b)| a - h * b).collect();
+    let mp = inertia_matrix(model, data, &qp).unwrap().clone();
+    let mm = inertia_matrix(model, data, &qm).unwrap().clone();
+    let mdot = (mp - &mm) / (2.0 * h);
+    let scale = 1.0 + max_abs(&mm) * (1.0 + qd.iter().fold(0.0f64, |a, x| a.max(x.abs())));
+    let bias = bias_force(model, data, q, qd).unwrap().clone();
+    let g = generalized_gravity(model, data, q).unwrap().clone();
+    let c = coriolis_matrix(model, data, q, qd, f).unwrap().clone();
+    let skew = &mdot - &c * 2.0;
+    let cqd = &c * nalgebra::DVector::from_column_slice(qd);
+    (
+        max_abs(&(&skew + skew.transpose())),
+        (cqd - (bias - g)).amax(),
+        scale,
+    )
+}
+
 /// Largest absolute entry.
 pub fn max_abs(m: &nalgebra::DMatrix<f64>) -> f64 {
     m.iter().fold(0.0f64, |a, x| a.max(x.abs()))
