@@ -340,9 +340,12 @@ fn prismatic_joints_merged_links_and_warnings() {
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad_tool.urdf").display().to_string();
     std::fs::write(&bad, text).unwrap();
+    // states from a file: the failing run exits before it would read standard input
+    let states_file = dir.join("states.json").display().to_string();
+    std::fs::write(&states_file, states).unwrap();
     bad_run(
-        &["dynamics", "--urdf", &bad, "--states", "-"],
-        Some(states),
+        &["dynamics", "--urdf", &bad, "--states", &states_file],
+        None,
         &[
             "link 'tool' (line 27) <inertial>",
             "triangle inequality",
