@@ -9,10 +9,10 @@
 //!
 //! Run: `cargo bench -p iorac-dynamics --bench merging`; the acceptance is
 //! `merged at build <= 1.05 x merged by hand` for every kernel. Besides criterion's
-//! per-benchmark estimates, the run prints a table measured interleaved (41 batches of 2000
-//! calls per variant, the three variants alternating batch by batch, medians), which is what
-//! the ratio should be read from on a shared machine: back-to-back criterion runs of two
-//! identical kernels can differ by tens of per cent under load.
+//! per-benchmark estimates, the run prints a table measured interleaved (201 batches of 500
+//! calls per variant, the three variants alternating batch by batch; medians and fastest
+//! batches), which is what the ratio should be read from on a shared machine: back-to-back
+//! criterion runs of two identical kernels can differ by tens of per cent under load.
 
 use std::collections::HashMap;
 use std::hint::black_box;
@@ -181,14 +181,15 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-/// Medians of 41 interleaved batches of 2000 calls of each kernel on the three variants
-/// (the batch order rotates, each batch uses the next of 7 workspaces), printed with the
-/// ratio at build / by hand.
+/// Medians and minima of 201 interleaved batches of 500 calls of each kernel on the three
+/// variants (the batch order rotates, each batch uses the next of 7 workspaces), printed
+/// with the ratios at build / by hand. Load from other processes only adds time, so the
+/// fastest batch is the estimate least disturbed by a shared machine.
 fn interleaved(_: &mut Criterion) {
-    const BATCHES: usize = 41;
-    const CALLS: usize = 2000;
+    const BATCHES: usize = 201;
+    const CALLS: usize = 500;
     const LAYOUTS: usize = 7;
-    println!("interleaved medians ({BATCHES} batches of {CALLS} calls per variant):");
+    println!("interleaved ({BATCHES} batches of {CALLS} calls per variant):");
     for (name, [at_build, by_hand, unmerged]) in descriptions() {
         let models = [&at_build, &by_hand, &unmerged];
         let s = state(at_build.nq());
@@ -219,14 +220,15 @@ fn interleaved(_: &mut Criterion) {
                     times[v][batch] = start.elapsed().as_secs_f64() * 1e9 / CALLS as f64;
                 }
             }
-            let median = |t: &mut [f64; BATCHES]| {
+            for t in times.iter_mut() {
                 t.sort_by(|a, b| a.total_cmp(b));
-                t[BATCHES / 2]
-            };
-            let [a, h, u] = times.map(|mut t| median(&mut t));
+            }
+            let [a, h, u] = times.map(|t| t[BATCHES / 2]);
+            let [a_min, h_min, u_min] = times.map(|t| t[0]);
             println!(
-                "  {name:15} {kernel:20} at build {a:7.1} ns  by hand {h:7.1} ns  ratio {:.3}  unmerged {u:7.1} ns",
-                a / h
+                "  {name:15} {kernel:20} median: at build {a:7.1} ns, by hand {h:7.1} ns, ratio {:.3}, unmerged {u:7.1} ns | fastest batch: {a_min:7.1}, {h_min:7.1}, ratio {:.3}, {u_min:7.1} ns",
+                a / h,
+                a_min / h_min
             );
         }
     }

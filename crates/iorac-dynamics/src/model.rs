@@ -532,7 +532,8 @@ impl Model {
         })
     }
 
-    /// A copy of the model with the inertia of body `body` replaced.
+    /// A copy of the model with the inertia of body `body` replaced (the whole rigid body's:
+    /// a body's inertia includes the links merged into it).
     pub fn with_body_inertia(&self, body: usize, inertia: SpatialInertia) -> Result<Model> {
         let mut m = self.clone();
         let n = m.bodies.len();
