@@ -314,6 +314,15 @@ pub fn blocks_from_entries(
                 .as_deref()
                 .ok_or_else(|| bad(format!("kind '{}' needs `body`", e.kind)))?;
             model.body_index(name).map_err(|_| {
+                if let Some(link) = model.merged_links().iter().find(|l| l.name == name) {
+                    let into = link.body.map_or("the world".to_string(), |b| {
+                        format!("body '{}'", model.bodies()[b].name)
+                    });
+                    return bad(format!(
+                        "'{name}' is a link on a fixed joint, merged into {into}; keep it a body \
+                         (keep_links in a model file, UrdfOptions::keep_links) to make it uncertain"
+                    ));
+                }
                 let names: Vec<&str> = model.bodies().iter().map(|b| b.name.as_str()).collect();
                 bad(format!(
                     "the model has no body '{name}'; bodies: {}",

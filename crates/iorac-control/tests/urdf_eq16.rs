@@ -170,3 +170,23 @@ fn eq16_holds_for_a_paper_body_behind_the_prismatic_joint() {
         assert!(jp[(4, 3)].abs() < 1e-12, "{jp}");
     }
 }
+
+/// An uncertain block on a merged link names the body it went into and how to keep it.
+#[test]
+fn a_block_on_a_merged_link_says_how_to_keep_it() {
+    let model = exoskeleton();
+    let entries = vec![entry(
+        "rigid_body",
+        "imu",
+        Some("upper_arm_imu_link"),
+        None,
+        None,
+    )];
+    let e = controller_from_entries(&model, &entries, true, "exo")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("merged into body 'upper_arm_link'") && e.contains("keep_links"),
+        "{e}"
+    );
+}
