@@ -43,6 +43,9 @@ pub fn prepare(
     report_dir: String,
 ) -> Result<Prepared, CliError> {
     let description = scenario::load(path, seed)?;
+    for w in &description.warnings {
+        eprintln!("warning: {w}");
+    }
     let analysis = iorac_paper::compile(&description)?;
     Ok(Prepared {
         description,

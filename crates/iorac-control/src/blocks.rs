@@ -179,7 +179,7 @@ impl ParameterBlock {
                     let Some(f) = model.frames().get(v) else {
                         return Err(bad(format!("vertex frame index {v} out of range")));
                     };
-                    if model.support(f.body) != model.support(*body) {
+                    if model.frame_support(v) != model.support(*body) {
                         return Err(bad(format!(
                             "vertex frame '{}' does not move rigidly with body '{}'",
                             f.name,
@@ -251,6 +251,20 @@ impl ParameterBlock {
         }
     }
 
+    /// The true parameters of a rigid-body block when `plant` holds the true inertia of its
+    /// body and `controller` the nominal one (the known part): the ten standard parameters
+    /// of their difference, `pi_plant - pi_controller`, so that the controller's model plus
+    /// `J_p^T p` is the plant (Eq. 16). `None` for other blocks (their parameters are not
+    /// the body's standard parameters).
+    pub fn true_offset(&self, plant: &Model, controller: &Model) -> Option<Vec<f64>> {
+        let Self::RigidBody { body, .. } = self else {
+            return None;
+        };
+        let truth = plant.bodies().get(*body)?.inertia.parameters();
+        let nominal = controller.bodies().get(*body)?.inertia.parameters();
+        Some(truth.iter().zip(&nominal).map(|(t, n)| t - n).collect())
+    }
+
     /// The tetrahedron vertex frames of a paper body of either form; `None` otherwise.
     pub fn tetrahedron_vertices(&self) -> Option<&[usize; 4]> {
         match self {
@@ -260,6 +274,24 @@ impl ParameterBlock {
             _ => None,
         }
     }
+}
+
+/// The controller's model and blocks of one description (paper Eq. 3): `model` with the
+/// inertia of every uncertain body replaced by its entry's `nominal`
+/// ([`iorac_dynamics::model_file::Nominal`]: `"zero"`, `"model"` (default) or given
+/// numbers), and the blocks of `entries` ([`blocks_from_entries`]). With `nominal = "zero"`
+/// one URDF is both the plant (true values) and the controller's model; the true parameters
+/// of a rigid-body block are then [`ParameterBlock::true_offset`]. `source` names the file in
+/// errors.
+pub fn controller_from_entries(
+    model: &Model,
+    entries: &[iorac_dynamics::model_file::UncertainEntry],
+    bmflc_time_in_regressor: bool,
+    source: &str,
+) -> Result<(Model, Vec<ParameterBlock>)> {
+    let blocks = blocks_from_entries(model, entries, bmflc_time_in_regressor)?;
+    let controller = iorac_dynamics::model_file::controller_model(model, entries, source)?;
+    Ok((controller, blocks))
 }
 
 /// Turns the `[[uncertain]]` entries of a model file into parameter blocks of `model`.
@@ -282,6 +314,15 @@ pub fn blocks_from_entries(
                 .as_deref()
                 .ok_or_else(|| bad(format!("kind '{}' needs `body`", e.kind)))?;
             model.body_index(name).map_err(|_| {
+                if let Some(link) = model.merged_links().iter().find(|l| l.name == name) {
+                    let into = link.body.map_or("the world".to_string(), |b| {
+                        format!("body '{}'", model.bodies()[b].name)
+                    });
+                    return bad(format!(
+                        "'{name}' is a link on a fixed joint, merged into {into}; keep it a body \
+                         (keep_links in a model file, UrdfOptions::keep_links) to make it uncertain"
+                    ));
+                }
                 let names: Vec<&str> = model.bodies().iter().map(|b| b.name.as_str()).collect();
                 bad(format!(
                     "the model has no body '{name}'; bodies: {}",

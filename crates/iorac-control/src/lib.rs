@@ -25,7 +25,7 @@ pub mod plant;
 pub mod reduced;
 
 pub use any_plant::AnyPlant;
-pub use blocks::{blocks_from_entries, ParameterBlock};
+pub use blocks::{blocks_from_entries, controller_from_entries, ParameterBlock};
 pub use controller::{ControlOutput, Controller};
 pub use error::{ControlError, Result};
 pub use feedback::Feedback;

@@ -1,8 +1,10 @@
 //! Rigid multibody dynamics for robust adaptive control (paper Eqs. 1-3, 15b, 16).
 //!
-//! An immutable [`Model`] (kinematic tree of revolute and fixed joints, bodies, named frames,
-//! gravity-only point weights, joint damping) and a preallocated [`Data`] workspace; the
-//! algorithms are free functions over the two and never allocate once `Data` exists:
+//! An immutable [`Model`] (kinematic tree of revolute, prismatic and fixed joints, bodies,
+//! named frames, gravity-only point weights, joint damping and limits; links on fixed joints
+//! merged into their bodies by the URDF importer, [`model_from_urdf_file`]) and a
+//! preallocated [`Data`] workspace; the algorithms are free functions over the two and
+//! never allocate once `Data` exists:
 //!
 //! * [`inertia_matrix`] M(q) (composite-rigid-body algorithm);
 //! * [`coriolis_matrix`] C(q, qdot), Christoffel-consistent by default
@@ -12,6 +14,7 @@
 //! * [`inverse_dynamics`]: Slotine-Li `tau = M(q) a + C(q, qdot) v + g(q)` in O(n);
 //! * [`regressor()`]: `Y(q, qdot, v, a)` with `Y pi = tau`, split into inertial and gravity
 //!   parts; `*_subset` variants give the known part (M0, C0, h0 of Eq. 3) of a body subset;
+//!   [`link_regressor`] the columns of every URDF link, merged ones included;
 //! * kinematics of frames ([`frame_pose`], [`frame_velocity`], [`frame_jacobian`],
 //!   [`frame_jdot_qdot`]) and generalized forces of loads ([`point_force_generalized`]).
 //! * closed chains ([`constraints`]): loop closures [`FrameCoincidence`] and scalar joint-space
@@ -47,6 +50,7 @@ pub mod data;
 pub mod dynamics;
 pub mod error;
 pub mod forces;
+pub mod input;
 pub mod kinematics;
 pub mod model;
 pub mod model_file;
@@ -75,15 +79,21 @@ pub use kinematics::{
     frame_velocity,
 };
 pub use model::{
-    check_physical_inertia, Body, BodySpec, Frame, Joint, JointKind, Model, ModelBuilder,
-    PointWeight,
+    check_physical_inertia, Body, BodySpec, Frame, Joint, JointKind, JointLimits, MergedLink,
+    Model, ModelBuilder, PointWeight,
 };
+pub use model_file::{load_constrained_model_file, load_model_file};
 pub use reduction::{
     consistent_state, reduced_dynamics, reduced_input_jacobian, reduced_inverse_dynamics,
     reduced_regressor, solve_dependent_coordinates, tangent_basis, tangent_basis_derivative,
     NewtonReport, NewtonSettings, ReducedData, Reduction,
 };
-pub use regressor::{inverse_dynamics_and_regressor, regressor, regressor_subset};
+pub use regressor::{inverse_dynamics_and_regressor, link_regressor, regressor, regressor_subset};
 pub use spatial::{
-    Factorisation, Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY, PARAMETER_SUFFIXES,
+    parameter_map, Factorisation, Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY,
+    PARAMETER_SUFFIXES,
+};
+pub use urdf::{
+    load_urdf_file, load_urdf_str, model_from_urdf_file, model_from_urdf_str, UrdfModel,
+    UrdfOptions,
 };

@@ -353,6 +353,17 @@ impl SpatialInertia {
     }
 }
 
+/// The linear map `A` of the ten standard parameters under a change of frame: for a body
+/// whose frame sits at `pose` in a parent frame, `pi_parent = A pi` with `pi` its parameters
+/// about its own origin in its axes and `pi_parent` those of the same body about the parent
+/// origin in parent axes ([`SpatialInertia::to_parent`]). Row `j`, column `k`:
+/// `A[j][k]` = parameter `j` of the unit inertia `k` moved to the parent.
+pub fn parameter_map(pose: &Pose) -> [[f64; PARAMETERS_PER_BODY]; PARAMETERS_PER_BODY] {
+    let columns: [[f64; PARAMETERS_PER_BODY]; PARAMETERS_PER_BODY] =
+        std::array::from_fn(|k| SpatialInertia::basis(k).to_parent(pose).parameters());
+    std::array::from_fn(|j| std::array::from_fn(|k| columns[k][j]))
+}
+
 impl std::ops::Add for SpatialInertia {
     type Output = SpatialInertia;
     fn add(self, o: SpatialInertia) -> SpatialInertia {
@@ -360,6 +371,17 @@ impl std::ops::Add for SpatialInertia {
             mass: self.mass + o.mass,
             first_moment: self.first_moment + o.first_moment,
             rotational: self.rotational + o.rotational,
+        }
+    }
+}
+
+impl std::ops::Sub for SpatialInertia {
+    type Output = SpatialInertia;
+    fn sub(self, o: SpatialInertia) -> SpatialInertia {
+        SpatialInertia {
+            mass: self.mass - o.mass,
+            first_moment: self.first_moment - o.first_moment,
+            rotational: self.rotational - o.rotational,
         }
     }
 }
@@ -465,5 +487,21 @@ mod tests {
         let lhs = pose.force_to_parent(&i.apply(&vc));
         let rhs = i.to_parent(&pose).apply(&vp);
         assert!((lhs.n - rhs.n).norm() < 1e-14 && (lhs.f - rhs.f).norm() < 1e-14);
+    }
+
+    #[test]
+    fn parameter_map_moves_parameters_like_to_parent() {
+        let i = sample_inertia();
+        let pose = Pose::new(
+            axis_angle_rotation(&Vector3::new(0.6, 0.0, 0.8), -1.1),
+            Vector3::new(0.3, -0.2, 0.5),
+        );
+        let a = parameter_map(&pose);
+        let p = i.parameters();
+        let moved = i.to_parent(&pose).parameters();
+        for j in 0..PARAMETERS_PER_BODY {
+            let ap: f64 = (0..PARAMETERS_PER_BODY).map(|k| a[j][k] * p[k]).sum();
+            assert!((ap - moved[j]).abs() < 1e-14, "{j}: {ap} vs {}", moved[j]);
+        }
     }
 }

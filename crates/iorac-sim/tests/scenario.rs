@@ -133,7 +133,7 @@ fn bad_values_name_their_file_line_and_key() {
             None,
         ),
         (
-            Box::new(|f| f.models.controller = "nowhere.toml".into()),
+            Box::new(|f| f.models.controller = Some("nowhere.toml".into())),
             "models.controller",
             None,
         ),

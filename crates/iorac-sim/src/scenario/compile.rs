@@ -11,9 +11,12 @@
 use std::path::{Path, PathBuf};
 
 use iorac_control::{blocks_from_entries, ControlError, DampingVelocity, Feedback, Gains};
+use iorac_dynamics::input::{read_text_file, MAX_MODEL_FILE_BYTES};
 use iorac_dynamics::model_file::{
-    build_constraints, build_model, parse_model_file, ModelFile, UncertainEntry,
+    build_constraints, build_model_with_warnings, controller_model as nominal_model,
+    parse_model_file, ModelFile, UncertainEntry,
 };
+use iorac_dynamics::urdf::{load_urdf_file, UrdfOptions};
 use iorac_dynamics::{
     consistent_state, forward_kinematics, frame_pose, ConstrainedDynamicsSettings, Data,
     DynamicsError, Factorisation, Model, NewtonSettings, Pose, ReducedData, Reduction,
@@ -142,7 +145,16 @@ struct LoadedModel {
     closure: Option<Closure>,
 }
 
-fn load_model(ctx: &Ctx, key: &str, relative: &str) -> Result<LoadedModel, ScenarioError> {
+/// Loads the model at `relative` (a URDF or a TOML model description); `uncertain` are the
+/// scenario's blocks, whose bodies stay bodies when fixed links are merged. Warnings (e.g. a
+/// non-physical inertia loaded on request) are appended to `warnings`.
+fn load_model(
+    ctx: &Ctx,
+    key: &str,
+    relative: &str,
+    uncertain: &[UncertainEntry],
+    warnings: &mut Vec<String>,
+) -> Result<LoadedModel, ScenarioError> {
     let path = ctx.base_dir().join(relative);
     let err = |e: DynamicsError| ctx.model(key, e);
     if !path.is_file() {
@@ -157,24 +169,37 @@ fn load_model(ctx: &Ctx, key: &str, relative: &str) -> Result<LoadedModel, Scena
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
     if is_urdf {
-        let model = iorac_dynamics::urdf::model_from_urdf_file(&path).map_err(err)?;
+        let options = UrdfOptions {
+            keep_links: uncertain.iter().filter_map(|u| u.body.clone()).collect(),
+            ..UrdfOptions::default()
+        };
+        let loaded = load_urdf_file(&path, &options).map_err(err)?;
+        warnings.extend(
+            loaded
+                .warnings
+                .iter()
+                .map(|w| format!("{}: {w}", path.display())),
+        );
         return Ok(LoadedModel {
             path,
-            model,
+            model: loaded.model,
             file: None,
             closure: None,
         });
     }
     let source = path.display().to_string();
-    let text = std::fs::read_to_string(&path).map_err(|e| {
+    let text = read_text_file(&path, MAX_MODEL_FILE_BYTES).map_err(|message| {
         err(DynamicsError::ModelFile {
             location: source.clone(),
-            message: format!("cannot read the file: {e}"),
+            message,
         })
     })?;
-    let file = parse_model_file(&text, &source).map_err(err)?;
+    let mut file = parse_model_file(&text, &source).map_err(err)?;
+    // The scenario's uncertain bodies stay bodies like the file's own [[uncertain]] ones.
+    file.uncertain.extend(uncertain.iter().cloned());
     let model_dir = path.parent().unwrap_or_else(|| Path::new("."));
-    let model = build_model(&file, &source, model_dir).map_err(err)?;
+    let (model, w) = build_model_with_warnings(&file, &source, model_dir).map_err(err)?;
+    warnings.extend(w.iter().map(|w| format!("{source}: {w}")));
     let closure = closure_of(&file, &model, &source, None).map_err(err)?;
     Ok(LoadedModel {
         path,
@@ -501,6 +526,7 @@ fn entry_of(b: &BlockSection) -> UncertainEntry {
         vertices: b.vertices.clone(),
         joints: b.joints.clone(),
         frequencies_hz: b.frequencies.as_ref().map(|f| f.values()),
+        nominal: b.nominal.clone(),
     }
 }
 
@@ -513,7 +539,14 @@ struct CompiledBlocks {
     gamma_diagonals: Vec<Option<Vec<f64>>>,
 }
 
-fn blocks(ctx: &Ctx, file: &ScenarioFile, model: &Model) -> Result<CompiledBlocks, ScenarioError> {
+/// The blocks of the scenario on the controller's `model`; a rigid-body block without
+/// `p_true` takes the plant's inertia minus the nominal one (when `plant` has the body).
+fn blocks(
+    ctx: &Ctx,
+    file: &ScenarioFile,
+    model: &Model,
+    plant: &Model,
+) -> Result<CompiledBlocks, ScenarioError> {
     let mut out = CompiledBlocks {
         blocks: Vec::new(),
         p_true: Vec::new(),
@@ -572,8 +605,21 @@ fn blocks(ctx: &Ctx, file: &ScenarioFile, model: &Model) -> Result<CompiledBlock
                 ctx.finite_list(&format!("{key}.{what}"), v)?;
             }
         }
-        out.p_true
-            .extend(b.p_true.clone().unwrap_or_else(|| vec![f64::NAN; n]));
+        let same_body = |i: usize| {
+            plant.bodies().get(i).map(|x| &x.name) == model.bodies().get(i).map(|x| &x.name)
+        };
+        let offset = match &block {
+            iorac_control::ParameterBlock::RigidBody { body, .. } if same_body(*body) => {
+                block.true_offset(plant, model)
+            }
+            _ => None,
+        };
+        out.p_true.extend(
+            b.p_true
+                .clone()
+                .or(offset)
+                .unwrap_or_else(|| vec![f64::NAN; n]),
+        );
         out.p_hat0
             .extend(b.p_hat0.clone().unwrap_or_else(|| vec![0.0; n]));
         match &b.adapt {
@@ -837,7 +883,7 @@ fn estimator(
         )
     })?;
     let imu_frame = &cm.frames()[imu];
-    if Some(imu_frame.body) != cm.bodies()[base_body].parent {
+    if imu_frame.body != cm.bodies()[base_body].parent {
         return Err(ctx.invalid(
             "estimator.controller_model.base_body",
             format!(
@@ -937,9 +983,35 @@ pub fn compile(
     let base_seed = file.seed.unwrap_or(1);
     check_name(&ctx, "name", &file.name)?;
     let timing = timing(&ctx, &file)?;
-    // models
-    let plant = load_model(&ctx, "models.plant", &file.models.plant)?;
-    let controller_model = load_model(&ctx, "models.controller", &file.models.controller)?;
+    // models: the scenario's uncertain bodies stay bodies; the controller's model defaults
+    // to the plant's file, with each block's nominal inertia applied.
+    let entries: Vec<UncertainEntry> = file.blocks.iter().map(entry_of).collect();
+    let mut warnings = Vec::new();
+    let plant = load_model(
+        &ctx,
+        "models.plant",
+        &file.models.plant,
+        &entries,
+        &mut warnings,
+    )?;
+    let controller_file = file
+        .models
+        .controller
+        .as_deref()
+        .unwrap_or(&file.models.plant);
+    let mut controller_model = load_model(
+        &ctx,
+        "models.controller",
+        controller_file,
+        &entries,
+        &mut warnings,
+    )?;
+    controller_model.model = nominal_model(
+        &controller_model.model,
+        &entries,
+        &controller_model.path.display().to_string(),
+    )
+    .map_err(|e| ctx.model("blocks", e))?;
     let (pn, cn) = (
         plant.model.coordinate_names(),
         controller_model.model.coordinate_names(),
@@ -1018,7 +1090,7 @@ pub fn compile(
         None => None,
     };
     // controller
-    let compiled = blocks(&ctx, &file, &controller_model.model)?;
+    let compiled = blocks(&ctx, &file, &controller_model.model, &plant.model)?;
     let np = compiled.p_hat0.len();
     let gamma_inv = gamma_inverse(&ctx, &file, &compiled, np)?;
     let c = &file.controller;
@@ -1191,6 +1263,7 @@ pub fn compile(
             snapshot_every,
         },
         metrics,
+        warnings,
         file,
     };
     // Every variant's controller is built once now, so that gains, blocks and the model

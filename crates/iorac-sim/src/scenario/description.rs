@@ -286,6 +286,8 @@ pub struct RunDescription {
     pub output: OutputSettings,
     /// Generic figures of merit.
     pub metrics: MetricSettings,
+    /// Warnings of the model loaders (e.g. a non-physical inertia loaded on request).
+    pub warnings: Vec<String>,
 }
 
 impl RunDescription {

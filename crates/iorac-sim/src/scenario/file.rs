@@ -67,9 +67,9 @@ pub struct ScenarioFile {
 pub struct ModelsSection {
     /// The true system (a TOML model description or a `.urdf`), relative to the scenario.
     pub plant: String,
-    /// The controller's model (the known part; the uncertain bodies carry their nominal
-    /// inertia), with the same joints as the plant.
-    pub controller: String,
+    /// The controller's model (the known part), with the same joints as the plant; default
+    /// the plant's file (then the blocks' `nominal` gives the controller's known inertia).
+    pub controller: Option<String>,
 }
 
 /// `[timing]`.
@@ -183,7 +183,12 @@ pub struct BlockSection {
     /// BMFLC: regressor `[sin(w t); cos(w t)]` (true, default) or the authors' time-less
     /// one (false, departure EST-D1).
     pub time_in_regressor: Option<bool>,
-    /// True values (for parameter errors).
+    /// Body blocks: the controller's known inertia of the body, `"zero"`, `"model"` (the
+    /// controller model's own, default) or `{ mass, com, inertia }` (about the centre of mass).
+    #[serde(default, skip_serializing)]
+    pub nominal: Option<iorac_dynamics::model_file::Nominal>,
+    /// True values (for parameter errors; a rigid-body block defaults to the plant's inertia
+    /// minus the nominal).
     pub p_true: Option<Vec<f64>>,
     /// Initial estimates (default zeros).
     pub p_hat0: Option<Vec<f64>>,
