@@ -74,6 +74,7 @@
 //! frame_a = "ArmIMU2Frame"     # frames on different bodies
 //! frame_b = "ExoIMU2Frame"
 //! kind = "full"                # "full" (6 rows, default) | "position" | "orientation" (3)
+//!                              # | "planar_position" (2: world x, y; planar mechanisms)
 //!
 //! [[joint_constraints]]        # scalar phi(q) = 0 (crate::constraints::JointConstraint)
 //! name = "wrist_sp"
@@ -153,7 +154,7 @@ pub struct ModelFile {
 
 /// What a `[[closures]]` entry makes coincide.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum ClosureKind {
     /// Position and orientation (6 rows).
     #[default]
@@ -162,6 +163,8 @@ pub enum ClosureKind {
     Position,
     /// Orientations only (3 rows).
     Orientation,
+    /// Origins in the world x-y plane (2 rows), for planar mechanisms in that plane.
+    PlanarPosition,
 }
 
 /// One `[[closures]]` entry: frames `frame_a` and `frame_b` coincide (a
@@ -913,6 +916,7 @@ pub fn build_constraints(
         let kind = match c.kind {
             ClosureKind::Full => Coincidence::Full,
             ClosureKind::Position => Coincidence::Position,
+            ClosureKind::PlanarPosition => Coincidence::PlanarPosition,
             ClosureKind::Orientation => Coincidence::Orientation,
         };
         let closure = FrameCoincidence::new(model, &c.name, &c.frame_a, &c.frame_b, kind)

@@ -38,9 +38,12 @@ pub fn generic_figure(d: &RunDescription, runs: &[RunOutput]) -> SimResult<Figur
     }
     if parameter_panel {
         let mut p = Panel::new(if known.is_empty() {
-            "parameter estimates p̂".to_string()
+            "parameter estimates p_hat".to_string()
         } else {
-            format!("parameter error ‖p̂ - p‖ over {} parameters", known.len())
+            format!(
+                "parameter error ‖p_hat - p‖ over {} parameters",
+                known.len()
+            )
         })
         .with_x_label("t (s)");
         for v in &views {

@@ -1,0 +1,120 @@
+//! Scalars with exact derivatives: forward-mode dual numbers, so that one generic
+//! formula of a joint-space constraint yields its value, gradient and gradient rate.
+
+use super::*;
+
+// ---------------------------------------------------------------------------------------
+// Scalars with derivatives (exact first and second derivatives of joint-space functions).
+
+/// Real-number operations needed by the joint-space formulas; implemented by `f64` and by
+/// forward-mode dual numbers, so that one generic formula yields the value, the gradient and
+/// the gradient rate exactly.
+pub(crate) trait Real:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    fn constant(x: f64) -> Self;
+    fn sqrt(self) -> Self;
+    fn sin(self) -> Self;
+    fn cos(self) -> Self;
+}
+
+impl Real for f64 {
+    fn constant(x: f64) -> Self {
+        x
+    }
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    fn sin(self) -> Self {
+        f64::sin(self)
+    }
+    fn cos(self) -> Self {
+        f64::cos(self)
+    }
+}
+
+/// `re + eps * e` with `e^2 = 0`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Dual<T> {
+    pub(crate) re: T,
+    pub(crate) eps: T,
+}
+
+impl<T: Real> Add for Dual<T> {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Dual {
+            re: self.re + o.re,
+            eps: self.eps + o.eps,
+        }
+    }
+}
+impl<T: Real> Sub for Dual<T> {
+    type Output = Self;
+    fn sub(self, o: Self) -> Self {
+        Dual {
+            re: self.re - o.re,
+            eps: self.eps - o.eps,
+        }
+    }
+}
+impl<T: Real> Mul for Dual<T> {
+    type Output = Self;
+    fn mul(self, o: Self) -> Self {
+        Dual {
+            re: self.re * o.re,
+            eps: self.re * o.eps + self.eps * o.re,
+        }
+    }
+}
+impl<T: Real> Div for Dual<T> {
+    type Output = Self;
+    fn div(self, o: Self) -> Self {
+        let re = self.re / o.re;
+        Dual {
+            re,
+            eps: (self.eps - re * o.eps) / o.re,
+        }
+    }
+}
+impl<T: Real> Neg for Dual<T> {
+    type Output = Self;
+    fn neg(self) -> Self {
+        Dual {
+            re: -self.re,
+            eps: -self.eps,
+        }
+    }
+}
+impl<T: Real> Real for Dual<T> {
+    fn constant(x: f64) -> Self {
+        Dual {
+            re: T::constant(x),
+            eps: T::constant(0.0),
+        }
+    }
+    fn sqrt(self) -> Self {
+        let s = self.re.sqrt();
+        Dual {
+            re: s,
+            eps: self.eps / (s + s),
+        }
+    }
+    fn sin(self) -> Self {
+        Dual {
+            re: self.re.sin(),
+            eps: self.re.cos() * self.eps,
+        }
+    }
+    fn cos(self) -> Self {
+        Dual {
+            re: self.re.cos(),
+            eps: -(self.re.sin() * self.eps),
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! Holonomic constraints `r(q) = 0` of closed kinematic loops and coupled joints
+//! (supplemental Eqs. 21-22; spec tawe.md §7.3): residual `r(q)`, Jacobian `J(q)` with
+//! `rdot = J qdot`, its time derivative `Jdot(q, qdot)` and the velocity product
+//! `kappa = Jdot qdot` (`rddot = J qddot + kappa`), and constrained forward dynamics with
+//! Lagrange multipliers and Baumgarte stabilisation (spec tawe.md §8).
+//!
+//! Two constraint kinds are provided, both generic:
+//!
+//! * [`FrameCoincidence`]: two frames on different branches coincide in position
+//!   (`r = d_a - d_b`, world axes) and/or orientation (`r = vec(mu_a ⊗ mu_b*)` with
+//!   chain-propagated unit quaternions, see [`frame_quaternion`]);
+//! * [`JointConstraint`]: a scalar joint-space constraint `phi(q) = 0` given by a
+//!   [`JointSpaceFunction`] with its analytic gradient and gradient rate, e.g.
+//!   [`LinearCoupling`] or [`HalfRotationCoupling`] (the supination-pronation coupling of a
+//!   wrist modelled as two identical joints in series).
+//!
+//! Any other constraint implements the [`Constraint`] trait. A [`ConstraintSet`] stacks
+//! constraints; [`ConstraintData`] is its preallocated workspace: once it exists, no function
+//! of this module allocates.
+//!
+//! Convention (paper Eq. 1, generalized forces on the left-hand side): the constrained
+
+//! dynamics is `M qddot + C qdot + g + D qdot = tau + J^T lambda`.
+
+use std::fmt;
+use std::ops::{Add, Div, Mul, Neg, Sub};
+use std::sync::Arc;
+
+use nalgebra::{DMatrix, DMatrixViewMut, DVector, Matrix3, Vector3};
+
+use crate::data::Data;
+use crate::dynamics::{bias_force, cholesky_in_place, cholesky_solve_in_place, inertia_matrix};
+use crate::error::{check_len, check_vector, DynamicsError, Result};
+use crate::kinematics::{update_placements, update_velocities};
+use crate::model::{JointKind, Model};
+use crate::spatial::skew;
+
+/// A unit quaternion `[w, x, y, z]` (scalar first, Hamilton product; spec tawe.md §1.2).
+pub type Quaternion = [f64; 4];
+
+mod authors;
+mod dual;
+mod dynamics;
+mod frame_coincidence;
+mod joint_space;
+mod products;
+mod quaternion;
+mod set;
+
+use self::dual::*;
+pub(crate) use self::products::*;
+
+pub use self::dynamics::*;
+pub use self::frame_coincidence::*;
+pub use self::joint_space::*;
+pub use self::quaternion::*;
+pub use self::set::*;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dual_numbers_differentiate_exactly() {
+        // f(x) = sin(x) sqrt(x) / cos(x); compare with the analytic derivatives.
+        let f = |x: Dual<Dual<f64>>| x.sin() * x.sqrt() / x.cos();
+        let x0 = 0.7_f64;
+        let x = Dual {
+            re: Dual { re: x0, eps: 1.0 },
+            eps: Dual { re: 1.0, eps: 0.0 },
+        };
+        let y = f(x);
+        let g = |x: f64| x.sin() * x.sqrt() / x.cos();
+        let d1 = |x: f64| {
+            (x.cos() * x.sqrt() + x.sin() / (2.0 * x.sqrt())) / x.cos()
+                + x.sin() * x.sqrt() * x.sin() / (x.cos() * x.cos())
+        };
+        let h = 1e-5;
+        let d2 = (d1(x0 + h) - d1(x0 - h)) / (2.0 * h);
+        assert!((y.re.re - g(x0)).abs() < 1e-15);
+        assert!((y.eps.re - d1(x0)).abs() < 1e-14);
+        assert!((y.re.eps - d1(x0)).abs() < 1e-14);
+        assert!((y.eps.eps - d2).abs() < 1e-8 * d2.abs());
+    }
+
+    #[test]
+    fn quaternion_of_rotation_round_trips_with_positive_scalar() {
+        let axis = Vector3::new(0.3, -0.5, 0.8).normalize();
+        for angle in [0.0, 0.4, -2.0, 3.0, -3.1] {
+            let r = crate::spatial::axis_angle_rotation(&axis, angle);
+            let q = quaternion_from_rotation(&r);
+            let expect: Quaternion = quat_axis_angle(&axis, angle);
+            let sign = if expect[0] < 0.0 { -1.0 } else { 1.0 };
+            for k in 0..4 {
+                assert!((q[k] - sign * expect[k]).abs() < 1e-15, "{angle}: {q:?}");
+            }
+            assert!(q[0] >= 0.0);
+        }
+    }
+
+    #[test]
+    fn half_rotation_coupling_vanishes_on_squared_rotations() {
+        // R = (Rz(a) Rx(b))^2 expressed as Rz(q1) Ry(q3) Rx(q2): extract the zyx angles.
+        let (a, b) = (0.3_f64, -0.5_f64);
+        let half = quat_mul(
+            quat_axis_angle(&Vector3::z(), a),
+            quat_axis_angle(&Vector3::x(), b),
+        );
+        let mu = quat_mul(half, half);
+        let (w, x, y, z) = (mu[0], mu[1], mu[2], mu[3]);
+        let roll = (2.0 * (y * z + w * x)).atan2(w * w - x * x - y * y + z * z);
+        let pitch = (-2.0 * (x * z - w * y)).asin();
+        let yaw = (2.0 * (x * y + w * z)).atan2(w * w + x * x - y * y - z * z);
+        let coupling = HalfRotationCoupling {
+            coordinates: vec![0, 1, 2],
+            axes: vec![Vector3::z(), Vector3::y(), Vector3::x()],
+            placements: vec![[1.0, 0.0, 0.0, 0.0]; 2],
+            gain: 0.5,
+        };
+        // Coordinates in chain order z, y, x.
+        let q = [yaw, pitch, roll];
+        assert!(coupling.value(&q).abs() < 1e-15, "{}", coupling.value(&q));
+        // Not zero off the constraint.
+        assert!(coupling.value(&[yaw, pitch + 0.1, roll]).abs() > 1e-3);
+    }
+}

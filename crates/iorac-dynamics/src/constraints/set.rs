@@ -1,0 +1,338 @@
+//! The constraint trait, the stacked constraint set and its preallocated workspace.
+
+use std::any::Any;
+
+use super::*;
+
+// ---------------------------------------------------------------------------------------
+// The constraint trait and the constraint set.
+
+/// A vector constraint `r(q) = 0` of `rows()` scalar equations on the coordinates of a
+/// [`Model`] (supplemental Eq. 21). Implementations must be allocation-free and must not
+/// assume that `data` holds anything on entry (every method may recompute kinematics).
+///
+/// All matrices have `rows()` rows and `model.nq()` columns; [`ConstraintSet`] checks the
+/// arguments (length and finiteness of `q`, `qdot`) before calling.
+pub trait Constraint: Any + fmt::Debug + Send + Sync {
+    /// Name of the constraint (unique in a [`ConstraintSet`]).
+    fn name(&self) -> &str;
+    /// Number of scalar equations.
+    fn rows(&self) -> usize;
+    /// Residual `r(q)` into `out` (length `rows()`).
+    fn residual(&self, model: &Model, data: &mut Data, q: &[f64], out: &mut [f64]) -> Result<()>;
+    /// Jacobian `J(q) = dr/dq` (`rdot = J qdot`) into `out` (`rows() x nq`).
+    fn jacobian(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        out: DMatrixViewMut<'_, f64>,
+    ) -> Result<()>;
+    /// Exact time derivative `Jdot(q, qdot) = sum_k dJ/dq_k qdot_k` into `out`
+    /// (`rows() x nq`); `Jdot qdot` is the velocity product of `rddot = J qddot + Jdot qdot`.
+    fn jacobian_derivative(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        qdot: &[f64],
+        out: DMatrixViewMut<'_, f64>,
+    ) -> Result<()>;
+}
+
+/// Which velocity-product term `kappa` the constrained dynamics uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum VelocityProduct {
+    /// The exact `kappa = Jdot qdot` (so that `rddot = J qddot + kappa`).
+    #[default]
+    Exact,
+    /// The authors' term (spec tawe.md §7.3, defect D1): doubled on position and scalar
+    /// rows, plus the derivative of the orientation map on orientation rows. Use it only to
+    /// reproduce the reference trajectories.
+    Reference,
+}
+
+/// A stack of constraints on one model: rows are the constraints' rows in insertion order.
+/// Cheap to clone (the constraints are shared).
+#[derive(Clone)]
+pub struct ConstraintSet {
+    pub(crate) nq: usize,
+    pub(crate) items: Vec<Arc<dyn Constraint>>,
+    pub(crate) offsets: Vec<usize>,
+    pub(crate) rows: usize,
+}
+
+impl fmt::Debug for ConstraintSet {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("ConstraintSet")
+            .field("nq", &self.nq)
+            .field("rows", &self.rows)
+            .field("constraints", &self.items)
+            .finish()
+    }
+}
+
+impl ConstraintSet {
+    /// An empty set for the coordinates of `model`.
+    pub fn new(model: &Model) -> Self {
+        Self {
+            nq: model.nq(),
+            items: Vec::new(),
+            offsets: Vec::new(),
+            rows: 0,
+        }
+    }
+
+    /// Appends a constraint; returns the index of its first row. Names must be unique and a
+    /// constraint must have at least one row.
+    pub fn push<C: Constraint + 'static>(&mut self, constraint: C) -> Result<usize> {
+        self.push_shared(Arc::new(constraint))
+    }
+
+    /// [`ConstraintSet::push`] for a shared constraint.
+    pub fn push_shared(&mut self, constraint: Arc<dyn Constraint>) -> Result<usize> {
+        if self.items.iter().any(|c| c.name() == constraint.name()) {
+            return Err(DynamicsError::DuplicateName {
+                kind: "constraint",
+                name: constraint.name().to_string(),
+            });
+        }
+        if constraint.rows() == 0 {
+            return Err(DynamicsError::InvalidConstraint {
+                constraint: constraint.name().to_string(),
+                reason: "it has no rows; a constraint needs at least one equation".into(),
+            });
+        }
+        let offset = self.rows;
+        self.rows += constraint.rows();
+        self.offsets.push(offset);
+        self.items.push(constraint);
+        Ok(offset)
+    }
+
+    /// Total number of scalar constraint equations `m`.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+    /// Number of coordinates of the model the set was made for.
+    pub fn nq(&self) -> usize {
+        self.nq
+    }
+    /// Whether the set has no constraint.
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+    /// The constraints, in row order.
+    pub fn constraints(&self) -> impl Iterator<Item = &dyn Constraint> {
+        self.items.iter().map(|c| c.as_ref())
+    }
+    /// First row and number of rows of the constraint called `name`.
+    pub fn rows_of(&self, name: &str) -> Result<(usize, usize)> {
+        self.items
+            .iter()
+            .zip(&self.offsets)
+            .find(|(c, _)| c.name() == name)
+            .map(|(c, &o)| (o, c.rows()))
+            .ok_or_else(|| DynamicsError::UnknownName {
+                kind: "constraint",
+                name: name.to_string(),
+            })
+    }
+
+    fn check(&self, model: &Model, q: &[f64], qdot: Option<&[f64]>) -> Result<()> {
+        check_len(
+            "model coordinates of the constraint set",
+            model.nq(),
+            self.nq,
+        )?;
+        check_vector("q", q, self.nq)?;
+        if let Some(qd) = qdot {
+            check_vector("qdot", qd, self.nq)?;
+        }
+        Ok(())
+    }
+
+    /// Residual `r(q)` of all constraints (supplemental Eq. 21), stored in `cdata`.
+    pub fn residual<'a>(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        cdata: &'a mut ConstraintData,
+        q: &[f64],
+    ) -> Result<&'a DVector<f64>> {
+        self.check(model, q, None)?;
+        cdata.check(self)?;
+        for (c, &o) in self.items.iter().zip(&self.offsets) {
+            let out = &mut cdata.residual.as_mut_slice()[o..o + c.rows()];
+            c.residual(model, data, q, out)?;
+        }
+        finite("constraint residual", cdata.residual.as_slice())?;
+        Ok(&cdata.residual)
+    }
+
+    /// Max-norm `max_i |r_i(q)|` of the residual (the consistency report of a state).
+    pub fn residual_norm(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        cdata: &mut ConstraintData,
+        q: &[f64],
+    ) -> Result<f64> {
+        let r = self.residual(model, data, cdata, q)?;
+        Ok(r.amax())
+    }
+
+    /// Jacobian `J(q)` (`m x nq`, supplemental Eq. 22), stored in `cdata`.
+    pub fn jacobian<'a>(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        cdata: &'a mut ConstraintData,
+        q: &[f64],
+    ) -> Result<&'a DMatrix<f64>> {
+        self.check(model, q, None)?;
+        cdata.check(self)?;
+        for (c, &o) in self.items.iter().zip(&self.offsets) {
+            let out = cdata.jacobian.rows_mut(o, c.rows());
+            c.jacobian(model, data, q, out)?;
+        }
+        finite("constraint Jacobian", cdata.jacobian.as_slice())?;
+        Ok(&cdata.jacobian)
+    }
+
+    /// Time derivative `Jdot(q, qdot)` (`m x nq`) and the velocity product
+    /// `kappa = Jdot qdot` (read it with [`ConstraintData::velocity_product`]), stored in
+    /// `cdata`; returns `Jdot`.
+    pub fn jacobian_derivative<'a>(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        cdata: &'a mut ConstraintData,
+        q: &[f64],
+        qdot: &[f64],
+    ) -> Result<&'a DMatrix<f64>> {
+        self.check(model, q, Some(qdot))?;
+        cdata.check(self)?;
+        for (c, &o) in self.items.iter().zip(&self.offsets) {
+            let out = cdata.jacobian_dot.rows_mut(o, c.rows());
+            c.jacobian_derivative(model, data, q, qdot, out)?;
+        }
+        finite(
+            "constraint Jacobian derivative",
+            cdata.jacobian_dot.as_slice(),
+        )?;
+        for i in 0..self.rows {
+            cdata.velocity_product[i] = (0..self.nq)
+                .map(|k| cdata.jacobian_dot[(i, k)] * qdot[k])
+                .sum();
+        }
+        Ok(&cdata.jacobian_dot)
+    }
+
+    /// The velocity-product term `kappa` of the chosen kind (exact `Jdot qdot`, or the
+    /// reference's term of spec tawe.md §7.3 / D1), stored in `cdata`.
+    pub fn velocity_product<'a>(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        cdata: &'a mut ConstraintData,
+        q: &[f64],
+        qdot: &[f64],
+        kind: VelocityProduct,
+    ) -> Result<&'a DVector<f64>> {
+        self.jacobian_derivative(model, data, cdata, q, qdot)?;
+        match kind {
+            VelocityProduct::Exact => Ok(&cdata.velocity_product),
+            VelocityProduct::Reference => {
+                for (c, &o) in self.items.iter().zip(&self.offsets) {
+                    let n = c.rows();
+                    let exact = &cdata.velocity_product.as_slice()[o..o + n];
+                    let out = &mut cdata.reference_velocity_product.as_mut_slice()[o..o + n];
+                    super::authors::velocity_product(c.as_ref(), model, data, q, qdot, exact, out)?;
+                }
+                finite(
+                    "reference velocity product",
+                    cdata.reference_velocity_product.as_slice(),
+                )?;
+                Ok(&cdata.reference_velocity_product)
+            }
+        }
+    }
+}
+
+pub(crate) fn finite(what: &'static str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(DynamicsError::NonFinite {
+            what,
+            index,
+            value: values[index],
+        }),
+    }
+}
+
+/// Preallocated workspace of a [`ConstraintSet`] (residual, Jacobian, its derivative,
+/// velocity products and the buffers of [`constrained_forward_dynamics`]).
+#[derive(Clone, Debug)]
+pub struct ConstraintData {
+    pub(crate) residual: DVector<f64>,
+    pub(crate) jacobian: DMatrix<f64>,
+    pub(crate) jacobian_dot: DMatrix<f64>,
+    pub(crate) velocity_product: DVector<f64>,
+    pub(crate) reference_velocity_product: DVector<f64>,
+    pub(crate) mass_factor: DMatrix<f64>,
+    pub(crate) minv_jt: DMatrix<f64>,
+    pub(crate) column: DVector<f64>,
+    pub(crate) delassus: DMatrix<f64>,
+    pub(crate) multipliers: DVector<f64>,
+    pub(crate) qddot: DVector<f64>,
+}
+
+impl ConstraintData {
+    /// Allocates the workspace of `constraints` on `model`.
+    pub fn new(model: &Model, constraints: &ConstraintSet) -> Self {
+        let (m, n) = (constraints.rows(), model.nq());
+        Self {
+            residual: DVector::zeros(m),
+            jacobian: DMatrix::zeros(m, n),
+            jacobian_dot: DMatrix::zeros(m, n),
+            velocity_product: DVector::zeros(m),
+            reference_velocity_product: DVector::zeros(m),
+            mass_factor: DMatrix::zeros(n, n),
+            minv_jt: DMatrix::zeros(n, m),
+            column: DVector::zeros(n),
+            delassus: DMatrix::zeros(m, m),
+            multipliers: DVector::zeros(m),
+            qddot: DVector::zeros(n),
+        }
+    }
+    fn check(&self, set: &ConstraintSet) -> Result<()> {
+        check_len("constraint workspace rows", self.residual.len(), set.rows)?;
+        check_len("constraint workspace columns", self.qddot.len(), set.nq)
+    }
+    /// The last residual `r(q)`.
+    pub fn residual(&self) -> &DVector<f64> {
+        &self.residual
+    }
+    /// The last Jacobian `J(q)`.
+    pub fn jacobian(&self) -> &DMatrix<f64> {
+        &self.jacobian
+    }
+    /// The last Jacobian derivative `Jdot(q, qdot)`.
+    pub fn jacobian_derivative(&self) -> &DMatrix<f64> {
+        &self.jacobian_dot
+    }
+    /// The last exact velocity product `Jdot qdot`.
+    pub fn velocity_product(&self) -> &DVector<f64> {
+        &self.velocity_product
+    }
+    /// The last Lagrange multipliers `lambda` of [`constrained_forward_dynamics`]
+    /// (generalized constraint force `J^T lambda`, left-hand-side convention).
+    pub fn multipliers(&self) -> &DVector<f64> {
+        &self.multipliers
+    }
+    /// The last joint accelerations of [`constrained_forward_dynamics`].
+    pub fn qddot(&self) -> &DVector<f64> {
+        &self.qddot
+    }
+}
