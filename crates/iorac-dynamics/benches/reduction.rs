@@ -1,7 +1,7 @@
 //! Criterion benchmarks of the closed-chain TAWE model (models/tawe/plant.toml, 9
 //! coordinates, 7 constraint rows, 2 independent coordinates): one evaluation of the reduced
 //! model of paper Eq. 23 (T, Tdot, M_r, C_r, C_r qdot_r, h_r), its parts, the reduced
-//! regressor, and one constrained forward-dynamics evaluation (spec tawe.md §8).
+//! regressor, and one constrained forward-dynamics evaluation (docs/models/tawe.md#plant).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use iorac_dynamics::model_file::load_constrained_model_file;

@@ -65,7 +65,7 @@
 //! # Closed chains
 //!
 //! Loop closures, scalar joint-space constraints and the independent coordinates of the
-//! reduced model (paper Eq. 23; spec tawe.md §7.3, §9) are optional sections, read by
+//! reduced model (paper Eq. 23; docs/models/tawe.md#constraints and #reduction) are optional sections, read by
 //! [`load_constrained_model_file`] / [`build_constraints`] ([`load_model_file`] ignores them):
 //!
 //! ```toml
@@ -142,7 +142,7 @@ pub struct ModelFile {
     /// ignores them; `iorac_control::blocks::blocks_from_entries` turns them into blocks.
     #[serde(default)]
     pub uncertain: Vec<UncertainEntry>,
-    /// Loop closures (frame coincidences, spec tawe.md §7.3); see [`build_constraints`].
+    /// Loop closures (frame coincidences, docs/models/tawe.md#constraints); see [`build_constraints`].
     #[serde(default)]
     pub closures: Vec<ClosureEntry>,
     /// Scalar joint-space constraints; see [`build_constraints`].

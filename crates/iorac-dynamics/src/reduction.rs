@@ -1,5 +1,5 @@
 //! Reduction of a constrained model to independent coordinates (paper Eq. 23;
-//! supplemental Eqs. 21-24; spec tawe.md §9): with the constraint Jacobian partitioned as
+//! supplemental Eqs. 21-24; docs/models/tawe.md#reduction): with the constraint Jacobian partitioned as
 //! `J = [J_q J_rho]` (independent coordinates `q_r`, dependent `rho`),
 //!
 //! * `qdot = T qdot_r`, `T = [I; -J_rho^-1 J_q]` (rows in model coordinate order), and its
@@ -346,8 +346,8 @@ pub fn tangent_basis<'a>(
     Ok(&rd.t)
 }
 
-/// `T(q)` and its exact time derivative `Tdot = [0; -J_rho^-1 Jdot(q, qdot) T]` (spec
-/// tawe.md §9, from `d/dt (J T) = 0`); returns `Tdot` (`T` is in
+/// `T(q)` and its exact time derivative `Tdot = [0; -J_rho^-1 Jdot(q, qdot) T]`
+/// (docs/models/tawe.md#reduction, from `d/dt (J T) = 0`); returns `Tdot` (`T` is in
 /// [`ReducedData::tangent_basis`]).
 pub fn tangent_basis_derivative<'a>(
     model: &Model,
@@ -411,7 +411,7 @@ pub fn reduced_dynamics<'a>(
 }
 
 /// Reduced input Jacobian `T^T B` (`n_r x n_u`) of a generalized input map `B` (`nq x n_u`,
-/// generalized force `B u`), with `T` of the last evaluation in `rd` (spec tawe.md §9,
+/// generalized force `B u`), with `T` of the last evaluation in `rd` (docs/models/tawe.md#reduction,
 /// `J_u,r^T = T^T J_u^T`).
 pub fn reduced_input_jacobian(
     rd: &ReducedData,

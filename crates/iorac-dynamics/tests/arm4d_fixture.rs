@@ -1,6 +1,6 @@
-//! The Arm4D model files (models/arm4d/*.toml, spec arm4d.md §2-4) against the reference
+//! The Arm4D model files (models/arm4d/*.toml, docs/models/arm4d.md#coordinates) against the reference
 //! values of the authors' generated MATLAB model functions (tests/data/arm4d_model_points.json,
-//! a copy of shared/fixtures/arm4d/model_points.json): plant M, gravity, damping, C qdot and
+//! values computed by the authors' code, docs/models/arm4d.md#fixtures): plant M, gravity, damping, C qdot and
 //! forward dynamics; the controller's nominal and estimated M, its known-part forces and the
 //! load-tetrahedron weights. Everything through the public API, to 1e-9 relative.
 //!
@@ -112,7 +112,7 @@ fn unit_weights(model: &Model, data: &mut Data, q: &[f64], frames: &[&str]) -> D
     out
 }
 
-/// The uncertain-body inertia of spec §4.2: mass at the carrying link's origin, diagonal
+/// The uncertain-body inertia of docs/models/arm4d.md#uncertain-bodies: mass at the carrying link's origin, diagonal
 /// moments in its axes.
 fn uncertain_inertia(mass: f64, phi: &[f64]) -> SpatialInertia {
     SpatialInertia {
@@ -122,7 +122,7 @@ fn uncertain_inertia(mass: f64, phi: &[f64]) -> SpatialInertia {
     }
 }
 
-/// The controller model with the uncertain bodies set to `p` (parameter order of spec §4.2).
+/// The controller model with the uncertain bodies set to `p` (parameter order of docs/models/arm4d.md#uncertain-bodies).
 fn with_estimates(model: &Model, p: &[f64], both: bool) -> Result<Model> {
     let mut m = model.clone();
     if both {
@@ -134,7 +134,7 @@ fn with_estimates(model: &Model, p: &[f64], both: bool) -> Result<Model> {
     m.with_body_inertia(m.body_index("forearm")?, uncertain_inertia(p[4], &p[5..8]))
 }
 
-/// The eight vertex masses of spec §4.2: (c_m,i,1..3, m_i - sum) for body 1, then body 2.
+/// The eight vertex masses of docs/models/arm4d.md#uncertain-bodies: (c_m,i,1..3, m_i - sum) for body 1, then body 2.
 fn vertex_masses(p: &[f64]) -> [f64; 8] {
     let (c1, c2) = (&p[8..11], &p[11..14]);
     [
@@ -215,7 +215,7 @@ fn plant_matches_the_reference_model() -> Result<()> {
 
 #[test]
 fn plant_reproduces_the_spec_sanity_values_at_q0() -> Result<()> {
-    // Spec arm4d.md §3.4, printed with 10 decimals.
+    // docs/models/arm4d.md#dynamics-checks, printed with 10 decimals.
     let plant = load("plant.toml")?;
     let mut data = Data::new(&plant);
     let q0 = [
@@ -256,7 +256,7 @@ fn plant_reproduces_the_spec_sanity_values_at_q0() -> Result<()> {
     assert!((m - &m_spec).amax() < 1e-9, "M(q0) = {m}");
     let g = generalized_gravity(&plant, &mut data, &q0)?;
     assert!((-g - &f_grav_spec).amax() < 1e-9, "g(q0) = {g}");
-    // End point at q0 (spec §2 notes).
+    // End point at q0 (docs/models/arm4d.md#coordinates notes).
     iorac_dynamics::forward_kinematics(&plant, &mut data, &q0)?;
     let end = iorac_dynamics::frame_pose(&plant, &data, plant.frame_index("End")?)?;
     let end_spec = Vector3::new(-0.089027, 0.900209, -0.147177);
@@ -351,7 +351,7 @@ fn controller_model_with_estimates_matches_the_reference() -> Result<()> {
     Ok(())
 }
 
-/// With the true parameters both controller models reproduce the plant (spec §4.2): M with
+/// With the true parameters both controller models reproduce the plant (docs/models/arm4d.md#uncertain-bodies): M with
 /// the uncertain inertias, gravity with the known parts plus the true vertex weights.
 #[test]
 fn controller_models_with_true_parameters_reproduce_the_plant() -> Result<()> {
@@ -429,7 +429,7 @@ fn model_files_have_the_documented_structure() -> Result<()> {
     assert!(body2.frame_index("Link3Tetra1").is_err());
     let upper_arm = &both.bodies()[both.body_index("upper_arm")?];
     assert_eq!(upper_arm.parent, Some(both.body_index("Link3")?));
-    // The known link-4 tensor is indefinite (spec §8 item 2): the file must switch
+    // The known link-4 tensor is indefinite (docs/departures.md#arm-d2 item 2): the file must switch
     // validation off, and the same bodies with validation on are rejected.
     let text = std::fs::read_to_string(models_dir().join("controller_both.toml"))
         .expect("model file readable");

@@ -51,7 +51,7 @@ fn closure_between_frames_of_one_body_is_an_error() {
 }
 
 /// With (RUD, SP) as independent coordinates, J_rho is singular at the zero state: there the
-/// wrist-coupling row depends on SP only (spec §7.3 row 7: dmu_y/dq = (0, 0, 1/2) at q = 0).
+/// wrist-coupling row depends on SP only (docs/models/tawe.md#constraints row 7: dmu_y/dq = (0, 0, 1/2) at q = 0).
 #[test]
 fn singular_dependent_block_at_the_initial_state_is_an_error() {
     let cm = plant();
@@ -194,7 +194,7 @@ fn reduction_and_newton_errors() {
     assert!(one_line(&e).contains("42"));
     let e = Reduction::from_joint_names(model, set.clone(), &["rud", "elbow"]).unwrap_err();
     assert!(one_line(&e).contains("'elbow'"));
-    // Newton without iterations from the slightly open q = 0 (residual 2e-5, spec §4.2).
+    // Newton without iterations from the slightly open q = 0 (residual 2e-5, docs/models/tawe.md#closure-at-zero).
     let reduction = cm.reduction().unwrap();
     let mut rd = ReducedData::new(model, &reduction);
     let mut q = [0.0; 9];

@@ -1,5 +1,5 @@
 //! The TAWE model files (models/tawe) against the reference model functions
-//! (`tests/data/tawe_model_points.json`, a copy of shared/fixtures/tawe/model_points.json):
+//! (`tests/data/tawe_model_points.json`, values computed by the authors' code, docs/models/tawe.md#fixtures):
 //! frames, M, C qdot, gravity and damping forces, input Jacobian, constraint residual and
 //! Jacobian, the velocity products, T, Tdot, M_r, C_r qdot_r, h_r and the reduced input
 //! Jacobian, for the plant (`sim`) and the controller (`ctrl`) parameter sets.
@@ -20,7 +20,7 @@ use nalgebra::{DMatrix, Matrix3, Vector3};
 use serde_json::Value;
 use tawe_common::*;
 
-/// Exact quantities: the reference agrees with an independent model to ~1e-14 (spec §13.2).
+/// Exact quantities: the reference agrees with an independent model to ~1e-14 (docs/models/tawe.md#fixtures).
 const EXACT: f64 = 1e-9;
 /// Central differences of step 1e-6 in the fixture (`*_cd`): truncation ~h^2 = 1e-12 and
 /// round-off ~eps/h = 2e-10 of the differenced quantity; 1e-8 leaves a factor 10 or more.
@@ -62,7 +62,7 @@ fn reordered(m: &DMatrix<f64>, rows: Option<&[usize]>, cols: Option<&[usize]>) -
 }
 
 /// The model of an evaluation: the plant, or the controller with the estimated hand load
-/// p_hat1(1..7) (mass at the ArmIMU2Adjust origin, tensor about it; spec §6, §10.3).
+/// p_hat1(1..7) (mass at the ArmIMU2Adjust origin, tensor about it; docs/models/tawe.md#hand-block).
 fn evaluation_model(fix: &Value, which: &str) -> ConstrainedModel {
     if which == "sim" {
         return plant();

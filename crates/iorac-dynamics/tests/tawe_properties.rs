@@ -137,7 +137,7 @@ proptest! {
     }
 }
 
-/// The exact closure at q_r = 0 (spec tawe.md §4.2): rho = (0, 2.4e-5, -4.7e-5, -2.6e-5,
+/// The exact closure at q_r = 0 (docs/models/tawe.md#closure-at-zero): rho = (0, 2.4e-5, -4.7e-5, -2.6e-5,
 /// 4.4e-5, -3.9e-5, 3e-6) rad (given to the digits shown).
 #[test]
 fn closure_at_zero_matches_the_spec() {
@@ -149,7 +149,7 @@ fn closure_at_zero_matches_the_spec() {
     for (k, (a, b)) in rho.iter().zip(spec).enumerate() {
         assert!((a - b).abs() <= 0.5e-6, "rho[{k}] = {a:e}, spec {b:e}");
     }
-    // The residual at q = 0 (spec §4.2).
+    // The residual at q = 0 (docs/models/tawe.md#closure-at-zero).
     let mut data = Data::new(model);
     let mut cdata = ConstraintData::new(model, &s.cm.constraints);
     let r =

@@ -1,4 +1,4 @@
-//! A 120 s simulation of the closed-chain TAWE plant (spec tawe.md §8): constrained forward
+//! A 120 s simulation of the closed-chain TAWE plant (docs/models/tawe.md#plant): constrained forward
 //! dynamics with Lagrange multipliers, the exact velocity product and the reference's soft
 //! constraint (Baumgarte, stiffness 100), classical RK4 at 500 Hz, the two servos driven by
 //! sinusoidal torques. The constraint residual must stay below 1e-6 over the whole run.
@@ -11,7 +11,7 @@ use tawe_common::*;
 const STEP: f64 = 1.0 / 500.0;
 const DURATION: f64 = 120.0;
 
-/// Servo torques u3, u4 (N m) on joints w1, w2 (spec §7.2: generalized force u3 on q_w1,
+/// Servo torques u3, u4 (N m) on joints w1, w2 (docs/estimators.md: generalized force u3 on q_w1,
 /// u4 on q_w2).
 fn servo_torques(t: f64) -> [f64; 2] {
     use std::f64::consts::PI;
@@ -155,15 +155,15 @@ fn closed_chain_stays_closed_for_120_s() {
     );
 }
 
-/// With the reference's doubled velocity product (defect D1) the soft term only bounds the
+/// With the reference's doubled velocity product (departure TAWE-D1) the soft term only bounds the
 /// drift: over 10 s the residual is orders of magnitude larger than with the exact term
-/// (spec §13.3 reports 1.2e-4 m along the reference's closed-loop run).
+/// (docs/estimators.md reports 1.2e-4 m along the reference's closed-loop run).
 #[test]
 fn reference_velocity_product_drifts() {
     let exact = simulate(10.0, VelocityProduct::Exact);
     let reference = simulate(10.0, VelocityProduct::Reference);
     println!(
-        "10 s: max |r| exact kappa {:.3e}, reference kappa (D1) {:.3e}",
+        "10 s: max |r| exact kappa {:.3e}, reference kappa (TAWE-D1) {:.3e}",
         exact.residual, reference.residual
     );
     assert!(reference.residual > 100.0 * exact.residual);

@@ -1,5 +1,5 @@
-//! Criterion benchmark of one WKI EKF step (spec `estimation.md` 1.8) on measurements of
-//! the true wrist geometry (spec 1.10).
+//! Criterion benchmark of one WKI EKF step (docs/estimators.md#step) on measurements of
+//! the true wrist geometry (docs/estimators.md#wrist-model).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use iorac_estimation::imu::{hand_pose, relative_measurement, ImuPose};

@@ -1,5 +1,5 @@
 //! Generic extended Kalman filter step with input-noise covariances and additive
-//! auxiliary covariances (spec `estimation.md` 1.8, reference `CommonFunction/ekfStep.m`).
+//! auxiliary covariances (docs/estimators.md#step, reference `CommonFunction/ekfStep.m`).
 //!
 //! The model ([`EkfModel`]) has a state `x ∈ R^N`, an input `u ∈ R^M` (the measurements
 //! enter as inputs) and a residual `y ∈ R^K` whose target value is 0. One step
@@ -232,7 +232,7 @@ pub trait EkfModel<const N: usize, const M: usize, const K: usize> {
     }
 }
 
-/// Covariances of an [`Ekf`] (spec 1.7/1.8 names).
+/// Covariances of an [`Ekf`] (docs/estimators.md#covariances/1.8 names).
 #[derive(Debug, Clone, PartialEq)]
 pub struct EkfCovariances<const N: usize, const M: usize, const K: usize> {
     /// Initial state covariance `P0` (symmetric positive definite).
@@ -322,7 +322,7 @@ impl<const N: usize, const M: usize, const K: usize> Workspace<N, M, K> {
     }
 }
 
-/// Extended Kalman filter of spec 1.8 for a model with `N` states, `M` inputs and `K`
+/// Extended Kalman filter of docs/estimators.md#step for a model with `N` states, `M` inputs and `K`
 /// residual rows.
 #[derive(Debug, Clone)]
 pub struct Ekf<Model, const N: usize, const M: usize, const K: usize> {
@@ -368,7 +368,7 @@ where
         })
     }
 
-    /// One filter step of spec 1.8 with the new input `u`; returns the prior residual
+    /// One filter step of docs/estimators.md#step with the new input `u`; returns the prior residual
     /// `y = h(x⁻, u)` (also kept, see [`Ekf::residual`]). Allocation-free. On error the
     /// state, covariance and residual are unchanged.
     pub fn step(&mut self, u: &SVector<f64, M>) -> Result<&SVector<f64, K>, EkfError> {

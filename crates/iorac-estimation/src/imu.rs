@@ -1,5 +1,5 @@
-//! Simulated relative IMU measurements `u = [q_AB; d_AB]` of the WKI filter (spec
-//! `estimation.md` 1.3) and the hand IMU's body angular velocity (spec 1.11).
+//! Simulated relative IMU measurements `u = [q_AB; d_AB]` of the WKI filter
+//! (docs/estimators.md#imu) and the hand IMU's body angular velocity (docs/estimators.md#controller-outputs).
 //!
 //! From the true world poses of the forearm IMU A (`p_A`, `q_A`) and the hand IMU B
 //! (`p_B`, `q_B`) and a noise sample `n = [n_d; n_e]`:
@@ -73,7 +73,7 @@ fn check_finite(what: &'static str, values: &[f64]) -> Result<(), ImuError> {
     }
 }
 
-/// Measurement `u = [q_AB; d_AB]` of spec 1.3 from the true poses of the forearm IMU
+/// Measurement `u = [q_AB; d_AB]` of docs/estimators.md#imu from the true poses of the forearm IMU
 /// (`forearm`, A) and the hand IMU (`hand`, B) and the noise sample
 /// `noise = [n_d (m, 3); n_e (rad, 3)]`.
 pub fn relative_measurement(
@@ -112,7 +112,7 @@ pub fn hand_pose(forearm: &ImuPose, geometry: &WristGeometry, kappa: &Vector3<f6
     }
 }
 
-/// Hand IMU angular velocity in its own frame, `ω_B = Rq(q_B)ᵀ ω_B,world` (spec 1.11).
+/// Hand IMU angular velocity in its own frame, `ω_B = Rq(q_B)ᵀ ω_B,world` (docs/estimators.md#controller-outputs).
 pub fn hand_body_rate(
     hand_orientation: &Vector4<f64>,
     angular_velocity_world: &Vector3<f64>,
@@ -198,7 +198,7 @@ mod tests {
     #[test]
     fn body_rate_through_euler_rate_matrix_gives_wrist_angle_rates() {
         // With a fixed forearm the hand's body rate is the wrist's relative body rate, and
-        // T(κ) ω_B = κ̇ (spec 1.11).
+        // T(κ) ω_B = κ̇ (docs/estimators.md#controller-outputs).
         let geometry = WristGeometry::reference_true();
         let kappa = Vector3::new(0.3, -0.1, 0.2);
         let kappa_rate = Vector3::new(0.7, -0.3, 1.1);

@@ -1,10 +1,10 @@
-//! Quaternion algebra, rotation matrices and z-y-x Euler maps (spec `estimation.md` 1.1,
-//! 1.4, 1.5, 1.11 and `tawe.md` 1.1-1.2).
+//! Quaternion algebra, rotation matrices and z-y-x Euler maps (docs/estimators.md#conventions
+//! and docs/models/tawe.md#conventions).
 //!
 //! Quaternions are plain 4-vectors `q = [w, x, y, z]` (scalar first). The product is
 //! Hamilton's (`a ⊗ b` applies `b` first), so that `Rq(a ⊗ b) = Rq(a) Rq(b)`.
 //!
-//! The rotation matrix [`rotation_matrix`] is always the "unit" form of spec 1.1, used as
+//! The rotation matrix [`rotation_matrix`] is always the "unit" form of docs/estimators.md#conventions, used as
 //! is for non-unit quaternions: the WKI filter's Jacobians are derivatives of exactly that
 //! polynomial, see [`rotation_matrix_derivatives`].
 //!
@@ -43,7 +43,7 @@ pub fn identity() -> Vector4<f64> {
     Vector4::new(1.0, 0.0, 0.0, 0.0)
 }
 
-/// Hamilton product `a ⊗ b = [a_w b_w - a_v·b_v, a_w b_v + b_w a_v + a_v × b_v]` (spec 1.1).
+/// Hamilton product `a ⊗ b = [a_w b_w - a_v·b_v, a_w b_v + b_w a_v + a_v × b_v]` (docs/estimators.md#conventions).
 pub fn hamilton_product(a: &Vector4<f64>, b: &Vector4<f64>) -> Vector4<f64> {
     Vector4::new(
         a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
@@ -53,12 +53,12 @@ pub fn hamilton_product(a: &Vector4<f64>, b: &Vector4<f64>) -> Vector4<f64> {
     )
 }
 
-/// Conjugate `q* = [w, -x, -y, -z]` (spec 1.1).
+/// Conjugate `q* = [w, -x, -y, -z]` (docs/estimators.md#conventions).
 pub fn conjugate(q: &Vector4<f64>) -> Vector4<f64> {
     Vector4::new(q[0], -q[1], -q[2], -q[3])
 }
 
-/// Left product matrix `L(a)` with `a ⊗ b = L(a) b` (spec 1.1).
+/// Left product matrix `L(a)` with `a ⊗ b = L(a) b` (docs/estimators.md#conventions).
 pub fn left_product_matrix(a: &Vector4<f64>) -> Matrix4<f64> {
     Matrix4::new(
         a[0], -a[1], -a[2], -a[3], //
@@ -68,7 +68,7 @@ pub fn left_product_matrix(a: &Vector4<f64>) -> Matrix4<f64> {
     )
 }
 
-/// Right product matrix `Rr(b)` with `a ⊗ b = Rr(b) a` (spec 1.1).
+/// Right product matrix `Rr(b)` with `a ⊗ b = Rr(b) a` (docs/estimators.md#conventions).
 pub fn right_product_matrix(b: &Vector4<f64>) -> Matrix4<f64> {
     Matrix4::new(
         b[0], -b[1], -b[2], -b[3], //
@@ -78,7 +78,7 @@ pub fn right_product_matrix(b: &Vector4<f64>) -> Matrix4<f64> {
     )
 }
 
-/// Rotation matrix `Rq(q)` in the unit form of spec 1.1, used as is for non-unit `q`.
+/// Rotation matrix `Rq(q)` in the unit form of docs/estimators.md#conventions, used as is for non-unit `q`.
 pub fn rotation_matrix(q: &Vector4<f64>) -> Matrix3<f64> {
     let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
     Matrix3::new(
@@ -95,7 +95,7 @@ pub fn rotation_matrix(q: &Vector4<f64>) -> Matrix3<f64> {
 }
 
 /// Partial derivatives `[∂Rq/∂w, ∂Rq/∂x, ∂Rq/∂y, ∂Rq/∂z]` of the unit form
-/// [`rotation_matrix`] (spec 1.5, rows 2-4).
+/// [`rotation_matrix`] (docs/estimators.md#residual, rows 2-4).
 pub fn rotation_matrix_derivatives(q: &Vector4<f64>) -> [Matrix3<f64>; 4] {
     let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
     let d_w = Matrix3::new(0.0, -z, y, z, 0.0, -x, -y, x, 0.0) * 2.0;
@@ -105,66 +105,66 @@ pub fn rotation_matrix_derivatives(q: &Vector4<f64>) -> [Matrix3<f64>; 4] {
     [d_w, d_x, d_y, d_z]
 }
 
-/// Elementary rotation `Rx(a)` about x (`tawe.md` 1.1).
+/// Elementary rotation `Rx(a)` about x (docs/models/tawe.md#conventions).
 pub fn rotation_x(a: f64) -> Matrix3<f64> {
     let (s, c) = a.sin_cos();
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
 
-/// Elementary rotation `Ry(a)` about y (`tawe.md` 1.1).
+/// Elementary rotation `Ry(a)` about y (docs/models/tawe.md#conventions).
 pub fn rotation_y(a: f64) -> Matrix3<f64> {
     let (s, c) = a.sin_cos();
     Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
 }
 
-/// Elementary rotation `Rz(a)` about z (`tawe.md` 1.1).
+/// Elementary rotation `Rz(a)` about z (docs/models/tawe.md#conventions).
 pub fn rotation_z(a: f64) -> Matrix3<f64> {
     let (s, c) = a.sin_cos();
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
-/// Derivative `dRx/da` of the elementary rotation about x (the `Rx'` of spec 1.5).
+/// Derivative `dRx/da` of the elementary rotation about x (the `Rx'` of docs/estimators.md#residual).
 pub fn rotation_x_derivative(a: f64) -> Matrix3<f64> {
     let (s, c) = a.sin_cos();
     Matrix3::new(0.0, 0.0, 0.0, 0.0, -s, -c, 0.0, c, -s)
 }
 
-/// Derivative `dRy/da` of the elementary rotation about y (the `Ry'` of spec 1.5).
+/// Derivative `dRy/da` of the elementary rotation about y (the `Ry'` of docs/estimators.md#residual).
 pub fn rotation_y_derivative(a: f64) -> Matrix3<f64> {
     let (s, c) = a.sin_cos();
     Matrix3::new(-s, 0.0, c, 0.0, 0.0, 0.0, -c, 0.0, -s)
 }
 
-/// Derivative `dRz/da` of the elementary rotation about z (the `Rz'` of spec 1.5).
+/// Derivative `dRz/da` of the elementary rotation about z (the `Rz'` of docs/estimators.md#residual).
 pub fn rotation_z_derivative(a: f64) -> Matrix3<f64> {
     let (s, c) = a.sin_cos();
     Matrix3::new(-s, -c, 0.0, c, -s, 0.0, 0.0, 0.0, 0.0)
 }
 
-/// Rotation matrix of an Euler vector, `R(e) = Rz(e3) Ry(e2) Rx(e1)` (spec 1.1).
+/// Rotation matrix of an Euler vector, `R(e) = Rz(e3) Ry(e2) Rx(e1)` (docs/estimators.md#conventions).
 pub fn euler_rotation_matrix(e: &Vector3<f64>) -> Matrix3<f64> {
     rotation_z(e[2]) * rotation_y(e[1]) * rotation_x(e[0])
 }
 
-/// Elementary quaternion `qx(a) = [cos a/2, sin a/2, 0, 0]` (spec 1.1).
+/// Elementary quaternion `qx(a) = [cos a/2, sin a/2, 0, 0]` (docs/estimators.md#conventions).
 pub fn quaternion_x(a: f64) -> Vector4<f64> {
     let (s, c) = (0.5 * a).sin_cos();
     Vector4::new(c, s, 0.0, 0.0)
 }
 
-/// Elementary quaternion `qy(a) = [cos a/2, 0, sin a/2, 0]` (spec 1.1).
+/// Elementary quaternion `qy(a) = [cos a/2, 0, sin a/2, 0]` (docs/estimators.md#conventions).
 pub fn quaternion_y(a: f64) -> Vector4<f64> {
     let (s, c) = (0.5 * a).sin_cos();
     Vector4::new(c, 0.0, s, 0.0)
 }
 
-/// Elementary quaternion `qz(a) = [cos a/2, 0, 0, sin a/2]` (spec 1.1).
+/// Elementary quaternion `qz(a) = [cos a/2, 0, 0, sin a/2]` (docs/estimators.md#conventions).
 pub fn quaternion_z(a: f64) -> Vector4<f64> {
     let (s, c) = (0.5 * a).sin_cos();
     Vector4::new(c, 0.0, 0.0, s)
 }
 
-/// Quaternion of an Euler vector, `Q(e) = qz(e3) ⊗ qy(e2) ⊗ qx(e1)` (spec 1.1).
+/// Quaternion of an Euler vector, `Q(e) = qz(e3) ⊗ qy(e2) ⊗ qx(e1)` (docs/estimators.md#conventions).
 pub fn quaternion_from_euler(e: &Vector3<f64>) -> Vector4<f64> {
     hamilton_product(
         &hamilton_product(&quaternion_z(e[2]), &quaternion_y(e[1])),
@@ -177,7 +177,7 @@ fn pitch_sine(p: &Vector4<f64>) -> f64 {
     (2.0 * (p[0] * p[2] - p[1] * p[3])).clamp(-1.0, 1.0)
 }
 
-/// Euler vector of a 4-vector, the map `E(p)` of spec 1.1 (not normalised, invariant to
+/// Euler vector of a 4-vector, the map `E(p)` of docs/estimators.md#conventions (not normalised, invariant to
 /// the sign of `p`; the `asin` argument is clamped to `[-1, 1]`).
 pub fn euler_from_quaternion(p: &Vector4<f64>) -> Vector3<f64> {
     let (p0, p1, p2, p3) = (p[0], p[1], p[2], p[3]);
@@ -187,7 +187,7 @@ pub fn euler_from_quaternion(p: &Vector4<f64>) -> Vector3<f64> {
     Vector3::new(roll, pitch, yaw)
 }
 
-/// Jacobian `J_E(p) = ∂E/∂p` (3×4) of [`euler_from_quaternion`] (spec 1.4).
+/// Jacobian `J_E(p) = ∂E/∂p` (3×4) of [`euler_from_quaternion`] (docs/estimators.md#prediction).
 ///
 /// The pitch row divides by `sqrt(1 - s²)` with the clamped `s`; it returns an error when
 /// that cosine is below [`MIN_COS_PITCH`] (or when an `atan2` denominator vanishes, which
@@ -226,7 +226,7 @@ pub fn euler_jacobian(p: &Vector4<f64>) -> Result<Matrix3x4<f64>, EulerSingulari
 }
 
 /// Euler-rate matrix `T(e)` of the z-y-x convention, `ė = T(e) ω` with `ω` the body
-/// angular velocity (spec 1.11, `φ = e1`, `θ = e2`):
+/// angular velocity (docs/estimators.md#controller-outputs, `φ = e1`, `θ = e2`):
 /// `T = [[1, sin φ tan θ, cos φ tan θ], [0, cos φ, -sin φ], [0, sin φ / cos θ, cos φ / cos θ]]`.
 ///
 /// Returns an error when `|cos θ| <` [`MIN_COS_PITCH`] (or `θ` is not finite).

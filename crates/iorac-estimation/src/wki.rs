@@ -1,5 +1,5 @@
 //! Wrist kinematic identification (WKI) model and filter: prediction, residual and their
-//! analytic Jacobians (spec `estimation.md` 1.2-1.6, supplement Eqs. 25-27), the
+//! analytic Jacobians (docs/estimators.md#state, supplement Eqs. 25-27), the
 //! covariance settings of 1.7 and the controller outputs of 1.11.
 //!
 //! State `x ∈ R^17` (0-based ranges): `μ0` 0..4 (alignment quaternion of the wrist base in
@@ -55,7 +55,7 @@ pub const KAPPA: usize = 11;
 /// Index of the first entry of the κ integral `K` in the state.
 pub const KAPPA_INTEGRAL: usize = 14;
 
-/// Filter step of the reference, `Δt = 1/250 s` (spec 1.2, 1.9).
+/// Filter step of the reference, `Δt = 1/250 s` (docs/estimators.md#state, 1.9).
 pub const REFERENCE_DT: f64 = 0.004;
 
 /// Errors of the WKI model and filter.
@@ -87,7 +87,7 @@ pub enum WkiError {
     },
 }
 
-/// Fixed parameters `pp = [s1, s2, s3, t, Δt]` of the WKI model (spec 1.2).
+/// Fixed parameters `pp = [s1, s2, s3, t, Δt]` of the WKI model (docs/estimators.md#state).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WkiParameters {
     /// Anti-drift weights `[s1, s2, s3]` (1 in the reference; 0 switches the rows off).
@@ -154,7 +154,7 @@ impl WkiParameters {
     }
 }
 
-/// The WKI model of spec 1.4-1.6 as an [`EkfModel`].
+/// The WKI model of docs/estimators.md (prediction, residual, step) as an [`EkfModel`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WkiModel {
     parameters: WkiParameters,
@@ -198,7 +198,7 @@ fn prediction_singularity(error: EulerSingularityError) -> ModelError {
     }
 }
 
-/// Value of the rotational constraint of supplement Eq. 25 (residual row 1, spec 1.5),
+/// Value of the rotational constraint of supplement Eq. 25 (residual row 1, docs/estimators.md#residual),
 /// `r_w(κ) = -μ_y(κ) + c_w sin(FE/2) sin(RUD/2)` for `κ = [FE, SP, RUD]`.
 pub fn sp_constraint(kappa: &Vector3<f64>, c_w: f64) -> f64 {
     let (sin_a, cos_a) = (0.5 * kappa[0]).sin_cos();
@@ -208,7 +208,7 @@ pub fn sp_constraint(kappa: &Vector3<f64>, c_w: f64) -> f64 {
     -mu_y + c_w * sin_a * sin_g
 }
 
-/// Gradient `∂r_w/∂κ` of [`sp_constraint`] in κ order [FE, SP, RUD] (spec 1.5, row 1).
+/// Gradient `∂r_w/∂κ` of [`sp_constraint`] in κ order [FE, SP, RUD] (docs/estimators.md#residual, row 1).
 pub fn sp_constraint_gradient(kappa: &Vector3<f64>, c_w: f64) -> Vector3<f64> {
     let (sin_a, cos_a) = (0.5 * kappa[0]).sin_cos();
     let (sin_b, cos_b) = (0.5 * kappa[1]).sin_cos();
@@ -221,24 +221,24 @@ pub fn sp_constraint_gradient(kappa: &Vector3<f64>, c_w: f64) -> Vector3<f64> {
 }
 
 /// Gradient of Eq. 25 reordered to the multibody order `q1 = [θ_RUD, θ_FE, θ_SP]`
-/// (spec 1.11: the row the controller writes into its constraint Jacobian), evaluated at
+/// (docs/estimators.md#controller-outputs: the row the controller writes into its constraint Jacobian), evaluated at
 /// wrist angles given in q1 order.
 pub fn sp_constraint_gradient_q1(q1: &Vector3<f64>, c_w: f64) -> Vector3<f64> {
     kappa_to_q1(&sp_constraint_gradient(&q1_to_kappa(q1), c_w))
 }
 
-/// Reorders κ = [FE, SP, RUD] to q1 = [RUD, FE, SP] (`q1 = κ[[3, 1, 2]]`, spec 1.1).
+/// Reorders κ = [FE, SP, RUD] to q1 = [RUD, FE, SP] (`q1 = κ[[3, 1, 2]]`, docs/estimators.md#conventions).
 pub fn kappa_to_q1(kappa: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(kappa[2], kappa[0], kappa[1])
 }
 
-/// Reorders q1 = [RUD, FE, SP] to κ = [FE, SP, RUD] (`κ = q1[[2, 3, 1]]`, spec 1.1).
+/// Reorders q1 = [RUD, FE, SP] to κ = [FE, SP, RUD] (`κ = q1[[2, 3, 1]]`, docs/estimators.md#conventions).
 pub fn q1_to_kappa(q1: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(q1[1], q1[2], q1[0])
 }
 
 impl EkfModel<STATE_DIM, INPUT_DIM, RESIDUAL_DIM> for WkiModel {
-    /// Spec 1.4: constant `μ0, c_w, d0, d1`; `κ⁻ = E(μ0* ⊗ q_AB)`; `K⁻ = K + Δt κ⁻`.
+    /// docs/estimators.md#prediction: constant `μ0, c_w, d0, d1`; `κ⁻ = E(μ0* ⊗ q_AB)`; `K⁻ = K + Δt κ⁻`.
     fn predict(&self, x: &WkiState, u: &WkiInput) -> Result<WkiState, ModelError> {
         let p = hamilton_product(&conjugate(&mu0_of(x)), &measured_quaternion(u));
         let kappa = euler_from_quaternion(&p);
@@ -250,7 +250,7 @@ impl EkfModel<STATE_DIM, INPUT_DIM, RESIDUAL_DIM> for WkiModel {
         Ok(prior)
     }
 
-    /// Spec 1.4: `F_x` identity except the κ and K rows, `F_v` on the quaternion input.
+    /// docs/estimators.md#prediction: `F_x` identity except the κ and K rows, `F_v` on the quaternion input.
     fn predict_jacobians(
         &self,
         x: &WkiState,
@@ -287,7 +287,7 @@ impl EkfModel<STATE_DIM, INPUT_DIM, RESIDUAL_DIM> for WkiModel {
         Ok(())
     }
 
-    /// Spec 1.5: Eq. 25 constraint, displacement model, unit norm of μ0, anti-drift rows.
+    /// docs/estimators.md#residual: Eq. 25 constraint, displacement model, unit norm of μ0, anti-drift rows.
     fn observe(&self, x: &WkiState, u: &WkiInput) -> Result<WkiResidual, ModelError> {
         let mu0 = mu0_of(x);
         let kappa = vector3_at(x, KAPPA);
@@ -307,7 +307,7 @@ impl EkfModel<STATE_DIM, INPUT_DIM, RESIDUAL_DIM> for WkiModel {
         ]))
     }
 
-    /// Spec 1.5: `H_x` (44 structural non-zeros) and `H_w = -I3` on the displacement input.
+    /// docs/estimators.md#residual: `H_x` (44 structural non-zeros) and `H_w = -I3` on the displacement input.
     fn observe_jacobians(
         &self,
         x: &WkiState,
@@ -370,7 +370,7 @@ impl EkfModel<STATE_DIM, INPUT_DIM, RESIDUAL_DIM> for WkiModel {
         Ok(())
     }
 
-    /// Spec 1.6: `μ0 ← μ0 / |μ0|`.
+    /// docs/estimators.md#step: `μ0 ← μ0 / |μ0|`.
     fn post_process(&self, x: &mut WkiState) -> Result<(), ModelError> {
         let norm = mu0_of(x).norm();
         if !(norm > 0.0 && norm.is_finite()) {
@@ -389,7 +389,7 @@ impl EkfModel<STATE_DIM, INPUT_DIM, RESIDUAL_DIM> for WkiModel {
 }
 
 /// Wrist geometry of the model `q_AB = μ0 ⊗ Q(κ)`, `d_AB = d0 + Rq(μ0) R(κ) d1`
-/// (supplement Eqs. 26-27, spec 1.1).
+/// (supplement Eqs. 26-27, docs/estimators.md#conventions).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WristGeometry {
     /// Alignment quaternion `μ0` of the wrist base in frame A.
@@ -401,7 +401,7 @@ pub struct WristGeometry {
 }
 
 impl WristGeometry {
-    /// True geometry of the reference simulation (spec 1.10): `μ0 = Q([-10°, 15°, 5°])`,
+    /// True geometry of the reference simulation (docs/estimators.md#wrist-model): `μ0 = Q([-10°, 15°, 5°])`,
     /// `d0 = [-6.28, 70, -41] mm`, `d1 = -R([0, 0, -10°]) [11.76, -60.87, -27.98] mm`.
     pub fn reference_true() -> Self {
         let mu0 = quaternion_from_euler(&Vector3::new(
@@ -440,7 +440,7 @@ pub struct WkiSettings {
 }
 
 impl Default for WkiSettings {
-    /// The reference settings of spec 1.2 and 1.7 (`TAWE_EKFParam.m`):
+    /// The reference settings of docs/estimators.md#state and 1.7 (`TAWE_EKFParam.m`):
     ///
     /// * `x0`: `μ0 = [1, 0, 0, 0]`, every other state 0; `pp = [1, 1, 1, 0, 0.004]`;
     /// * `P0 = 1e-6 I17`;
@@ -474,7 +474,7 @@ impl Default for WkiSettings {
     }
 }
 
-/// The WKI extended Kalman filter with the accessors and controller outputs of spec 1.11.
+/// The WKI extended Kalman filter with the accessors and controller outputs of docs/estimators.md#controller-outputs.
 #[derive(Debug, Clone)]
 pub struct WkiFilter {
     ekf: WkiEkf,
@@ -493,18 +493,18 @@ impl WkiFilter {
         Ok(Self { ekf })
     }
 
-    /// Filter with the reference settings of spec 1.7 ([`WkiSettings::default`]).
+    /// Filter with the reference settings of docs/estimators.md#covariances ([`WkiSettings::default`]).
     pub fn with_reference_settings() -> Result<Self, WkiError> {
         Self::new(&WkiSettings::default())
     }
 
-    /// One EKF step (spec 1.8) with the measurement `u = [q_AB; d_AB]`; returns the prior
+    /// One EKF step (docs/estimators.md#step) with the measurement `u = [q_AB; d_AB]`; returns the prior
     /// residual. Allocation-free; on error the filter is unchanged.
     pub fn step(&mut self, u: &WkiInput) -> Result<&WkiResidual, WkiError> {
         Ok(self.ekf.step(u)?)
     }
 
-    /// Restores a stored posterior state and covariance (spec 1.9 control runs).
+    /// Restores a stored posterior state and covariance (docs/estimators.md#warm-up control runs).
     pub fn set_state(&mut self, x: WkiState, p: WkiCovariance) -> Result<(), WkiError> {
         Ok(self.ekf.set_state(x, p)?)
     }
@@ -535,7 +535,7 @@ impl WkiFilter {
     }
 
     /// `E(μ0)`: the Euler vector [roll, pitch, yaw] of the alignment, written into the
-    /// controller's wrist base-orientation slots (spec 1.11).
+    /// controller's wrist base-orientation slots (docs/estimators.md#controller-outputs).
     pub fn alignment_euler(&self) -> Vector3<f64> {
         euler_from_quaternion(&self.mu0())
     }
@@ -566,13 +566,13 @@ impl WkiFilter {
     }
 
     /// Estimated wrist angles in multibody order, `q̂1 = [θ_RUD, θ_FE, θ_SP] = [κ3, κ1, κ2]`
-    /// (spec 1.11).
+    /// (docs/estimators.md#controller-outputs).
     pub fn wrist_angles(&self) -> Vector3<f64> {
         kappa_to_q1(&self.kappa())
     }
 
     /// Estimated wrist rates in multibody order, `q̂̇1 = [κ̇3, κ̇1, κ̇2]` with
-    /// `κ̇ = T(κ̂) ω_B` (spec 1.11), from the hand IMU's angular velocity `ω_B` expressed
+    /// `κ̇ = T(κ̂) ω_B` (docs/estimators.md#controller-outputs), from the hand IMU's angular velocity `ω_B` expressed
     /// in its own frame (see [`crate::imu::hand_body_rate`]).
     pub fn wrist_rates(
         &self,
@@ -590,8 +590,8 @@ impl WkiFilter {
     }
 
     /// Gradient of Eq. 25 at the estimate in q1 order, `[∂r_w/∂θ_RUD, ∂r_w/∂θ_FE,
-    /// ∂r_w/∂θ_SP]`, with the given `c_w` (spec 1.11: pass [`WkiFilter::c_w`] for the
-    /// paper's intent, or `Δt` to reproduce reference defect D3).
+    /// ∂r_w/∂θ_SP]`, with the given `c_w` (docs/estimators.md#controller-outputs: pass [`WkiFilter::c_w`] for the
+    /// paper's intent, or `Δt` to reproduce departure EST-D3).
     pub fn sp_constraint_gradient_q1(&self, c_w: f64) -> Vector3<f64> {
         kappa_to_q1(&sp_constraint_gradient(&self.kappa(), c_w))
     }

@@ -1,9 +1,9 @@
-//! Convergence of the WKI filter on a simulated wrist with the true geometry of spec
-//! `estimation.md` 1.10: μ0 = Q([-10°, 15°, 5°]), d0 = [-6.28, 70, -41] mm,
+//! Convergence of the WKI filter on a simulated wrist with the true geometry of
+//! docs/estimators.md#wrist-model: μ0 = Q([-10°, 15°, 5°]), d0 = [-6.28, 70, -41] mm,
 //! d1 = [-1.01, 61.99, 27.98] mm; FE and RUD smooth multi-sines (amplitude ≤ 0.45 and
 //! 0.35 rad), SP solved from Eq. 25 with c_w = 0.5. Measurements come from the `imu`
-//! module (spec 1.3) at 250 Hz; the filter starts from the reference initial state of 1.2
-//! with the covariances of 1.7. Noise (when on): the multi-harmonic records of spec 3.2
+//! module (docs/estimators.md#imu) at 250 Hz; the filter starts from the reference initial state of 1.2
+//! with the covariances of 1.7. Noise (when on): the multi-harmonic records of docs/experiments.md#signal-catalogue
 //! (displacement A = 5e-4 m, Euler angles A = 2e-3 rad, 20 frequencies 20-44.72 Hz),
 //! with amplitudes drawn from a seeded ChaCha8 generator.
 //!
@@ -63,7 +63,7 @@ fn true_kappa(t: f64) -> Vector3<f64> {
     Vector3::new(fe, sp, rud)
 }
 
-/// Multi-harmonic noise of spec 3.1: `Σ a_j sin(ω_j t) + b_j cos(ω_j t)`,
+/// Multi-harmonic noise of docs/experiments.md#signal-generator: `Σ a_j sin(ω_j t) + b_j cos(ω_j t)`,
 /// `a_j, b_j ~ U[-A/2, A/2]`, 20 frequencies linspace(20, 20√5) Hz, 6 rows.
 struct Noise {
     rows: Vec<(Vec<f64>, Vec<f64>)>,
@@ -225,7 +225,7 @@ fn converges_with_multi_harmonic_noise() {
 }
 
 /// Without the anti-drift rows (s = 0) and without noise the model is exact, so the
-/// filter must recover the true geometry and c_w closely (spec 1.10: the anti-drift rows
+/// filter must recover the true geometry and c_w closely (docs/estimators.md#wrist-model: the anti-drift rows
 /// bias μ0 because they force the integral of κ to zero).
 #[test]
 fn recovers_the_true_geometry_without_anti_drift_and_noise() {

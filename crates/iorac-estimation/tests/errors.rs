@@ -1,5 +1,5 @@
 //! Error behaviour of the EKF and the WKI filter: invalid covariances at construction,
-//! non-finite inputs and failing models during a step (spec `estimation.md` 1.8, 1.13).
+//! non-finite inputs and failing models during a step (docs/estimators.md#step, 1.13).
 
 use iorac_estimation::ekf::{
     state_from_dynamic, CovarianceKind, Ekf, EkfCovariances, EkfError, EkfModel, EkfOptions,

@@ -1,5 +1,5 @@
 //! Cross-check of the WKI filter against `tests/data/wki_ekf_reference.json`
-//! (spec `estimation.md` 0 and 1.8: reference functions recovered from `taweWKI.mat`,
+//! (docs/estimators.md#checks and 1.8: reference functions recovered from `taweWKI.mat`,
 //! stepped by `ekfStep.m` in GNU Octave for the first 500 steps and by a numpy
 //! translation of the same functions for all 2500 steps).
 //!
@@ -258,7 +258,7 @@ fn repeated_runs_are_bit_identical() {
 
 #[test]
 fn restarting_from_a_stored_posterior_continues_identically() {
-    // Spec 1.9: the control runs restart the filter from the stored state and covariance.
+    // docs/estimators.md#warm-up: the control runs restart the filter from the stored state and covariance.
     let reference = reference();
     let mut continuous = filter_for(&reference, EkfOptions::default());
     for u in &reference.inputs[..1000] {

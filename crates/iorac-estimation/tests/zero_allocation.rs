@@ -1,4 +1,4 @@
-//! Proves that one WKI EKF step (spec `estimation.md` 1.8, 1.13) allocates nothing,
+//! Proves that one WKI EKF step (docs/estimators.md#step, 1.13) allocates nothing,
 //! using a counting global allocator (this file is its own test binary).
 
 use iorac_estimation::imu::{hand_pose, relative_measurement, ImuPose};

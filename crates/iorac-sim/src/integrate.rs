@@ -1,11 +1,11 @@
-//! experiments §0: classical fixed-step fourth-order Runge-Kutta (RK4) for `ẋ = f(t, x)`,
+//! docs/experiments.md#common: classical fixed-step fourth-order Runge-Kutta (RK4) for `ẋ = f(t, x)`,
 //! with a preallocated workspace so that a step allocates nothing.
 //!
 //! One step from `(t, x)` with step `h`:
 //! `k1 = f(t, x)`, `k2 = f(t + h/2, x + h/2 k1)`, `k3 = f(t + h/2, x + h/2 k2)`,
 //! `k4 = f(t + h, x + h k3)`, `x ← x + h/6 (k1 + 2 k2 + 2 k3 + k4)`.
 //!
-//! **Inputs are held over the step** (experiments §0): the caller evaluates its inputs
+//! **Inputs are held over the step** (docs/experiments.md#common): the caller evaluates its inputs
 //! (motor command, disturbance, tremor) once at `t`, and the closure captures them, so all
 //! four stages see the same input. Only the state and the stage time change between stages.
 

@@ -1,4 +1,4 @@
-//! experiments §1.3, §2.2: figures of merit over sampled signals: RMS, max |·| and mean on
+//! Figures of merit over sampled signals: RMS, max |·| and mean on
 //! a time window, total-variation rate, share of variance above a cutoff, zero-phase FFT
 //! high-/band-pass filters, band-limited RMS and single-sided FFT amplitudes.
 //!
@@ -367,7 +367,7 @@ impl<'a> SampledSignal<'a> {
     }
 
     /// Total-variation rate of the part above `cutoff_hz` (the chattering measure of
-    /// experiments §1.4, with a 20 Hz cutoff): [`high_pass`], then
+    /// docs/experiments.md#fig4-metrics, with a 20 Hz cutoff): [`high_pass`], then
     /// [`total_variation_rate`](Self::total_variation_rate) over this signal's span.
     pub fn high_passed_total_variation_rate(&self, cutoff_hz: f64) -> SimResult<f64> {
         if self.len() < 2 {
@@ -787,7 +787,7 @@ mod tests {
 
     #[test]
     fn exact_bin_amplitudes_of_tremor_frequencies() {
-        // est. §3.2 tremor frequencies 3, 3.5, …, 6 Hz on a 100 s window at 500 Hz.
+        // docs/experiments.md#signal-catalogue tremor frequencies 3, 3.5, …, 6 Hz on a 100 s window at 500 Hz.
         let fs = 500.0;
         let freqs: Vec<f64> = (0..7).map(|k| 3.0 + 0.5 * k as f64).collect();
         let amps: Vec<f64> = (0..7).map(|k| 0.01 * (k + 1) as f64).collect();

@@ -1,4 +1,4 @@
-//! experiments §1-2 (figure panels): multi-panel line plots written as PNG or SVG with an
+//! docs/experiments.md#arm4d (figure panels): multi-panel line plots written as PNG or SVG with an
 //! embedded font, so that a figure renders identically on every machine.
 //!
 //! A [`Figure`] is a grid of `rows × cols` [`Panel`]s filled row by row; each panel has a

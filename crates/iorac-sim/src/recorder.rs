@@ -1,4 +1,4 @@
-//! experiments §0: column-oriented time-series recorder (one named column per recorded
+//! docs/experiments.md#common: column-oriented time-series recorder (one named column per recorded
 //! quantity, one row per sample) with deterministic CSV output.
 //!
 //! Columns are preallocated with a capacity, so pushing rows within that capacity

@@ -1,4 +1,4 @@
-//! est. §3.1: uniform U\[0, 1) draws for the multi-harmonic amplitudes: a seeded ChaCha8
+//! docs/experiments.md#signal-generator: uniform U\[0, 1) draws for the multi-harmonic amplitudes: a seeded ChaCha8
 //! stream (the default) and MATLAB's default start-up stream (MT19937, seed 5489).
 //!
 //! Both sources produce 53-bit doubles, so each draw is an exact multiple of 2⁻⁵³ in
@@ -40,7 +40,7 @@ impl UniformSource for SeededUniform {
     }
 }
 
-/// MATLAB's default random stream at start-up (est. §3.1): MT19937 initialised with
+/// MATLAB's default random stream at start-up (docs/experiments.md#signal-generator): MT19937 initialised with
 /// `init_genrand(5489)`, each draw built from two 32-bit outputs `a`, `b` as
 /// `((a >> 5) · 2²⁶ + (b >> 6)) · 2⁻⁵³` (the classic `genrand_res53`). Its first draws are
 /// 0.8147, 0.9058, 0.1270, 0.9134, 0.6324, … (MATLAB `rand` after `rng default`).
@@ -145,7 +145,7 @@ mod tests {
 
     #[test]
     fn matlab_stream_starts_with_the_documented_values() {
-        // est. §3.1: MATLAB's default stream gives 0.8147, 0.9058, 0.1270, 0.9134, 0.6324.
+        // docs/experiments.md#signal-generator: MATLAB's default stream gives 0.8147, 0.9058, 0.1270, 0.9134, 0.6324.
         let documented = [0.8147, 0.9058, 0.1270, 0.9134, 0.6324];
         let mut stream = MatlabDefaultStream::new();
         for (k, expected) in documented.iter().enumerate() {

@@ -22,7 +22,7 @@ impl Stabilisation {
             position_gain: 0.0,
         }
     }
-    /// The reference's "soft constraint" `c (r + rdot)` (spec tawe.md §8):
+    /// The reference's "soft constraint" `c (r + rdot)` (docs/models/tawe.md#plant):
     /// `alpha = beta = stiffness`; the reference uses 100 (poles -1.01 and -98.99 1/s).
     pub fn soft(stiffness: f64) -> Self {
         Self {
@@ -48,7 +48,7 @@ pub struct ConstrainedDynamicsSettings {
     pub velocity_product: VelocityProduct,
 }
 
-/// Constrained forward dynamics with Lagrange multipliers (spec tawe.md §8):
+/// Constrained forward dynamics with Lagrange multipliers (docs/models/tawe.md#plant):
 ///
 /// `M qddot + C qdot + g + D qdot = tau + J^T lambda`,
 /// `J qddot = -kappa - alpha J qdot - beta r`,

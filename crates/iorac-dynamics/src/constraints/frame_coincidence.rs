@@ -38,7 +38,7 @@ impl Coincidence {
 }
 
 /// Loop closure: frame `a` and frame `b`, fixed on bodies of different branches, coincide
-/// (spec tawe.md §7.3, rows 1-6).
+/// (docs/models/tawe.md#constraints, rows 1-6).
 ///
 /// * Position rows: `r = d_a - d_b` (world; only x and y for
 ///   [`Coincidence::PlanarPosition`]), `J = J_v,a - J_v,b`.

@@ -20,7 +20,7 @@ pub trait JointSpaceFunction: fmt::Debug + Send + Sync {
     fn partial_rate(&self, q: &[f64], qdot: &[f64], k: usize) -> f64;
 }
 
-/// The one-row constraint `phi(q) = 0` of a [`JointSpaceFunction`] (spec tawe.md §7.3,
+/// The one-row constraint `phi(q) = 0` of a [`JointSpaceFunction`] (docs/models/tawe.md#constraints,
 /// row 7, for the wrist coupling).
 #[derive(Clone, Debug)]
 pub struct JointConstraint<F> {
@@ -168,8 +168,8 @@ impl JointSpaceFunction for LinearCoupling {
     }
 }
 
-/// Coupling of a multi-axis joint modelled as two identical joints in series (spec tawe.md
-/// §7.3, row 7; supplemental Eq. 25): with `mu` the quaternion of the joint group's rotation
+/// Coupling of a multi-axis joint modelled as two identical joints in series (docs/models/tawe.md#wrist-coupling;
+/// supplement Eq. 25): with `mu` the quaternion of the joint group's rotation
 /// (the product of its placement and joint rotations, the first placement excluded) and
 /// `(x, y, z)` the roll, pitch, yaw (`R = Rz(z) Ry(y) Rx(x)`) of its principal square root
 /// `sqrt(mu)` (the half rotation),
@@ -192,7 +192,7 @@ pub struct HalfRotationCoupling {
 impl HalfRotationCoupling {
     /// The coupling of the consecutive revolute joints `joints` (each joint's body is the
     /// child of the previous joint's body), e.g. the wrist `[RUD (z), SP (y), FE (x)]` of
-    /// spec tawe.md §2, with gain `gain` (1/2 for two identical joints in series).
+    /// docs/models/tawe.md#coordinates, with gain `gain` (1/2 for two identical joints in series).
     pub fn new(model: &Model, joints: &[&str], gain: f64) -> Result<Self> {
         let bad = |reason: String| DynamicsError::InvalidConstraint {
             constraint: format!("half-rotation coupling of {joints:?}"),

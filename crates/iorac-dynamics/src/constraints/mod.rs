@@ -1,8 +1,8 @@
 //! Holonomic constraints `r(q) = 0` of closed kinematic loops and coupled joints
-//! (supplemental Eqs. 21-22; spec tawe.md §7.3): residual `r(q)`, Jacobian `J(q)` with
+//! (supplemental Eqs. 21-22; docs/models/tawe.md#constraints): residual `r(q)`, Jacobian `J(q)` with
 //! `rdot = J qdot`, its time derivative `Jdot(q, qdot)` and the velocity product
 //! `kappa = Jdot qdot` (`rddot = J qddot + kappa`), and constrained forward dynamics with
-//! Lagrange multipliers and Baumgarte stabilisation (spec tawe.md §8).
+//! Lagrange multipliers and Baumgarte stabilisation (docs/models/tawe.md#plant).
 //!
 //! Two constraint kinds are provided, both generic:
 //!
@@ -35,7 +35,7 @@ use crate::kinematics::{update_placements, update_velocities};
 use crate::model::{JointKind, Model};
 use crate::spatial::skew;
 
-/// A unit quaternion `[w, x, y, z]` (scalar first, Hamilton product; spec tawe.md §1.2).
+/// A unit quaternion `[w, x, y, z]` (scalar first, Hamilton product; docs/models/tawe.md#conventions).
 pub type Quaternion = [f64; 4];
 
 mod authors;

@@ -91,7 +91,7 @@ pub(crate) fn link_quaternion(model: &Model, i: usize, q: &[f64]) -> Quaternion 
 }
 
 /// World orientation of frame `frame` as a unit quaternion **propagated along the kinematic
-/// chain** (spec tawe.md §1.2): `mu_child = mu_parent ⊗ mu_link`, where the quaternion of a
+/// chain** (docs/models/tawe.md#conventions): `mu_child = mu_parent ⊗ mu_link`, where the quaternion of a
 /// fixed rotation (body or frame placement) is the one with non-negative scalar part and that
 /// of a revolute joint of angle `q` about the unit axis `a` is `[cos q/2, sin q/2 a]`.
 /// Unlike a quaternion extracted from the rotation matrix, its sign is a continuous function

@@ -46,7 +46,7 @@ pub enum VelocityProduct {
     /// The exact `kappa = Jdot qdot` (so that `rddot = J qddot + kappa`).
     #[default]
     Exact,
-    /// The authors' term (spec tawe.md §7.3, defect D1): doubled on position and scalar
+    /// The authors' term (docs/departures.md#tawe-d1): doubled on position and scalar
     /// rows, plus the derivative of the orientation map on orientation rows. Use it only to
     /// reproduce the reference trajectories.
     Reference,
@@ -230,7 +230,7 @@ impl ConstraintSet {
     }
 
     /// The velocity-product term `kappa` of the chosen kind (exact `Jdot qdot`, or the
-    /// reference's term of spec tawe.md §7.3 / D1), stored in `cdata`.
+    /// reference's term of docs/departures.md#tawe-d1), stored in `cdata`.
     pub fn velocity_product<'a>(
         &self,
         model: &Model,

@@ -1,5 +1,5 @@
 //! Shared helpers of the TAWE tests: the model files, the coordinate order of the reference,
-//! the reference's input map (spec tawe.md §7.2) and the error measure.
+//! the reference's input map (docs/models/tawe.md#inputs) and the error measure.
 #![allow(dead_code)]
 
 use std::path::PathBuf;
@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, Vector3};
 /// Gravity of the reference (p1), m/s^2.
 pub const G: f64 = 9.8067;
 
-/// Joint names in the reference order of q (θ_RUD, θ_FE, θ_SP, w1..w6; spec §2).
+/// Joint names in the reference order of q (θ_RUD, θ_FE, θ_SP, w1..w6; docs/models/tawe.md#coordinates).
 pub const REFERENCE_ORDER: [&str; 9] = ["rud", "fe", "sp", "w1", "w2", "w3", "w4", "w5", "w6"];
 
 pub fn model_path(name: &str) -> PathBuf {
@@ -53,7 +53,7 @@ pub fn to_reference(perm: &[usize], x: &[f64]) -> Vec<f64> {
     perm.iter().map(|&p| x[p]).collect()
 }
 
-/// The reference's input Jacobian JacU (nq x 8, model row order; spec §7.2): columns user
+/// The reference's input Jacobian JacU (nq x 8, model row order; docs/models/tawe.md#inputs): columns user
 /// RUD, user FE, servo 1, servo 2, tetrahedron vertex loads 1-4 (right-hand side).
 pub fn input_jacobian(model: &Model, data: &mut Data, q: &[f64]) -> Result<DMatrix<f64>> {
     let n = model.nq();
