@@ -1,10 +1,15 @@
 //! Eq. (14): the adaptive controller `u_c = J_p^T p_hat + u_f + u_b`,
-//! `p_hat_dot = -Gamma^-1 J_p xi` (explicit Euler at the control period), and the motor
-//! command of Eq. (2) (minimum-norm `u` with `J_u^T u = u_c`). Real-time: `step` does not
-//! allocate, lock or print.
+//! `p_hat_dot = -Gamma^-1 J_p xi` (explicit Euler at the control period; options in
+//! [`crate::adaptation`]), and the motor command of Eq. (2) (minimum-norm `u` with
+//! `J_u^T u = u_c`). A step is [`Controller::command`] (the torque, with the current
+//! estimate) followed by [`Controller::adapt`] (the update for the next step), so that a
+//! safety supervisor can sit between them and report limited joints to the update
+//! ([`Controller::step`] does both). Real-time: neither allocates, locks or prints.
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::adaptation::{Adaptation, AdaptationConfig};
+use crate::blocks::ParameterBlock;
 use crate::error::{check_finite, check_len, ControlError, Result};
 use crate::feedback::Feedback;
 use crate::gains::Gains;
@@ -45,15 +50,16 @@ pub struct Controller<P: PlantModel> {
     feedback: Feedback,
     r_inverse: DMatrix<f64>,
     adapt: Vec<bool>,
+    adaptation: Adaptation,
+    /// Whether `command` succeeded since the last `adapt`.
+    pending: bool,
     p_hat: DVector<f64>,
     out: ControlOutput,
     factored_input: DMatrix<f64>,
     factor_valid: bool,
     input_is_identity: bool,
-    gamma_inv_diagonal: bool,
     factor: DMatrix<f64>,
     solve: DVector<f64>,
-    update: DVector<f64>,
 }
 
 impl<P: PlantModel> Controller<P> {
@@ -93,8 +99,7 @@ impl<P: PlantModel> Controller<P> {
         }
         let nu = plant.nu();
         let r_inverse = gains.r_inverse();
-        let gamma_inv_diagonal =
-            (0..np).all(|i| (0..np).all(|j| i == j || gains.gamma_inv[(i, j)] == 0.0));
+        let adaptation = Adaptation::plain(&gains.gamma_inv, &adapt);
         let z = |n: usize| DVector::zeros(n);
         Ok(Self {
             out: ControlOutput {
@@ -115,20 +120,57 @@ impl<P: PlantModel> Controller<P> {
             feedback,
             r_inverse,
             adapt,
+            adaptation,
+            pending: false,
             p_hat: DVector::from_column_slice(p_hat0),
             factored_input: DMatrix::zeros(nu, nq),
             factor_valid: false,
             input_is_identity: false,
-            gamma_inv_diagonal,
             factor: DMatrix::zeros(nq, nq),
             solve: z(nq),
-            update: z(np),
         })
     }
 
+    /// Replaces the paper's update law by the options `config` ([`crate::adaptation`]) for
+    /// the plant's parameter `blocks` of the controller's `model` (the plant view's
+    /// [`crate::TreePlant::blocks`] and [`crate::TreePlant::model`]). The current estimate
+    /// is projected onto the sets of projected blocks. Errors say which option is invalid.
+    pub fn with_adaptation(
+        mut self,
+        model: &iorac_dynamics::Model,
+        blocks: &[ParameterBlock],
+        config: AdaptationConfig,
+    ) -> Result<Self> {
+        let np = self.plant.np();
+        let total: usize = blocks.iter().map(|b| b.len()).sum();
+        check_len("parameters of the adaptation blocks", total, np)?;
+        let mut p = self.p_hat.as_slice().to_vec();
+        self.adaptation = Adaptation::new(
+            model,
+            blocks,
+            &self.gains.gamma_inv,
+            &self.adapt,
+            &mut p,
+            self.plant.nq(),
+            config,
+        )?;
+        self.p_hat.copy_from_slice(&p);
+        Ok(self)
+    }
+
+    /// The parameter update and its counters.
+    pub fn adaptation(&self) -> &Adaptation {
+        &self.adaptation
+    }
+    /// The parameter update, mutably (e.g. [`Adaptation::refresh_geometry`]).
+    pub fn adaptation_mut(&mut self) -> &mut Adaptation {
+        &mut self.adaptation
+    }
+
     /// One control instant at time `t`: measured `(q, qdot)`, reference `(r, rdot, rddot)`;
-    /// `period` is the adaptation step (the control period). Order (spec arm4d.md 5): the
-    /// torque uses the current estimates, then the estimates are updated for the next step.
+    /// `period` is the adaptation step (the control period). Order: the torque uses the
+    /// current estimates, then the estimates are updated for the next step
+    /// ([`Controller::command`] then [`Controller::adapt`] with nothing limited).
     #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
@@ -140,6 +182,24 @@ impl<P: PlantModel> Controller<P> {
         rddot: &[f64],
         period: f64,
     ) -> Result<&ControlOutput> {
+        check_period(period)?;
+        self.command(t, q, qdot, r, rdot, rddot)?;
+        self.adapt(period, None)?;
+        Ok(&self.out)
+    }
+
+    /// The torque of one control instant (Eq. 14a, Eq. 2) with the current estimate; no
+    /// update. Follow it with [`Controller::adapt`].
+    pub fn command(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qdot: &[f64],
+        r: &[f64],
+        rdot: &[f64],
+        rddot: &[f64],
+    ) -> Result<&ControlOutput> {
+        self.pending = false;
         let nq = self.plant.nq();
         for (what, v) in [
             ("q", q),
@@ -156,13 +216,6 @@ impl<P: PlantModel> Controller<P> {
                 what: "t",
                 index: 0,
                 value: t,
-            });
-        }
-        if !(period.is_finite() && period >= 0.0) {
-            return Err(ControlError::NonFinite {
-                what: "control period",
-                index: 0,
-                value: period,
             });
         }
         let o = &mut self.out;
@@ -222,29 +275,28 @@ impl<P: PlantModel> Controller<P> {
             }
         }
         check_finite("commanded torque", o.u.as_slice())?;
-        // Eq. (14b), explicit Euler: p_hat <- p_hat - period Gamma^-1 J_p xi
-        self.update.gemv(1.0, &o.jp, &o.xi, 0.0);
-        let np = self.p_hat.len();
-        if self.gamma_inv_diagonal {
-            for i in 0..np {
-                if self.adapt[i] {
-                    self.p_hat[i] -= period * self.gains.gamma_inv[(i, i)] * self.update[i];
-                }
-            }
-        } else {
-            for i in 0..np {
-                if self.adapt[i] {
-                    let mut s = 0.0;
-                    for j in 0..np {
-                        if self.adapt[j] {
-                            s += self.gains.gamma_inv[(i, j)] * self.update[j];
-                        }
-                    }
-                    self.p_hat[i] -= period * s;
-                }
-            }
-        }
+        self.pending = true;
         Ok(&self.out)
+    }
+
+    /// The update of the estimate for the next step (Eq. 14b and the options of
+    /// [`crate::adaptation`]) from the last [`Controller::command`]; `limited[i]` says
+    /// whether coordinate i's command was limited by a supervisor (anti-windup), `None` if
+    /// nothing was. Errors if no command preceded it.
+    pub fn adapt(&mut self, period: f64, limited: Option<&[bool]>) -> Result<()> {
+        check_period(period)?;
+        if !self.pending {
+            return Err(ControlError::Sequence(
+                "adapt() needs a successful command() since the last adapt()",
+            ));
+        }
+        if let Some(l) = limited {
+            check_len("limited-coordinate mask", l.len(), self.plant.nq())?;
+        }
+        self.pending = false;
+        self.adaptation
+            .update(&mut self.p_hat, &self.out.jp, &self.out.xi, period, limited);
+        Ok(())
     }
 
     /// Current parameter estimate.
@@ -281,5 +333,17 @@ impl<P: PlantModel> Controller<P> {
     /// R^-1 = J_w^T J_w + K2.
     pub fn r_inverse(&self) -> &DMatrix<f64> {
         &self.r_inverse
+    }
+}
+
+fn check_period(period: f64) -> Result<()> {
+    if period.is_finite() && period >= 0.0 {
+        Ok(())
+    } else {
+        Err(ControlError::NonFinite {
+            what: "control period",
+            index: 0,
+            value: period,
+        })
     }
 }

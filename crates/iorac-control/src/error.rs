@@ -47,6 +47,34 @@ pub enum ControlError {
         /// Number of coordinates.
         nq: usize,
     },
+    /// A physical parameter set does not fit its block or holds invalid bounds.
+    #[error("physical set of block '{block}': {message}")]
+    Set {
+        /// Block name.
+        block: String,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+    /// An adaptation option (law, robust modification, dead zone, anti-windup) is invalid
+    /// for this controller.
+    #[error("adaptation option '{option}': {message}")]
+    Adaptation {
+        /// The option, e.g. "sigma".
+        option: &'static str,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+    /// A safety-supervisor setting is invalid.
+    #[error("supervisor setting '{setting}': {message}")]
+    Supervisor {
+        /// The setting, e.g. "joint 2 torque_limit".
+        setting: String,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+    /// A call came in the wrong order (e.g. `adapt` without a preceding `command`).
+    #[error("{0}")]
+    Sequence(&'static str),
     /// An error of the dynamics model.
     #[error(transparent)]
     Dynamics(#[from] iorac_dynamics::DynamicsError),

@@ -10,9 +10,17 @@
 //! * [`gains::Gains`]: the proof's conditions checked at construction;
 //! * [`monitor`]: Lyapunov function (Eq. 17) and cost integrand (Eqs. 18-19);
 //! * [`reduced::ReducedPlant`]: the plant view of a closed chain on independent coordinates
-//!   (Eq. 23, Eq. 16 through the constraint map `T`).
+//!   (Eq. 23, Eq. 16 through the constraint map `T`);
+//! * [`adaptation`]: the update law's options — per block the paper's gradient law, its
+//!   Gamma-metric projection onto the block's physical set ([`parameter_set`],
+//!   [`projection`], [`polyhedral`], [`spectrahedral`]) or the natural log-det law of a rigid
+//!   body ([`natural`], [`pseudo_inertia`]); sigma/e-modification, dead zone, anti-windup;
+//! * [`supervisor::Supervisor`]: the safety layer between controller and actuators (torque
+//!   and rate limits, soft joint range and velocity, watchdog, safe state on faults, counted
+//!   interventions), and [`supervised::supervised_step`] wiring it to the controller.
 #![deny(missing_docs)]
 
+pub mod adaptation;
 pub mod blocks;
 pub mod controller;
 pub mod error;
@@ -20,13 +28,28 @@ pub mod feedback;
 pub mod gains;
 pub mod linalg;
 pub mod monitor;
+pub mod natural;
+pub mod parameter_set;
 pub mod plant;
+pub mod polyhedral;
+pub mod projection;
+pub mod pseudo_inertia;
 pub mod reduced;
+pub mod spectrahedral;
+pub mod supervised;
+pub mod supervisor;
 
+pub use adaptation::{Adaptation, AdaptationConfig, AntiWindup, BlockLaw, Leakage};
 pub use blocks::{blocks_from_entries, ParameterBlock};
 pub use controller::{ControlOutput, Controller};
 pub use error::{ControlError, Result};
 pub use feedback::Feedback;
 pub use gains::Gains;
+pub use parameter_set::{AxisBox, Ellipsoid, MassRegion, ParameterSet, PhysicalSet};
 pub use plant::{CoriolisMode, PlantModel, TreePlant};
 pub use reduced::{DampingVelocity, ReducedPlant};
+pub use supervised::{supervised_step, Reference};
+pub use supervisor::{
+    Fault, JointIntervention, JointLimits, Measurement, Recovery, SafeState, SoftRange, Supervisor,
+    SupervisorConfig, SupervisorStatus, Watchdog,
+};

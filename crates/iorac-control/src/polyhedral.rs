@@ -1,0 +1,302 @@
+//! The nearest point of a polyhedron `{x : A x <= b}` in the metric of an SPD matrix `W`,
+//! `argmin ½ (x - y)^T W (x - y)`, by the dual active-set method of Goldfarb & Idnani
+//! ("A numerically stable dual method for solving strictly convex quadratic programs",
+//! Math. Programming 27, 1983): start at the unconstrained minimiser `y`, add the most
+//! violated constraint, step in the primal and the dual until it is satisfied, dropping an
+//! active constraint whose multiplier would turn negative. Exact after finitely many steps.
+//!
+//! A point inside the polyhedron (up to the round-off of evaluating a constraint) is
+//! returned unchanged (the projection is idempotent). A point outside is projected onto the
+//! polyhedron shrunk by a round-off margin `64 eps (|b_i| + |a_i|_1 |y|_inf)` per constraint,
+//! so that the result satisfies every constraint in floating point; the margin is far below
+//! any physical tolerance (a true parameter within it of the boundary would be the only case
+//! where the Lyapunov argument needs the unshrunk set).
+//!
+//! Only `P = W^-1` is needed (the adaptation gain `Gamma^-1` itself): the iterate is
+//! `x = y - P A_act^T lambda`. `P A^T` and `A P A^T` are formed once; an iteration factors
+//! the active part of `A P A^T` (at most `n x n`). Allocation-free after construction.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::parameter_set::ROUND_OFF;
+
+/// Why a projection did not finish.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProjectionFailure {
+    /// The constraints admit no point (cannot happen for a validated set).
+    Infeasible,
+    /// The iteration limit was reached (numerical trouble).
+    IterationLimit,
+    /// A factorisation failed (numerical trouble).
+    Singular,
+}
+
+/// What one projection did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PolyhedralOutcome {
+    /// Whether the point was outside (and moved).
+    pub moved: bool,
+    /// Constraint additions and removals performed.
+    pub iterations: usize,
+}
+
+/// The Goldfarb-Idnani projector for fixed `A` and `P = W^-1` (module doc).
+#[derive(Clone, Debug)]
+pub struct PolyhedralProjector {
+    rows: DMatrix<f64>,
+    metric_inverse: DMatrix<f64>,
+    /// `P A^T` (n x m).
+    pa: DMatrix<f64>,
+    /// `A P A^T` (m x m).
+    gram: DMatrix<f64>,
+    active: Vec<usize>,
+    is_active: Vec<bool>,
+    multipliers: DVector<f64>,
+    shrunk: DVector<f64>,
+    factor: DMatrix<f64>,
+    coupling: DVector<f64>,
+    max_iterations: usize,
+}
+
+impl PolyhedralProjector {
+    /// A projector onto `{x : rows x <= b}` (b given per call) in the metric `W` with
+    /// `W^-1 = metric_inverse` (SPD, checked by the caller).
+    pub fn new(rows: DMatrix<f64>, metric_inverse: DMatrix<f64>) -> Self {
+        let (m, n) = rows.shape();
+        let cap = m.min(n).max(1);
+        let mut s = Self {
+            pa: DMatrix::zeros(n, m),
+            gram: DMatrix::zeros(m, m),
+            rows,
+            metric_inverse,
+            active: Vec::with_capacity(cap),
+            is_active: vec![false; m],
+            multipliers: DVector::zeros(m),
+            shrunk: DVector::zeros(m),
+            factor: DMatrix::zeros(cap, cap),
+            coupling: DVector::zeros(cap),
+            max_iterations: 8 * (m + n) + 16,
+        };
+        s.refresh_products();
+        s
+    }
+
+    /// Replaces the constraint rows by the columns `columns` of `rows` (same shape as at
+    /// construction), e.g. after the geometry changed; no allocation.
+    pub fn set_rows_from(&mut self, rows: &DMatrix<f64>, columns: &[usize]) {
+        for i in 0..self.rows.nrows() {
+            for (k, &c) in columns.iter().enumerate() {
+                self.rows[(i, k)] = rows[(i, c)];
+            }
+        }
+        self.refresh_products();
+    }
+
+    fn refresh_products(&mut self) {
+        let (m, n) = self.rows.shape();
+        for k in 0..n {
+            for j in 0..m {
+                let mut s = 0.0;
+                for l in 0..n {
+                    s += self.metric_inverse[(k, l)] * self.rows[(j, l)];
+                }
+                self.pa[(k, j)] = s;
+            }
+        }
+        for i in 0..m {
+            for j in 0..m {
+                let mut s = 0.0;
+                for k in 0..n {
+                    s += self.rows[(i, k)] * self.pa[(k, j)];
+                }
+                self.gram[(i, j)] = s;
+            }
+        }
+    }
+
+    /// Number of constraints.
+    pub fn len(&self) -> usize {
+        self.rows.nrows()
+    }
+    /// Whether there are no constraints.
+    pub fn is_empty(&self) -> bool {
+        self.rows.nrows() == 0
+    }
+
+    /// The multipliers of the last projection (`x = y - P A^T lambda`, `lambda >= 0`, zero
+    /// for inactive constraints).
+    pub fn multipliers(&self) -> &DVector<f64> {
+        &self.multipliers
+    }
+
+    /// Excess of constraint `i` at `x` beyond its round-off (`<= 0`: satisfied).
+    fn excess(&self, i: usize, x: &[f64], b: &[f64]) -> f64 {
+        let mut value = -b[i];
+        let mut magnitude = b[i].abs();
+        for (k, xk) in x.iter().enumerate() {
+            let t = self.rows[(i, k)] * xk;
+            value += t;
+            magnitude += t.abs();
+        }
+        value - ROUND_OFF * magnitude
+    }
+
+    /// Replaces `x` (the point `y` on entry) by its projection onto `{x : A x <= b}`
+    /// (module doc: unchanged if inside, else onto the set shrunk by the round-off margin).
+    pub fn project(
+        &mut self,
+        x: &mut [f64],
+        b: &[f64],
+    ) -> Result<PolyhedralOutcome, ProjectionFailure> {
+        let m = self.rows.nrows();
+        self.active.clear();
+        self.is_active.iter_mut().for_each(|a| *a = false);
+        self.multipliers.fill(0.0);
+        if (0..m).all(|i| self.excess(i, x, b) <= 0.0) {
+            return Ok(PolyhedralOutcome {
+                moved: false,
+                iterations: 0,
+            });
+        }
+        let size = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for i in 0..m {
+            let row: f64 = (0..x.len()).map(|k| self.rows[(i, k)].abs()).sum();
+            self.shrunk[i] = b[i] - 64.0 * f64::EPSILON * (b[i].abs() + row * size);
+        }
+        let mut moved = false;
+        let mut iterations = 0;
+        loop {
+            // the most violated inactive constraint, measured in the metric
+            let mut add = None;
+            let mut worst = 0.0;
+            for i in 0..m {
+                if self.is_active[i] {
+                    continue;
+                }
+                let e = self.excess(i, x, self.shrunk.as_slice());
+                if e > 0.0 {
+                    let scaled = e / self.gram[(i, i)].sqrt().max(f64::MIN_POSITIVE);
+                    if scaled > worst {
+                        worst = scaled;
+                        add = Some(i);
+                    }
+                }
+            }
+            let Some(p) = add else {
+                return Ok(PolyhedralOutcome { moved, iterations });
+            };
+            moved = true;
+            loop {
+                iterations += 1;
+                if iterations > self.max_iterations {
+                    return Err(ProjectionFailure::IterationLimit);
+                }
+                let k = self.active.len();
+                // r = S^-1 (A_act P a_p), S = A_act P A_act^T
+                for a in 0..k {
+                    for c in 0..k {
+                        self.factor[(a, c)] = self.gram[(self.active[a], self.active[c])];
+                    }
+                    self.coupling[a] = self.gram[(self.active[a], p)];
+                }
+                if !cholesky_leading(&mut self.factor, k) {
+                    return Err(ProjectionFailure::Singular);
+                }
+                solve_leading(&self.factor, k, &mut self.coupling);
+                let mut curvature = self.gram[(p, p)];
+                for a in 0..k {
+                    curvature -= self.gram[(p, self.active[a])] * self.coupling[a];
+                }
+                let mut violation = -self.shrunk[p];
+                for (j, xj) in x.iter().enumerate() {
+                    violation += self.rows[(p, j)] * xj;
+                }
+                let full = if curvature > 1e-12 * self.gram[(p, p)] {
+                    violation.max(0.0) / curvature
+                } else {
+                    f64::INFINITY
+                };
+                let mut partial = f64::INFINITY;
+                let mut blocking = None;
+                for a in 0..k {
+                    let r = self.coupling[a];
+                    if r > 0.0 {
+                        let ratio = self.multipliers[self.active[a]] / r;
+                        if ratio < partial {
+                            partial = ratio;
+                            blocking = Some(a);
+                        }
+                    }
+                }
+                if full.is_infinite() && partial.is_infinite() {
+                    return Err(ProjectionFailure::Infeasible);
+                }
+                let step = full.min(partial);
+                // x <- x - step P (a_p - A_act^T r); lambda_act -= step r; lambda_p += step
+                for (j, xj) in x.iter_mut().enumerate() {
+                    let mut z = self.pa[(j, p)];
+                    for a in 0..k {
+                        z -= self.pa[(j, self.active[a])] * self.coupling[a];
+                    }
+                    *xj -= step * z;
+                }
+                for a in 0..k {
+                    let i = self.active[a];
+                    self.multipliers[i] = (self.multipliers[i] - step * self.coupling[a]).max(0.0);
+                }
+                self.multipliers[p] += step;
+                if full <= partial {
+                    self.active.push(p);
+                    self.is_active[p] = true;
+                    break;
+                }
+                let a = blocking.unwrap_or(0);
+                let i = self.active.remove(a);
+                self.is_active[i] = false;
+                self.multipliers[i] = 0.0;
+            }
+        }
+    }
+}
+
+/// In-place Cholesky factor (lower) of the leading `k x k` block; `false` if not positive
+/// definite.
+fn cholesky_leading(a: &mut DMatrix<f64>, k: usize) -> bool {
+    for j in 0..k {
+        let mut d = a[(j, j)];
+        for c in 0..j {
+            d -= a[(j, c)] * a[(j, c)];
+        }
+        if !(d > 0.0) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        for i in j + 1..k {
+            let mut s = a[(i, j)];
+            for c in 0..j {
+                s -= a[(i, c)] * a[(j, c)];
+            }
+            a[(i, j)] = s / d;
+        }
+    }
+    true
+}
+
+/// Solves `L L^T z = v` in place on the leading `k` entries.
+fn solve_leading(l: &DMatrix<f64>, k: usize, v: &mut DVector<f64>) {
+    for i in 0..k {
+        let mut s = v[i];
+        for c in 0..i {
+            s -= l[(i, c)] * v[c];
+        }
+        v[i] = s / l[(i, i)];
+    }
+    for i in (0..k).rev() {
+        let mut s = v[i];
+        for c in i + 1..k {
+            s -= l[(c, i)] * v[c];
+        }
+        v[i] = s / l[(i, i)];
+    }
+}

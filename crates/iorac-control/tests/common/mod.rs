@@ -1,0 +1,174 @@
+//! Test support: a deterministic random generator and a 4-joint arm with a paper-body
+//! payload (load tetrahedron), a rigid-body tool, joint damping.
+#![allow(dead_code)]
+
+use iorac_control::{ParameterBlock, PhysicalSet};
+use iorac_dynamics::{BodySpec, Model, ModelBuilder, Pose, SpatialInertia};
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+/// xorshift64* (deterministic, no dependency).
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Self(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let v = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
+        (v >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+    /// Approximately standard normal (sum of 12 uniforms).
+    pub fn normal(&mut self) -> f64 {
+        (0..12).map(|_| self.uniform()).sum::<f64>() - 6.0
+    }
+    /// A random SPD matrix with eigenvalues in [lo, hi].
+    pub fn spd(&mut self, n: usize, lo: f64, hi: f64) -> DMatrix<f64> {
+        let a = DMatrix::from_fn(n, n, |_, _| self.normal());
+        let q = a.qr().q();
+        let d = DMatrix::from_diagonal(&nalgebra::DVector::from_fn(n, |_, _| self.range(lo, hi)));
+        let m = &q * d * q.transpose();
+        (&m + m.transpose()) * 0.5
+    }
+}
+
+/// Body-frame positions of the payload's tetrahedron vertices.
+pub const VERTICES: [[f64; 3]; 4] = [
+    [0.05, 0.10, -0.02],
+    [0.25, 0.12, 0.01],
+    [0.12, 0.30, 0.03],
+    [0.14, 0.15, 0.22],
+];
+
+/// A 4-joint arm: links l0..l3 (revolute), a payload fixed on l3 with four vertex frames
+/// (paper body), a tool fixed on l2 (rigid body), damping 0.01 on every joint.
+pub fn arm() -> Model {
+    let mut b = ModelBuilder::new().validate_inertia(false);
+    let axes = [Vector3::z(), Vector3::y(), Vector3::y(), Vector3::x()];
+    let mut parent: Option<String> = None;
+    for (i, axis) in axes.iter().enumerate() {
+        let name = format!("l{i}");
+        let inertia = SpatialInertia::from_com(
+            1.0 + 0.3 * i as f64,
+            Vector3::new(0.0, 0.12, 0.01),
+            Matrix3::from_diagonal(&Vector3::new(0.02, 0.01, 0.02)),
+        );
+        b.add_body(
+            BodySpec::revolute(
+                &name,
+                parent.as_deref(),
+                Pose::from_translation(Vector3::new(0.0, 0.25, 0.0)),
+                *axis,
+                inertia,
+            )
+            .with_damping(0.01),
+        )
+        .unwrap();
+        parent = Some(name);
+    }
+    b.add_body(
+        BodySpec::fixed(
+            "payload",
+            Some("l3"),
+            Pose::from_translation(Vector3::new(0.0, 0.05, 0.0)),
+            SpatialInertia::zero(),
+        )
+        .with_gravity(false),
+    )
+    .unwrap();
+    b.add_body(BodySpec::fixed(
+        "tool",
+        Some("l2"),
+        Pose::from_translation(Vector3::new(0.0, 0.1, 0.0)),
+        SpatialInertia::zero(),
+    ))
+    .unwrap();
+    for (j, v) in VERTICES.iter().enumerate() {
+        b.add_frame(
+            &format!("v{j}"),
+            "payload",
+            Pose::from_translation(Vector3::new(v[0], v[1], v[2])),
+        )
+        .unwrap();
+    }
+    b.build()
+}
+
+pub fn paper_block(model: &Model) -> ParameterBlock {
+    ParameterBlock::PaperBody {
+        name: "payload".into(),
+        body: model.body_index("payload").unwrap(),
+        vertices: [0, 1, 2, 3].map(|j| model.frame_index(&format!("v{j}")).unwrap()),
+    }
+}
+
+pub fn full_block(model: &Model) -> ParameterBlock {
+    ParameterBlock::PaperBodyFullInertia {
+        name: "payload_full".into(),
+        body: model.body_index("payload").unwrap(),
+        vertices: [0, 1, 2, 3].map(|j| model.frame_index(&format!("v{j}")).unwrap()),
+    }
+}
+
+pub fn rigid_block(model: &Model) -> ParameterBlock {
+    ParameterBlock::RigidBody {
+        name: "tool".into(),
+        body: model.body_index("tool").unwrap(),
+    }
+}
+
+pub fn damping_block() -> ParameterBlock {
+    ParameterBlock::JointDamping {
+        name: "damping".into(),
+        coordinates: vec![0, 1, 2, 3],
+    }
+}
+
+pub fn bmflc_block() -> ParameterBlock {
+    ParameterBlock::Bmflc {
+        name: "tremor".into(),
+        coordinates: vec![0, 1],
+        frequencies: vec![25.0, 40.0],
+        time_in_regressor: true,
+    }
+}
+
+/// The payload's centre-of-mass box.
+pub fn com_box() -> iorac_control::AxisBox {
+    iorac_control::AxisBox {
+        lower: [0.0, 0.05, -0.05],
+        upper: [0.2, 0.25, 0.15],
+    }
+}
+
+pub fn paper_set() -> PhysicalSet {
+    PhysicalSet::PaperBody {
+        minimum_mass: 0.5,
+        centre_of_mass: Some(com_box()),
+    }
+}
+
+/// A random valid paper body of `paper_set()`: mass in [0.5, 4], second moments >= 0, centre
+/// of mass uniform in the box.
+pub fn random_paper_body(rng: &mut Rng) -> [f64; 7] {
+    let m = rng.range(0.5, 4.0);
+    let s = [
+        rng.range(0.0, 0.2),
+        rng.range(0.0, 0.2),
+        rng.range(0.0, 0.2),
+    ];
+    let phi = [s[1] + s[2], s[0] + s[2], s[0] + s[1]];
+    let b = com_box();
+    let com = Vector3::from_fn(|k, _| rng.range(b.lower[k], b.upper[k]));
+    let v: Vec<Vector3<f64>> = VERTICES.iter().map(|v| Vector3::from(*v)).collect();
+    let d = Matrix3::from_columns(&[v[0] - v[3], v[1] - v[3], v[2] - v[3]]);
+    let c = d.lu().solve(&((com - v[3]) * m)).unwrap();
+    [m, phi[0], phi[1], phi[2], c[0], c[1], c[2]]
+}
