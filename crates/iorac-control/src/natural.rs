@@ -76,7 +76,9 @@ pub fn natural_step(
         if let Some(c) = next.cholesky() {
             let j = c.inverse();
             let q = parameters_of_pseudo_inertia(&j);
-            if q.iter().all(|v| v.is_finite()) {
+            // the stored parameters themselves must give a positive definite J (round-off
+            // of the inversion near singular J)
+            if q.iter().all(|v| v.is_finite()) && pseudo_inertia(&q).cholesky().is_some() {
                 *p = q;
                 return Some(halving > 0);
             }

@@ -35,6 +35,10 @@ pub struct ProjectionStatistics {
     pub failures: u64,
     /// Largest certified duality gap of an LMI projection (0 for polyhedra: exact).
     pub max_gap: f64,
+    /// LMI projections whose certified gap stayed above the tolerance
+    /// ([`crate::spectrahedral::RELATIVE_GAP`] of the update size; the result is still
+    /// strictly feasible).
+    pub inexact_steps: u64,
 }
 
 #[derive(Clone, Debug)]
@@ -197,13 +201,13 @@ impl ParameterProjection {
         index: usize,
         previous: &[f64],
         p: &mut [f64],
-    ) -> std::result::Result<(bool, f64), ProjectionFailure> {
+    ) -> std::result::Result<(bool, f64, bool), ProjectionFailure> {
         let offset = self.set.offsets()[index];
         let block = &self.set.blocks()[index];
         let n = block.len();
         let x = &mut p[offset..offset + n];
         match &mut self.projectors[index] {
-            Projector::Free => Ok((false, 0.0)),
+            Projector::Free => Ok((false, 0.0, true)),
             Projector::Clamp {
                 lower,
                 upper,
@@ -217,7 +221,7 @@ impl ParameterProjection {
                         x[k] = c;
                     }
                 }
-                Ok((moved, 0.0))
+                Ok((moved, 0.0, true))
             }
             Projector::Polyhedral {
                 free,
@@ -241,13 +245,13 @@ impl ParameterProjection {
                 for (j, &k) in free.iter().enumerate() {
                     x[k] = point[j];
                 }
-                Ok((outcome.moved, 0.0))
+                Ok((outcome.moved, 0.0, true))
             }
             Projector::Body { solver, point } => {
                 point.copy_from_slice(x);
                 let outcome = solver.project(point, &previous[offset..offset + n])?;
                 x.copy_from_slice(point);
-                Ok((outcome.moved, outcome.gap))
+                Ok((outcome.moved, outcome.gap, outcome.converged()))
             }
         }
     }
@@ -259,12 +263,15 @@ impl ParameterProjection {
         let mut moved = 0;
         for index in 0..self.projectors.len() {
             match self.project_block(index, previous, p) {
-                Ok((m, gap)) => {
+                Ok((m, gap, converged)) => {
                     if m {
                         moved += 1;
                         let s = &mut self.statistics[index];
                         s.moved_steps += 1;
                         s.max_gap = s.max_gap.max(gap);
+                        if !converged {
+                            s.inexact_steps += 1;
+                        }
                     }
                 }
                 Err(_) => {

@@ -22,8 +22,12 @@ type Vector10 = SVector<f64, BODY_PARAMETERS>;
 type Matrix10 = SMatrix<f64, BODY_PARAMETERS, BODY_PARAMETERS>;
 
 /// Relative duality gap at which the path following stops (relative to
-/// `½ |y - x_start|_W^2`).
+/// `½ |y - start|_W^2`, the size of the update).
 pub const RELATIVE_GAP: f64 = 1e-8;
+
+/// Fraction of the way from the warm start to the interior point where the path following
+/// starts.
+const START_TOWARDS_INTERIOR: f64 = 0.1;
 
 /// Growth of the barrier parameter `t` per outer step.
 const T_GROWTH: f64 = 20.0;
@@ -40,7 +44,7 @@ pub struct SpectrahedralOutcome {
     pub newton_steps: usize,
     /// Certified duality gap of the result (0 if the point was inside).
     pub gap: f64,
-    /// The gap aimed at, `RELATIVE_GAP ½ |y - x_start|_W^2` (the result meets it unless the
+    /// The gap aimed at, `RELATIVE_GAP ½ |y - start|_W^2` (the result meets it unless the
     /// path following stalled at round-off).
     pub tolerance: f64,
 }
@@ -166,16 +170,18 @@ impl SpectrahedralProjector {
                 tolerance: 0.0,
             });
         }
-        let mut x = Vector10::from_column_slice(start);
+        // the gap is measured against the size of the update, `½ |y - start|_W^2` (the
+        // Euler term of the Lyapunov function is of that size)
+        let from = Vector10::from_column_slice(start);
+        let tolerance = RELATIVE_GAP * 0.5 * (y - from).dot(&(self.metric * (y - from)));
+        // start a tenth of the way to the interior point: the smallest eigenvalue of F and
+        // the slacks are then at least a tenth of the interior point's (concavity)
+        let mut x = from + (self.interior - from) * START_TOWARDS_INTERIOR;
         if !self.strictly_feasible(&x) {
-            x = (x + self.interior) * 0.5;
-            if !self.strictly_feasible(&x) {
-                x = self.interior;
-            }
+            x = self.interior;
         }
         let nu = (self.lmi_size + self.rows.len()) as f64;
         let d0 = 0.5 * (y - x).dot(&(self.metric * (y - x)));
-        let tolerance = RELATIVE_GAP * d0;
         let mut t = nu / d0.max(f64::MIN_POSITIVE);
         let mut newton_steps = 0;
         let mut best = x;
