@@ -172,3 +172,61 @@ pub fn random_paper_body(rng: &mut Rng) -> [f64; 7] {
     let c = d.lu().solve(&((com - v[3]) * m)).unwrap();
     [m, phi[0], phi[1], phi[2], c[0], c[1], c[2]]
 }
+
+/// A plant inside the controller's model class: `M(q, p) qddot = u - C qdot - h` with `C qdot
+/// + h` and `M` from a plant view at the true parameters `p`; RK4 with a held torque.
+pub struct ModelClassPlant {
+    pub view: iorac_control::TreePlant,
+    pub p: Vec<f64>,
+    bias: nalgebra::DVector<f64>,
+    jp: DMatrix<f64>,
+    inertia: DMatrix<f64>,
+}
+
+impl ModelClassPlant {
+    pub fn new(view: iorac_control::TreePlant, p: Vec<f64>) -> Self {
+        use iorac_control::PlantModel;
+        let (nq, np) = (view.nq(), view.np());
+        Self {
+            view,
+            p,
+            bias: nalgebra::DVector::zeros(nq),
+            jp: DMatrix::zeros(np, nq),
+            inertia: DMatrix::zeros(nq, nq),
+        }
+    }
+
+    pub fn acceleration(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64]) -> Vec<f64> {
+        use iorac_control::PlantModel;
+        let nq = q.len();
+        let zeros = vec![0.0; nq];
+        self.view
+            .evaluate(t, q, qd, qd, &zeros, &self.p, &mut self.bias, &mut self.jp)
+            .unwrap();
+        self.view
+            .inertia_matrix_at(q, &self.p, &mut self.inertia)
+            .unwrap();
+        let rhs = nalgebra::DVector::from_iterator(nq, (0..nq).map(|i| u[i] - self.bias[i]));
+        self.inertia.clone().cholesky().unwrap().solve(&rhs).as_slice().to_vec()
+    }
+
+    /// One RK4 step of length `h` with torque `u` held.
+    pub fn step(&mut self, t: f64, q: &mut [f64], qd: &mut [f64], u: &[f64], h: f64) {
+        let n = q.len();
+        let add = |a: &[f64], b: &[f64], s: f64| -> Vec<f64> {
+            a.iter().zip(b).map(|(x, y)| x + s * y).collect()
+        };
+        let k1q = qd.to_vec();
+        let k1v = self.acceleration(t, q, qd, u);
+        let (q2, v2) = (add(q, &k1q, 0.5 * h), add(qd, &k1v, 0.5 * h));
+        let k2v = self.acceleration(t + 0.5 * h, &q2, &v2, u);
+        let (q3, v3) = (add(q, &v2, 0.5 * h), add(qd, &k2v, 0.5 * h));
+        let k3v = self.acceleration(t + 0.5 * h, &q3, &v3, u);
+        let (q4, v4) = (add(q, &v3, h), add(qd, &k3v, h));
+        let k4v = self.acceleration(t + h, &q4, &v4, u);
+        for i in 0..n {
+            q[i] += h / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            qd[i] += h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
+        }
+    }
+}
