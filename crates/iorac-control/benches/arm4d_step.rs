@@ -2,14 +2,22 @@
 //! §5): the controller_both model (both uncertain bodies, 14 parameters), evaluation of the
 //! feed-forward `J_p^T p_hat + u_f`, the regressor `J_p`, the feedback `u_b`, the motor
 //! command and the Euler adaptation step, for the skew-consistent (Christoffel) controller
-//! and the authors' forward-difference form. Also the plant's forward dynamics (4 per RK4
-//! step of the simulator) for the simulation budget.
+//! and the authors' forward-difference form. The same Christoffel step behind the safety
+//! supervisor with both bodies projected onto their physical sets (plain next to it in one
+//! run), once with the estimate inside the sets (the projection only checks) and once with
+//! it on the boundary so that the active-set solver runs at every step. Also the plant's
+//! forward dynamics (4 per RK4 step of the simulator) for the simulation budget, and the
+//! cost of one rigid-body (LMI) projection and one natural-law step.
 
 use std::hint::black_box;
 use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use iorac_control::{Controller, CoriolisMode, Feedback, Gains, ParameterBlock, TreePlant};
+use iorac_control::{
+    supervised_step, AdaptationConfig, AntiWindup, AxisBox, BlockLaw, Controller, CoriolisMode,
+    Feedback, Gains, JointLimits, Measurement, ParameterBlock, PhysicalSet, Reference, SafeState,
+    Supervisor, SupervisorConfig, TreePlant, Watchdog,
+};
 use iorac_dynamics::model_file::load_model_file;
 use iorac_dynamics::{forward_dynamics, Data, Factorisation, Model};
 use nalgebra::{DMatrix, DVector};
@@ -21,19 +29,75 @@ fn model(name: &str) -> Model {
     load_model_file(&path).expect("Arm4D model file")
 }
 
-fn controller(mode: CoriolisMode) -> Controller<TreePlant> {
-    let m = model("controller_both.toml");
+fn blocks(m: &Model) -> Vec<ParameterBlock> {
     let block = |name: &str, body: &str, link: &str| ParameterBlock::PaperBody {
         name: name.into(),
         body: m.body_index(body).expect("body"),
         vertices: [1, 2, 3, 4].map(|j| m.frame_index(&format!("{link}Tetra{j}")).expect("vertex")),
     };
-    let blocks = vec![
+    vec![
         block("body1", "upper_arm", "Link3"),
         block("body2", "forearm", "Link4"),
-    ];
+    ]
+}
+
+/// Projection onto mass >= 0.5 kg, the triangle inequalities and a centre-of-mass box around
+/// each body (paper Table I: d1 = (-5.6, 83, -2.7) mm, d2 = (93.6, 174.6, -3.1) mm).
+fn projected(c: Controller<TreePlant>) -> Controller<TreePlant> {
+    let m = model("controller_both.toml");
+    let set = |lower: [f64; 3], upper: [f64; 3]| {
+        BlockLaw::Projection(PhysicalSet::PaperBody {
+            minimum_mass: 0.5,
+            centre_of_mass: Some(AxisBox { lower, upper }),
+        })
+    };
+    c.with_adaptation(
+        &m,
+        &blocks(&m),
+        AdaptationConfig {
+            laws: vec![
+                set([-0.1, -0.05, -0.1], [0.1, 0.25, 0.1]),
+                set([-0.05, 0.0, -0.1], [0.25, 0.35, 0.1]),
+            ],
+            anti_windup: AntiWindup::Pause,
+            ..AdaptationConfig::default()
+        },
+    )
+    .expect("projection")
+}
+
+/// Torque 60 N m, 2000 N m/s, soft range +-3 rad, 5 rad/s, watchdog 10 ms, damping brake.
+fn supervisor() -> Supervisor {
+    let joints = (0..4)
+        .map(|c| {
+            let mut l =
+                JointLimits::from_urdf_limit(c, Some(-3.1), Some(3.1), Some(60.0), Some(5.0), 0.1);
+            l.torque_rate_limit = Some(2000.0);
+            l.position_gain = 5.0;
+            l.velocity_gain = 5.0;
+            l.brake_damping = 2.0;
+            l
+        })
+        .collect();
+    Supervisor::new(
+        SupervisorConfig {
+            joints,
+            watchdog: Watchdog {
+                max_measurement_age: Some(0.01),
+                require_time_advance: true,
+            },
+            safe_state: SafeState::DampingBrake,
+            ..SupervisorConfig::default()
+        },
+        4,
+    )
+    .expect("supervisor")
+}
+
+fn controller(mode: CoriolisMode) -> Controller<TreePlant> {
+    let m = model("controller_both.toml");
     let plant =
-        TreePlant::new(m.clone(), blocks, mode, DMatrix::identity(4, 4)).expect("plant view");
+        TreePlant::new(m.clone(), blocks(&m), mode, DMatrix::identity(4, 4)).expect("plant view");
     let gamma = [
         2.0, 0.2, 0.2, 0.2, 2.0, 2.0, 2.0, 2.0, 0.2, 0.2, 0.2, 2.0, 2.0, 2.0,
     ];
@@ -78,6 +142,76 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // plain and projection + supervisor in one run
+    let mut plain = controller(CoriolisMode::Exact(Factorisation::Christoffel));
+    c.bench_function("arm4d_iorac_step_plain", |b| {
+        b.iter(|| {
+            let out = plain
+                .step(0.1, black_box(&q), black_box(&qd), &r, &rd, &rdd, 0.004)
+                .expect("step");
+            black_box(out.u[0]);
+        })
+    });
+    let mut safe = projected(controller(CoriolisMode::Exact(Factorisation::Christoffel)));
+    let mut guard = supervisor();
+    let mut torque = [0.0; 4];
+    let mut t = 0.0;
+    let reference = Reference {
+        r: &r,
+        rdot: &rd,
+        rddot: &rdd,
+    };
+    c.bench_function("arm4d_iorac_step_projection_supervisor", |b| {
+        b.iter(|| {
+            t += 0.004;
+            let m = Measurement {
+                t,
+                measured_at: t,
+                q: black_box(&q),
+                qdot: black_box(&qd),
+                constraint_residual: None,
+            };
+            let s = supervised_step(&mut safe, &mut guard, &m, &reference, 0.004, &mut torque)
+                .expect("step");
+            black_box(s.applied()[0]);
+        })
+    });
+    // an estimate outside both sets (body 1 below its minimum mass, body 2's moments
+    // violating the triangle inequality), set before each step: the projection solves for
+    // both bodies at every step (worst case)
+    let mut active = projected(controller(CoriolisMode::Exact(Factorisation::Christoffel)));
+    let boundary = [
+        0.3, 0.1, 0.05, 0.15, 0.1, 0.2, 0.1, 4.0, 0.8, 0.2, 1.3, -0.2, 1.6, 0.6,
+    ];
+    active.set_p_hat(&boundary).expect("estimate");
+    active
+        .step(0.1, &q, &qd, &r, &rd, &rdd, 0.004)
+        .expect("step");
+    assert!(
+        active
+            .adaptation()
+            .projection_statistics()
+            .iter()
+            .all(|s| s.moved_steps == 1),
+        "the estimate should be projected"
+    );
+    let mut guard = supervisor();
+    c.bench_function("arm4d_iorac_step_projection_active_supervisor", |b| {
+        b.iter(|| {
+            t += 0.004;
+            active.set_p_hat(&boundary).expect("estimate");
+            let m = Measurement {
+                t,
+                measured_at: t,
+                q: black_box(&q),
+                qdot: black_box(&qd),
+                constraint_residual: None,
+            };
+            let s = supervised_step(&mut active, &mut guard, &m, &reference, 0.004, &mut torque)
+                .expect("step");
+            black_box(s.applied()[0]);
+        })
+    });
     let plant = model("plant.toml");
     let mut data = Data::new(&plant);
     let tau = [70.0, 5.0, -6.0, -7.0];

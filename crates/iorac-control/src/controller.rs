@@ -347,3 +347,20 @@ fn check_period(period: f64) -> Result<()> {
         })
     }
 }
+
+impl Controller<crate::plant::TreePlant> {
+    /// Recomputes the geometry-dependent set constraints (paper-body centre-of-mass boxes)
+    /// after the plant view's frames moved ([`crate::TreePlant::set_frame_placement`]); no
+    /// allocation.
+    pub fn refresh_set_geometry(&mut self) -> Result<()> {
+        self.adaptation.refresh_geometry(self.plant.model())
+    }
+}
+
+impl Controller<crate::reduced::ReducedPlant> {
+    /// Recomputes the geometry-dependent set constraints after the full plant view's frames
+    /// moved; no allocation.
+    pub fn refresh_set_geometry(&mut self) -> Result<()> {
+        self.adaptation.refresh_geometry(self.plant.full().model())
+    }
+}

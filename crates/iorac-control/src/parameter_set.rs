@@ -332,6 +332,18 @@ impl BlockConstraints {
             7
         };
         write_tetrahedron_box_rows(&mut self.rows, 1, first, &v, &box_);
+        if let (PhysicalSet::PaperBodyFullInertia { minimum_mass, .. }, Some(mut interior)) =
+            (&self.spec, self.interior.take())
+        {
+            let ok = fill_full_inertia_interior(self, *minimum_mass, &mut interior);
+            self.interior = Some(interior);
+            if !ok {
+                return Err(ControlError::Set {
+                    block: self.name.clone(),
+                    message: "after the geometry update the set has no interior point".into(),
+                });
+            }
+        }
         Ok(())
     }
 }
@@ -467,6 +479,7 @@ fn vertex_positions(
 /// the mass at column 0 and the weights `c1..c3` at `first..first + 3`:
 /// `m (v4_k - hi_k) + sum_j c_j (v_j - v_4)_k <= 0` and
 /// `m (lo_k - v4_k) - sum_j c_j (v_j - v_4)_k <= 0`.
+#[allow(clippy::needless_range_loop)]
 fn write_tetrahedron_box_rows(
     rows: &mut DMatrix<f64>,
     row0: usize,
@@ -663,9 +676,12 @@ fn build(
                 basis[1 + k].fixed_view_mut::<3, 3>(0, 0).copy_from(&sigma);
             }
             out.lmi = Some(Lmi { constant, basis });
-            let interior = full_inertia_interior(&out, *minimum_mass).ok_or_else(|| {
-                bad("the set has no interior point (centre-of-mass box and tetrahedron)".into())
-            })?;
+            let mut interior = vec![0.0; n];
+            if !fill_full_inertia_interior(&out, *minimum_mass, &mut interior) {
+                return Err(bad(
+                    "the set has no interior point (centre-of-mass box and tetrahedron)".into(),
+                ));
+            }
             out.interior = Some(interior);
         }
         (
@@ -686,34 +702,34 @@ fn build(
             out.row_names.push(format!("mass >= {minimum_mass} kg"));
             if let Some(b) = centre_of_mass {
                 check_box(&name, "centre_of_mass", b)?;
-                for k in 0..3 {
+                for (k, axis) in AXES.iter().enumerate() {
                     let mut up = [0.0; RIGID_BODY_PARAMETERS];
                     up[1 + k] = 1.0;
                     up[0] = -b.upper[k];
                     rows.push(up);
                     bounds.push(0.0);
                     out.row_names
-                        .push(format!("centre of mass {} <= {} m", AXES[k], b.upper[k]));
+                        .push(format!("centre of mass {axis} <= {} m", b.upper[k]));
                     let mut lo = [0.0; RIGID_BODY_PARAMETERS];
                     lo[1 + k] = -1.0;
                     lo[0] = b.lower[k];
                     rows.push(lo);
                     bounds.push(0.0);
                     out.row_names
-                        .push(format!("centre of mass {} >= {} m", AXES[k], b.lower[k]));
+                        .push(format!("centre of mass {axis} >= {} m", b.lower[k]));
                 }
             }
             match mass_region {
                 None => {}
                 Some(MassRegion::Ellipsoid(el)) => {
-                    for k in 0..3 {
+                    for (k, axis) in AXES.iter().enumerate() {
                         if !(el.semi_axes[k].is_finite()
                             && el.semi_axes[k] > 0.0
                             && el.centre[k].is_finite())
                         {
                             return Err(bad(format!(
-                                "mass_region ellipsoid: axis {} has centre {} and semi-axis {}; need finite values and a semi-axis > 0 (m)",
-                                AXES[k], el.centre[k], el.semi_axes[k]
+                                "mass_region ellipsoid: axis {axis} has centre {} and semi-axis {}; need finite values and a semi-axis > 0 (m)",
+                                el.centre[k], el.semi_axes[k]
                             )));
                         }
                     }
@@ -821,11 +837,11 @@ fn tetrahedron_box(
         });
     }
     write_tetrahedron_box_rows(&mut out.rows, 1, first, &v, b);
-    for k in 0..3 {
+    for (k, axis) in AXES.iter().enumerate() {
         out.row_names
-            .push(format!("centre of mass {} <= {} m", AXES[k], b.upper[k]));
+            .push(format!("centre of mass {axis} <= {} m", b.upper[k]));
         out.row_names
-            .push(format!("centre of mass {} >= {} m", AXES[k], b.lower[k]));
+            .push(format!("centre of mass {axis} >= {} m", b.lower[k]));
     }
     out.vertices = Some(*vertices);
     out.body = Some(body);
@@ -844,12 +860,12 @@ fn strictly_inside(out: &BlockConstraints, x: &[f64]) -> bool {
         .is_none_or(|l| l.value(x).cholesky().is_some())
 }
 
-/// A strictly feasible full-inertia paper body: mass `max(2 m_min, m_min + 1)`, isotropic
-/// inertia, weights placing the centre of mass at the box centre (or the tetrahedron's
-/// centroid).
-fn full_inertia_interior(out: &BlockConstraints, minimum_mass: f64) -> Option<Vec<f64>> {
+/// A strictly feasible full-inertia paper body into `x`: mass `max(2 m_min, m_min + 1)`,
+/// isotropic inertia, weights placing the centre of mass at the box centre (or the
+/// tetrahedron's centroid); `false` if that point is not strictly inside. No allocation.
+fn fill_full_inertia_interior(out: &BlockConstraints, minimum_mass: f64, x: &mut [f64]) -> bool {
     let m = (2.0 * minimum_mass).max(minimum_mass + 1.0);
-    let mut x = vec![0.0; out.len];
+    x.iter_mut().for_each(|v| *v = 0.0);
     x[0] = m;
     for k in [1, 4, 6] {
         x[k] = 0.1 * m;
@@ -858,10 +874,8 @@ fn full_inertia_interior(out: &BlockConstraints, minimum_mass: f64) -> Option<Ve
     x[8] = 0.25 * m;
     x[9] = 0.25 * m;
     if out.rows.nrows() > 1 {
-        // rows 1..7: centre-of-mass box; solve for the weights putting the COM at the
-        // middle of the box: D c = m (centre - v4) with the rows' coefficients
-        // rows m (v4_k - hi_k) + D_k c <= 0 and m (lo_k - v4_k) - D_k c <= 0: D_k c lies in
-        // [m (lo_k - v4_k), m (hi_k - v4_k)]; take the middle
+        // rows 1..7: m (v4_k - hi_k) + D_k c <= 0 and m (lo_k - v4_k) - D_k c <= 0, so D_k c
+        // lies in [m (lo_k - v4_k), m (hi_k - v4_k)]; take the middle
         let mut d = Matrix3::zeros();
         let mut rhs = Vector3::zeros();
         for k in 0..3 {
@@ -871,12 +885,14 @@ fn full_inertia_interior(out: &BlockConstraints, minimum_mass: f64) -> Option<Ve
             }
             rhs[k] = m * 0.5 * (out.rows[(up + 1, 0)] - out.rows[(up, 0)]);
         }
-        let c = d.lu().solve(&rhs)?;
+        let Some(c) = d.lu().solve(&rhs) else {
+            return false;
+        };
         x[7] = c[0];
         x[8] = c[1];
         x[9] = c[2];
     }
-    strictly_inside(out, &x).then_some(x)
+    strictly_inside(out, x)
 }
 
 /// A strictly feasible rigid body: a mass `max(2 m_min, m_min + 1)` spread isotropically

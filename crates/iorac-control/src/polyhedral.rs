@@ -159,9 +159,9 @@ impl PolyhedralProjector {
             });
         }
         let size = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        for i in 0..m {
+        for (i, bi) in b.iter().enumerate().take(m) {
             let row: f64 = (0..x.len()).map(|k| self.rows[(i, k)].abs()).sum();
-            self.shrunk[i] = b[i] - 64.0 * f64::EPSILON * (b[i].abs() + row * size);
+            self.shrunk[i] = bi - 64.0 * f64::EPSILON * (bi.abs() + row * size);
         }
         let mut moved = false;
         let mut iterations = 0;
@@ -267,7 +267,7 @@ fn cholesky_leading(a: &mut DMatrix<f64>, k: usize) -> bool {
         for c in 0..j {
             d -= a[(j, c)] * a[(j, c)];
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return false;
         }
         let d = d.sqrt();

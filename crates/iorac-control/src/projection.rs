@@ -331,9 +331,17 @@ impl ParameterProjection {
     pub fn refresh_geometry(&mut self, model: &iorac_dynamics::Model) -> Result<()> {
         self.set.refresh_geometry(model)?;
         for (index, projector) in self.projectors.iter_mut().enumerate() {
-            if let Projector::Polyhedral { free, solver, .. } = projector {
-                let rows = self.set.blocks()[index].rows();
-                solver.set_rows_from(rows, free);
+            let block = &self.set.blocks()[index];
+            match projector {
+                Projector::Polyhedral { free, solver, .. } => {
+                    solver.set_rows_from(block.rows(), free);
+                }
+                Projector::Body { solver, .. } => {
+                    if let Some(interior) = block.interior_point() {
+                        solver.set_rows_and_interior(block.rows(), interior);
+                    }
+                }
+                _ => {}
             }
         }
         Ok(())

@@ -149,9 +149,9 @@ mod tests {
             1.0, 0.2, -0.1, 0.3, 0.2, 2.0, 0.4, -0.5, -0.1, 0.4, 3.0, 0.6, 0.3, -0.5, 0.6, 4.0,
         );
         let a = pseudo_inertia_adjoint(&s);
-        for k in 0..RIGID_BODY_PARAMETERS {
+        for (k, ak) in a.iter().enumerate() {
             let direct = s.component_mul(&pseudo_inertia_basis(k)).sum();
-            assert!((a[k] - direct).abs() <= 1e-14, "{k}: {} vs {direct}", a[k]);
+            assert!((ak - direct).abs() <= 1e-14, "{k}: {ak} vs {direct}");
         }
         let s_back = pseudo_inertia_adjoint_inverse(&a);
         assert!((s_back - s).norm() <= 1e-14);

@@ -118,6 +118,17 @@ impl SpectrahedralProjector {
         }
     }
 
+    /// Replaces the linear rows (same number, from a matrix with ten columns) and the interior
+    /// point, e.g. after the geometry changed; no allocation.
+    pub fn set_rows_and_interior(&mut self, rows: &nalgebra::DMatrix<f64>, interior: &[f64]) {
+        for (i, r) in self.rows.iter_mut().enumerate() {
+            for k in 0..BODY_PARAMETERS {
+                r[k] = rows[(i, k)];
+            }
+        }
+        self.interior.copy_from_slice(interior);
+    }
+
     /// Whether `x` is strictly feasible: `F(x)` positive definite and every slack `> 0`.
     fn strictly_feasible(&self, x: &Vector10) -> bool {
         lmi_value(&self.constant, &self.basis, x)
@@ -145,7 +156,7 @@ impl SpectrahedralProjector {
         let mut barrier = -log_det;
         for (a, b) in self.rows.iter().zip(&self.bounds) {
             let s = b - a.dot(x);
-            if !(s > 0.0) {
+            if s.is_nan() || s <= 0.0 {
                 return None;
             }
             barrier -= s.ln();
@@ -228,7 +239,7 @@ impl SpectrahedralProjector {
                 let step = -hc.solve(&g);
                 // Newton decrement lambda^2 (affine invariant)
                 let decrement = -g.dot(&step);
-                if !(decrement > centred) {
+                if decrement.is_nan() || decrement <= centred {
                     break;
                 }
                 newton_steps += 1;

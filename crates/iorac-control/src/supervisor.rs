@@ -669,6 +669,7 @@ impl Supervisor {
         self.admitted = false;
         self.awaiting_actuate = false;
         let safe = self.status.safe_state;
+        #[allow(clippy::needless_range_loop)]
         for c in 0..n {
             let j = self.config.joints[c];
             let (q, qdot) = (self.q[j.coordinate], self.qdot[j.coordinate]);

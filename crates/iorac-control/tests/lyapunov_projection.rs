@@ -34,10 +34,10 @@ const P_TRUE: [f64; 7] = [
 ];
 const GAMMA_INV: [f64; 7] = [2.0, 0.2, 0.2, 0.2, 2.0, 2.0, 2.0];
 const Q0: [f64; 4] = [
-    0.5235987755982988,
-    -1.0471975511965976,
-    -0.7853981633974483,
-    1.0471975511965976,
+    std::f64::consts::FRAC_PI_6,
+    -std::f64::consts::FRAC_PI_3,
+    -std::f64::consts::FRAC_PI_4,
+    std::f64::consts::FRAC_PI_3,
 ];
 
 fn plant_view() -> (iorac_dynamics::Model, ParameterBlock, TreePlant) {
@@ -125,6 +125,14 @@ impl Plant {
     }
 }
 
+/// Per control instant: xi, the held torque, J_p xi and |p_tilde| of the estimate used.
+struct Sample {
+    xi: DVector<f64>,
+    u: DVector<f64>,
+    jp_xi: DVector<f64>,
+    p_tilde_norm: f64,
+}
+
 struct Outcome {
     periods: usize,
     upper_failures: usize,
@@ -178,8 +186,7 @@ fn run(set: PhysicalSet, duration: f64, projected: bool) -> Outcome {
     let mut u = [0.0; 4];
     // per control instant
     let mut v = Vec::new();
-    let mut samples: Vec<(DVector<f64>, DVector<f64>, DVector<f64>, DVector<f64>, f64)> =
-        Vec::new();
+    let mut samples: Vec<Sample> = Vec::new();
     let mut projection_rises = 0;
     let mut invalid_samples = 0;
     for n in 0..steps {
@@ -198,13 +205,12 @@ fn run(set: PhysicalSet, duration: f64, projected: bool) -> Outcome {
             let p_tilde = &p_used - &p_true;
             v.push(lyapunov(&gains, &m, &eps, &xi, &p_tilde).unwrap());
             let p_tilde_norm = p_tilde.norm();
-            samples.push((
+            samples.push(Sample {
                 xi,
-                DVector::from_column_slice(&u),
-                jp_xi.clone(),
-                p_used.clone(),
+                u: DVector::from_column_slice(&u),
+                jp_xi: jp_xi.clone(),
                 p_tilde_norm,
-            ));
+            });
             controller.adapt(period, None).unwrap();
             // the unprojected Euler update and its parameter term
             let y = DVector::from_iterator(
@@ -241,11 +247,11 @@ fn run(set: PhysicalSet, duration: f64, projected: bool) -> Outcome {
     let mut increases = 0;
     for k in 0..v.len() - 1 {
         let dv = v[k + 1] - v[k];
-        let (xi, u, y, _, p_tilde) = &samples[k];
-        let (xi1, u1, y1, _, _) = &samples[k + 1];
+        let (a, b) = (&samples[k], &samples[k + 1]);
+        let y = &a.jp_xi;
         let euler = 0.5 * period * period * y.dot(&(gamma_inv * y));
-        let hold = 0.5 * period * xi.norm().max(xi1.norm()) * (u1 - u).norm();
-        let cross = 0.5 * period * p_tilde * (y1 - y).norm();
+        let hold = 0.5 * period * a.xi.norm().max(b.xi.norm()) * (&b.u - &a.u).norm();
+        let cross = 0.5 * period * a.p_tilde_norm * (&b.jp_xi - y).norm();
         let tol = 2.0 * (euler + hold + cross);
         if dv > 0.0 {
             increases += 1;

@@ -420,7 +420,7 @@ fn rigid_body_projection_with_a_mass_region_satisfies_the_variational_inequality
         for _ in 0..20 {
             let z = random_rigid_body(&mut rng, &ellipsoid, &com);
             let mut vi = 0.0;
-            let mut wz = vec![0.0; 10];
+            let mut wz = [0.0; 10];
             for r in 0..10 {
                 for c in 0..10 {
                     wz[r] += w[(r, c)] * (z[c] - x[c]);
@@ -566,4 +566,88 @@ fn the_physical_set_flags_an_impossible_paper_body_and_accepts_negative_vertex_w
     // a negative weight (centre of mass outside the tetrahedron) is physical
     let outside = [4.5, 0.87, 0.18, 1.03, -0.24, 1.66, 0.65];
     assert!(set.contains(&outside), "{:?}", set.violations(&outside));
+}
+
+#[test]
+fn moving_the_tetrahedron_refreshes_the_centre_of_mass_rows() {
+    use iorac_control::{
+        AdaptationConfig, BlockLaw, Controller, CoriolisMode, Feedback, Gains, TreePlant,
+    };
+    use iorac_dynamics::{Factorisation, Pose};
+    let model = arm();
+    let blocks = vec![paper_block(&model), full_block(&model)];
+    let full_set = PhysicalSet::PaperBodyFullInertia {
+        minimum_mass: 0.5,
+        centre_of_mass: Some(com_box()),
+    };
+    let plant = TreePlant::new(
+        model.clone(),
+        blocks.clone(),
+        CoriolisMode::Exact(Factorisation::Christoffel),
+        DMatrix::identity(4, 4),
+    )
+    .unwrap();
+    let gains = Gains {
+        k1: DMatrix::identity(4, 4),
+        k2: DMatrix::identity(4, 4),
+        k3: DMatrix::identity(4, 4),
+        c1: 2.0,
+        c2: 1.0,
+        jw: DMatrix::identity(4, 4),
+        gamma_inv: DMatrix::identity(17, 17),
+    };
+    let mut controller = Controller::new(plant, gains, Feedback::IoRac, &[0.0; 17], vec![true; 17])
+        .unwrap()
+        .with_adaptation(
+            &model,
+            &blocks,
+            AdaptationConfig {
+                laws: vec![
+                    BlockLaw::Projection(paper_set()),
+                    BlockLaw::Projection(full_set.clone()),
+                ],
+                ..AdaptationConfig::default()
+            },
+        )
+        .unwrap();
+    // move vertex 2 by 3 cm
+    let v2 = model.frame_index("v2").unwrap();
+    let moved = Pose::from_translation(nalgebra::Vector3::new(
+        VERTICES[2][0] + 0.03,
+        VERTICES[2][1],
+        VERTICES[2][2],
+    ));
+    controller
+        .plant_mut()
+        .set_frame_placement(v2, moved)
+        .unwrap();
+    controller.refresh_set_geometry().unwrap();
+    let refreshed = controller.adaptation().projection().unwrap().set();
+    let fresh = ParameterSet::new(
+        controller.plant().model(),
+        &blocks,
+        &[paper_set(), full_set],
+    )
+    .unwrap();
+    for (a, b) in refreshed.blocks().iter().zip(fresh.blocks()) {
+        assert_eq!(a.rows(), b.rows());
+        assert_eq!(a.interior_point(), b.interior_point());
+    }
+    let stale = ParameterSet::new(&model, &blocks[..1], &[paper_set()]).unwrap();
+    assert_ne!(stale.blocks()[0].rows(), refreshed.blocks()[0].rows());
+    // the next steps project onto the moved set
+    for k in 0..50 {
+        controller
+            .step(
+                0.004 * k as f64,
+                &[0.3; 4],
+                &[1.0; 4],
+                &[0.0; 4],
+                &[0.0; 4],
+                &[2.0; 4],
+                0.004,
+            )
+            .unwrap();
+        assert!(fresh.contains(controller.p_hat().as_slice()));
+    }
 }

@@ -4,6 +4,7 @@
 //! constraint residual over its limit brings the safe state in the same control period, is
 //! counted, and the run goes on; a joint driven towards its limit stays inside the soft range;
 //! invalid settings are rejected.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 
@@ -103,14 +104,28 @@ impl Rig {
     fn period(
         &mut self,
         reference: impl Fn(f64) -> ([f64; 4], [f64; 4], [f64; 4]),
-        spoil: impl FnOnce(&mut Vec<f64>, &mut Vec<f64>, &mut f64, &mut f64, &mut Option<f64>, &mut [f64; 4]),
+        spoil: impl FnOnce(
+            &mut Vec<f64>,
+            &mut Vec<f64>,
+            &mut f64,
+            &mut f64,
+            &mut Option<f64>,
+            &mut [f64; 4],
+        ),
     ) {
         let mut t = self.t();
         let (mut r, rd, rdd) = reference(t);
         let (mut q, mut qd) = (self.q.clone(), self.qd.clone());
         let mut measured_at = t;
         let mut residual = Some(0.0);
-        spoil(&mut q, &mut qd, &mut t, &mut measured_at, &mut residual, &mut r);
+        spoil(
+            &mut q,
+            &mut qd,
+            &mut t,
+            &mut measured_at,
+            &mut residual,
+            &mut r,
+        );
         let m = Measurement {
             t,
             measured_at,
@@ -184,14 +199,18 @@ fn saturation_bounds_every_applied_torque_and_pauses_the_adaptation() {
         assert!(!s.is_safe_state(), "period {k}");
         for c in 0..4 {
             let u = rig.torque[c];
-            assert!(u.abs() <= limit, "period {k} channel {c}: |u| = {}", u.abs());
+            assert!(
+                u.abs() <= limit,
+                "period {k} channel {c}: |u| = {}",
+                u.abs()
+            );
             if k > 0 {
                 assert!(
                     // the supervisor's dt is the difference of the measurement times; plus
                     // the round-off of u_prev +- rate dt at |u| <= limit
-                    (u - previous[c]).abs()
-                        <= rate * (t - t_previous) + 4.0 * f64::EPSILON * limit,
-                    "period {k} channel {c}: rate limit {} -> {u}", previous[c]
+                    (u - previous[c]).abs() <= rate * (t - t_previous) + 4.0 * f64::EPSILON * limit,
+                    "period {k} channel {c}: rate limit {} -> {u}",
+                    previous[c]
                 );
             }
             previous[c] = u;
@@ -239,7 +258,11 @@ fn a_non_finite_measurement_brings_the_safe_state_in_the_same_period_and_the_run
         let expected = if c == 2 { 0.0 } else { -2.0 * qd_seen[c] };
         assert_eq!(rig.torque[c], expected, "channel {c}");
     }
-    assert_eq!(rig.controller.p_hat(), &p_before, "no adaptation on a fault");
+    assert_eq!(
+        rig.controller.p_hat(),
+        &p_before,
+        "no adaptation on a fault"
+    );
     let counts = rig.supervisor.counts();
     assert_eq!(counts.fault(Fault::NonFiniteMeasurement), 1);
     assert_eq!(counts.joint(2, JointIntervention::NonFiniteMeasurement), 1);
@@ -281,7 +304,10 @@ fn a_stale_measurement_brings_the_latched_safe_state_and_zero_torque() {
     }
     rig.period(arm_reference, |_, _, t, at, _, _| *at = *t - 0.05);
     assert!(rig.supervisor.status().is_safe_state());
-    assert_eq!(rig.supervisor.status().fault(), Some(Fault::StaleMeasurement));
+    assert_eq!(
+        rig.supervisor.status().fault(),
+        Some(Fault::StaleMeasurement)
+    );
     assert_eq!(rig.torque, vec![0.0; 4]);
     for _ in 0..50 {
         rig.period(arm_reference, |_, _, _, _, _, _| {});
@@ -307,10 +333,14 @@ fn clock_controller_and_residual_faults_bring_the_hold_state() {
         ..SupervisorConfig::default()
     };
     let mut rig = arm_rig(config, AdaptationConfig::default());
-    let spoilers: [(Fault, Box<dyn Fn(&mut f64, &mut Option<f64>, &mut [f64; 4])>); 3] = [
+    type Spoil = Box<dyn Fn(&mut f64, &mut Option<f64>, &mut [f64; 4])>;
+    let spoilers: [(Fault, Spoil); 3] = [
         (Fault::ClockNotAdvancing, Box::new(|t, _, _| *t -= PERIOD)),
         (Fault::ControllerError, Box::new(|_, _, r| r[1] = f64::NAN)),
-        (Fault::ConstraintResidual, Box::new(|_, res, _| *res = Some(2e-3))),
+        (
+            Fault::ConstraintResidual,
+            Box::new(|_, res, _| *res = Some(2e-3)),
+        ),
     ];
     for (fault, spoil) in spoilers.iter() {
         for _ in 0..50 {
@@ -346,14 +376,25 @@ fn pendulum(with_gravity: bool) -> Model {
         Vector3::new(0.0, offset, 0.0),
         Matrix3::from_diagonal(&Vector3::new(0.04, 0.04, 0.04)),
     );
-    b.add_body(BodySpec::revolute("link", None, Pose::identity(), axis, inertia))
-        .unwrap();
+    b.add_body(BodySpec::revolute(
+        "link",
+        None,
+        Pose::identity(),
+        axis,
+        inertia,
+    ))
+    .unwrap();
     b.build()
 }
 
 /// Drives the joint with a reference going well beyond the soft upper limit; returns the
 /// largest position seen at any plant step and the position-limit count.
-fn drive_to_the_limit(with_gravity: bool, soft: SoftRange, k_position: f64, k_velocity: f64) -> (f64, u64) {
+fn drive_to_the_limit(
+    with_gravity: bool,
+    soft: SoftRange,
+    k_position: f64,
+    k_velocity: f64,
+) -> (f64, u64) {
     let model = pendulum(with_gravity);
     let view = TreePlant::new(
         model,
@@ -364,7 +405,8 @@ fn drive_to_the_limit(with_gravity: bool, soft: SoftRange, k_position: f64, k_ve
     .unwrap();
     let mut controller =
         Controller::new(view.clone(), gains(1, 0), Feedback::IoRac, &[], vec![]).unwrap();
-    let mut limits = JointLimits::from_urdf_limit(0, Some(-1.0), Some(1.0), Some(20.0), Some(3.0), 0.0);
+    let mut limits =
+        JointLimits::from_urdf_limit(0, Some(-1.0), Some(1.0), Some(20.0), Some(3.0), 0.0);
     limits.soft_range = Some(soft);
     limits.position_gain = k_position;
     limits.velocity_gain = k_velocity;
@@ -411,7 +453,9 @@ fn drive_to_the_limit(with_gravity: bool, soft: SoftRange, k_position: f64, k_ve
     }
     (
         highest,
-        supervisor.counts().joint(0, JointIntervention::PositionLimit),
+        supervisor
+            .counts()
+            .joint(0, JointIntervention::PositionLimit),
     )
 }
 
@@ -426,8 +470,14 @@ fn a_joint_driven_towards_its_limit_stays_inside_the_soft_range() {
     let (highest, count) = drive_to_the_limit(false, soft, 5.0, 5.0);
     println!("horizontal joint: highest position {highest:.6} rad (soft upper 0.8), position limit active in {count} periods");
     assert!(count > 100);
-    assert!(highest <= soft.upper, "the joint left the soft range: {highest}");
-    assert!(highest > soft.upper - 0.05, "the joint should get close to the limit");
+    assert!(
+        highest <= soft.upper,
+        "the joint left the soft range: {highest}"
+    );
+    assert!(
+        highest > soft.upper - 0.05,
+        "the joint should get close to the limit"
+    );
 }
 
 #[test]
@@ -445,7 +495,10 @@ fn a_constant_torque_towards_the_limit_moves_the_rest_point_by_the_documented_am
     println!(
         "joint under gravity: highest position {highest:.6} rad, soft upper 0.8, bound 0.8 + {bound:.4}"
     );
-    assert!(highest > soft.upper, "gravity should push the joint past the soft limit");
+    assert!(
+        highest > soft.upper,
+        "gravity should push the joint past the soft limit"
+    );
     assert!(highest <= soft.upper + bound, "{highest}");
     assert!(highest < 1.0);
 }
@@ -466,8 +519,18 @@ fn invalid_settings_are_rejected_with_what_is_allowed() {
         .to_string()
     };
     let ok = JointLimits::unlimited(0);
-    let e = err(JointLimits { coordinate: 2, ..ok }, SafeState::ZeroTorque, Recovery::Latch);
-    assert!(e.contains("joint 0 coordinate") && e.contains("n_q = 2"), "{e}");
+    let e = err(
+        JointLimits {
+            coordinate: 2,
+            ..ok
+        },
+        SafeState::ZeroTorque,
+        Recovery::Latch,
+    );
+    assert!(
+        e.contains("joint 0 coordinate") && e.contains("n_q = 2"),
+        "{e}"
+    );
     let e = err(
         JointLimits {
             torque_limit: Some(-1.0),
@@ -490,7 +553,10 @@ fn invalid_settings_are_rejected_with_what_is_allowed() {
         SafeState::ZeroTorque,
         Recovery::Latch,
     );
-    assert!(e.contains("soft_range") && e.contains("lower < upper"), "{e}");
+    assert!(
+        e.contains("soft_range") && e.contains("lower < upper"),
+        "{e}"
+    );
     let e = err(
         JointLimits {
             velocity_limit: Some(2.0),
@@ -499,7 +565,10 @@ fn invalid_settings_are_rejected_with_what_is_allowed() {
         SafeState::ZeroTorque,
         Recovery::Latch,
     );
-    assert!(e.contains("velocity_gain") && e.contains("k_velocity > 0"), "{e}");
+    assert!(
+        e.contains("velocity_gain") && e.contains("k_velocity > 0"),
+        "{e}"
+    );
     let e = err(ok, SafeState::Hold, Recovery::Latch);
     assert!(e.contains("hold_stiffness"), "{e}");
     let e = err(ok, SafeState::ZeroTorque, Recovery::AfterValidPeriods(0));

@@ -207,7 +207,13 @@ impl ModelClassPlant {
             .inertia_matrix_at(q, &self.p, &mut self.inertia)
             .unwrap();
         let rhs = nalgebra::DVector::from_iterator(nq, (0..nq).map(|i| u[i] - self.bias[i]));
-        self.inertia.clone().cholesky().unwrap().solve(&rhs).as_slice().to_vec()
+        self.inertia
+            .clone()
+            .cholesky()
+            .unwrap()
+            .solve(&rhs)
+            .as_slice()
+            .to_vec()
     }
 
     /// One RK4 step of length `h` with torque `u` held.
