@@ -191,7 +191,7 @@ impl Lmi {
 #[derive(Clone, Debug, PartialEq)]
 pub struct BlockConstraints {
     name: String,
-    spec: PhysicalSet,
+    set: PhysicalSet,
     len: usize,
     rows: DMatrix<f64>,
     bounds: DVector<f64>,
@@ -210,8 +210,8 @@ impl BlockConstraints {
         &self.name
     }
     /// The set description.
-    pub fn spec(&self) -> &PhysicalSet {
-        &self.spec
+    pub fn physical_set(&self) -> &PhysicalSet {
+        &self.set
     }
     /// Number of parameters of the block.
     pub fn len(&self) -> usize {
@@ -298,7 +298,7 @@ impl BlockConstraints {
                 let e = l.value(p).symmetric_eigen().eigenvalues.min();
                 out.push(format!(
                     "{} (smallest eigenvalue {e:.3e})",
-                    match self.spec {
+                    match self.set {
                         PhysicalSet::RigidBody { .. } => "pseudo-inertia positive semidefinite",
                         _ => "second moments tr(I)/2 1 - I positive semidefinite",
                     }
@@ -314,7 +314,7 @@ impl BlockConstraints {
         let (Some(vertices), Some(body)) = (self.vertices, self.body) else {
             return Ok(());
         };
-        let box_ = match &self.spec {
+        let box_ = match &self.set {
             PhysicalSet::PaperBody {
                 centre_of_mass: Some(b),
                 ..
@@ -326,14 +326,14 @@ impl BlockConstraints {
             _ => return Ok(()),
         };
         let v = vertex_positions(model, data, zeros, body, &vertices)?;
-        let first = if matches!(self.spec, PhysicalSet::PaperBody { .. }) {
+        let first = if matches!(self.set, PhysicalSet::PaperBody { .. }) {
             4
         } else {
             7
         };
         write_tetrahedron_box_rows(&mut self.rows, 1, first, &v, &box_);
         if let (PhysicalSet::PaperBodyFullInertia { minimum_mass, .. }, Some(mut interior)) =
-            (&self.spec, self.interior.take())
+            (&self.set, self.interior.take())
         {
             let ok = fill_full_inertia_interior(self, *minimum_mass, &mut interior);
             self.interior = Some(interior);
@@ -559,7 +559,7 @@ fn build(
     };
     let mut out = BlockConstraints {
         name: name.clone(),
-        spec: spec.clone(),
+        set: spec.clone(),
         len: n,
         rows: DMatrix::zeros(0, n),
         bounds: DVector::zeros(0),
@@ -617,48 +617,45 @@ fn build(
                 centre_of_mass,
             },
             ParameterBlock::PaperBody { body, vertices, .. },
-        ) => {
-            check_minimum_mass(&name, *minimum_mass)?;
-            let m = 4 + if centre_of_mass.is_some() { 6 } else { 0 };
-            out.rows = DMatrix::zeros(m, n);
-            out.bounds = DVector::zeros(m);
-            out.rows[(0, 0)] = -1.0;
-            out.bounds[0] = -minimum_mass;
-            out.row_names.push(format!("mass >= {minimum_mass} kg"));
-            if let Some(b) = centre_of_mass {
-                check_box(&name, "centre_of_mass", b)?;
-                tetrahedron_box(&mut out, model, data, zeros, *body, vertices, b, 4)?;
-            }
-            let base = out.rows.nrows() - 3;
-            let moments = ["phi_xx", "phi_yy", "phi_zz"];
-            for i in 0..3 {
-                let (j, k) = ((i + 1) % 3, (i + 2) % 3);
-                out.rows[(base + i, 1 + i)] = 1.0;
-                out.rows[(base + i, 1 + j)] = -1.0;
-                out.rows[(base + i, 1 + k)] = -1.0;
-                out.row_names.push(format!(
-                    "triangle inequality {} <= {} + {}",
-                    moments[i], moments[j], moments[k]
-                ));
-            }
-        }
-        (
+        )
+        | (
             PhysicalSet::PaperBodyFullInertia {
                 minimum_mass,
                 centre_of_mass,
             },
             ParameterBlock::PaperBodyFullInertia { body, vertices, .. },
         ) => {
-            check_minimum_mass(&name, *minimum_mass)?;
-            let m = 1 + if centre_of_mass.is_some() { 6 } else { 0 };
-            out.rows = DMatrix::zeros(m, n);
-            out.bounds = DVector::zeros(m);
-            out.rows[(0, 0)] = -1.0;
-            out.bounds[0] = -minimum_mass;
-            out.row_names.push(format!("mass >= {minimum_mass} kg"));
-            if let Some(b) = centre_of_mass {
-                check_box(&name, "centre_of_mass", b)?;
-                tetrahedron_box(&mut out, model, data, zeros, *body, vertices, b, 7)?;
+            let full = matches!(block, ParameterBlock::PaperBodyFullInertia { .. });
+            let geometry = Geometry {
+                model,
+                data,
+                zeros,
+                body: *body,
+                vertices,
+            };
+            let (first, triangle_rows) = if full { (7, 0) } else { (4, 3) };
+            tetrahedron_body_rows(
+                &mut out,
+                geometry,
+                *minimum_mass,
+                centre_of_mass,
+                first,
+                triangle_rows,
+            )?;
+            if !full {
+                let base = out.rows.nrows() - 3;
+                let moments = ["phi_xx", "phi_yy", "phi_zz"];
+                for i in 0..3 {
+                    let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+                    out.rows[(base + i, 1 + i)] = 1.0;
+                    out.rows[(base + i, 1 + j)] = -1.0;
+                    out.rows[(base + i, 1 + k)] = -1.0;
+                    out.row_names.push(format!(
+                        "triangle inequality {} <= {} + {}",
+                        moments[i], moments[j], moments[k]
+                    ));
+                }
+                return Ok(out);
             }
             // Sigma(I) = tr(I)/2 1 - I on the tensor entries [I_xx, I_xy, I_xz, I_yy, I_yz,
             // I_zz] at 1..7, padded to 4x4 with a unit entry.
@@ -816,18 +813,44 @@ fn entry_box_rows(out: &mut BlockConstraints, lower: &[f64], upper: &[f64]) {
     out.entry_box = Some((lower.to_vec(), upper.to_vec()));
 }
 
-#[allow(clippy::too_many_arguments)]
-fn tetrahedron_box(
-    out: &mut BlockConstraints,
-    model: &Model,
-    data: &mut Data,
-    zeros: &[f64],
+/// Where a paper body's tetrahedron is: the model, a workspace, a configuration, the body
+/// and the vertex frames.
+struct Geometry<'a> {
+    model: &'a Model,
+    data: &'a mut Data,
+    zeros: &'a [f64],
     body: usize,
-    vertices: &[usize; 4],
-    b: &AxisBox,
+    vertices: &'a [usize; 4],
+}
+
+/// The rows of either paper-body form: `m >= m_min` (row 0), the optional centre-of-mass box
+/// (rows 1..7, weights `c1..c3` at `first..first + 3`), then `extra` rows left zero.
+fn tetrahedron_body_rows(
+    out: &mut BlockConstraints,
+    geometry: Geometry,
+    minimum_mass: f64,
+    centre_of_mass: &Option<AxisBox>,
     first: usize,
+    extra: usize,
 ) -> Result<()> {
-    let v = vertex_positions(model, data, zeros, body, vertices)?;
+    check_minimum_mass(&out.name, minimum_mass)?;
+    let m = 1 + if centre_of_mass.is_some() { 6 } else { 0 } + extra;
+    out.rows = DMatrix::zeros(m, out.len);
+    out.bounds = DVector::zeros(m);
+    out.rows[(0, 0)] = -1.0;
+    out.bounds[0] = -minimum_mass;
+    out.row_names.push(format!("mass >= {minimum_mass} kg"));
+    let Some(b) = centre_of_mass else {
+        return Ok(());
+    };
+    check_box(&out.name, "centre_of_mass", b)?;
+    let v = vertex_positions(
+        geometry.model,
+        geometry.data,
+        geometry.zeros,
+        geometry.body,
+        geometry.vertices,
+    )?;
     let d = Matrix3::from_columns(&[v[0] - v[3], v[1] - v[3], v[2] - v[3]]);
     let scale = d.norm().powi(3).max(f64::MIN_POSITIVE);
     if d.determinant().abs() <= 1e-9 * scale {
@@ -843,8 +866,8 @@ fn tetrahedron_box(
         out.row_names
             .push(format!("centre of mass {axis} >= {} m", b.lower[k]));
     }
-    out.vertices = Some(*vertices);
-    out.body = Some(body);
+    out.vertices = Some(*geometry.vertices);
+    out.body = Some(geometry.body);
     Ok(())
 }
 

@@ -14,8 +14,10 @@
 //!
 //! Only `P = W^-1` is needed (the adaptation gain `Gamma^-1` itself): the iterate is
 //! `x = y - P A_act^T lambda`. `P A^T` and `A P A^T` are formed once; an iteration factors
-//! the active part of `A P A^T` (at most `n x n`). Allocation-free after construction.
+//! the active part of `A P A^T` (at most `n x n`, in a workspace per size). Allocation-free
+//! after construction.
 
+use iorac_dynamics::{cholesky_in_place, cholesky_solve_in_place};
 use nalgebra::{DMatrix, DVector};
 
 use crate::parameter_set::ROUND_OFF;
@@ -53,8 +55,10 @@ pub struct PolyhedralProjector {
     is_active: Vec<bool>,
     multipliers: DVector<f64>,
     shrunk: DVector<f64>,
-    factor: DMatrix<f64>,
-    coupling: DVector<f64>,
+    /// `factors[k - 1]`: workspace for the Cholesky factor of a k-constraint active set.
+    factors: Vec<DMatrix<f64>>,
+    /// `couplings[k - 1]`: `A_act P a_p`, then `r`, for k active constraints.
+    couplings: Vec<DVector<f64>>,
     max_iterations: usize,
 }
 
@@ -73,8 +77,8 @@ impl PolyhedralProjector {
             is_active: vec![false; m],
             multipliers: DVector::zeros(m),
             shrunk: DVector::zeros(m),
-            factor: DMatrix::zeros(cap, cap),
-            coupling: DVector::zeros(cap),
+            factors: (1..=cap).map(|k| DMatrix::zeros(k, k)).collect(),
+            couplings: (1..=cap).map(DVector::zeros).collect(),
             max_iterations: 8 * (m + n) + 16,
         };
         s.refresh_products();
@@ -193,19 +197,22 @@ impl PolyhedralProjector {
                 }
                 let k = self.active.len();
                 // r = S^-1 (A_act P a_p), S = A_act P A_act^T
-                for a in 0..k {
-                    for c in 0..k {
-                        self.factor[(a, c)] = self.gram[(self.active[a], self.active[c])];
-                    }
-                    self.coupling[a] = self.gram[(self.active[a], p)];
-                }
-                if !cholesky_leading(&mut self.factor, k) {
-                    return Err(ProjectionFailure::Singular);
-                }
-                solve_leading(&self.factor, k, &mut self.coupling);
                 let mut curvature = self.gram[(p, p)];
-                for a in 0..k {
-                    curvature -= self.gram[(p, self.active[a])] * self.coupling[a];
+                if k > 0 {
+                    let (factor, r) = (&mut self.factors[k - 1], &mut self.couplings[k - 1]);
+                    for a in 0..k {
+                        for c in 0..k {
+                            factor[(a, c)] = self.gram[(self.active[a], self.active[c])];
+                        }
+                        r[a] = self.gram[(self.active[a], p)];
+                    }
+                    if cholesky_in_place(factor).is_err() {
+                        return Err(ProjectionFailure::Singular);
+                    }
+                    cholesky_solve_in_place(factor, r);
+                    for a in 0..k {
+                        curvature -= self.gram[(p, self.active[a])] * r[a];
+                    }
                 }
                 let mut violation = -self.shrunk[p];
                 for (j, xj) in x.iter().enumerate() {
@@ -216,10 +223,14 @@ impl PolyhedralProjector {
                 } else {
                     f64::INFINITY
                 };
+                let r = if k > 0 {
+                    self.couplings[k - 1].as_slice()
+                } else {
+                    &[]
+                };
                 let mut partial = f64::INFINITY;
                 let mut blocking = None;
-                for a in 0..k {
-                    let r = self.coupling[a];
+                for (a, &r) in r.iter().enumerate() {
                     if r > 0.0 {
                         let ratio = self.multipliers[self.active[a]] / r;
                         if ratio < partial {
@@ -235,14 +246,14 @@ impl PolyhedralProjector {
                 // x <- x - step P (a_p - A_act^T r); lambda_act -= step r; lambda_p += step
                 for (j, xj) in x.iter_mut().enumerate() {
                     let mut z = self.pa[(j, p)];
-                    for a in 0..k {
-                        z -= self.pa[(j, self.active[a])] * self.coupling[a];
+                    for (a, ra) in r.iter().enumerate() {
+                        z -= self.pa[(j, self.active[a])] * ra;
                     }
                     *xj -= step * z;
                 }
-                for a in 0..k {
+                for (a, ra) in r.iter().enumerate() {
                     let i = self.active[a];
-                    self.multipliers[i] = (self.multipliers[i] - step * self.coupling[a]).max(0.0);
+                    self.multipliers[i] = (self.multipliers[i] - step * ra).max(0.0);
                 }
                 self.multipliers[p] += step;
                 if full <= partial {
@@ -256,47 +267,5 @@ impl PolyhedralProjector {
                 self.multipliers[i] = 0.0;
             }
         }
-    }
-}
-
-/// In-place Cholesky factor (lower) of the leading `k x k` block; `false` if not positive
-/// definite.
-fn cholesky_leading(a: &mut DMatrix<f64>, k: usize) -> bool {
-    for j in 0..k {
-        let mut d = a[(j, j)];
-        for c in 0..j {
-            d -= a[(j, c)] * a[(j, c)];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return false;
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        for i in j + 1..k {
-            let mut s = a[(i, j)];
-            for c in 0..j {
-                s -= a[(i, c)] * a[(j, c)];
-            }
-            a[(i, j)] = s / d;
-        }
-    }
-    true
-}
-
-/// Solves `L L^T z = v` in place on the leading `k` entries.
-fn solve_leading(l: &DMatrix<f64>, k: usize, v: &mut DVector<f64>) {
-    for i in 0..k {
-        let mut s = v[i];
-        for c in 0..i {
-            s -= l[(i, c)] * v[c];
-        }
-        v[i] = s / l[(i, i)];
-    }
-    for i in (0..k).rev() {
-        let mut s = v[i];
-        for c in i + 1..k {
-            s -= l[(c, i)] * v[c];
-        }
-        v[i] = s / l[(i, i)];
     }
 }

@@ -5,10 +5,11 @@
 //! symmetric 4x4 matrices, and its adjoint. A parameter vector is realised by some mass
 //! distribution exactly when `J(pi)` is positive semidefinite (ibid., Theorem 1).
 
-use nalgebra::{Matrix3, Matrix4};
+use iorac_dynamics::SpatialInertia;
+use nalgebra::{Matrix3, Matrix4, Vector3};
 
 /// Number of standard inertial parameters of a rigid body.
-pub const RIGID_BODY_PARAMETERS: usize = 10;
+pub const RIGID_BODY_PARAMETERS: usize = iorac_dynamics::PARAMETERS_PER_BODY;
 
 /// `Sigma = tr(I)/2 1 - I` of a rotational inertia `I` (and the inverse map
 /// `I = tr(Sigma) 1 - Sigma`, see [`rotational_inertia_of_second_moment`]).
@@ -21,17 +22,10 @@ pub fn rotational_inertia_of_second_moment(sigma: &Matrix3<f64>) -> Matrix3<f64>
     Matrix3::identity() * sigma.trace() - sigma
 }
 
-/// The symmetric rotational inertia of the six standard entries
-/// `(Ixx, Ixy, Iyy, Ixz, Iyz, Izz)` (entries 4..10 of `pi`).
-fn rotational(pi: &[f64; RIGID_BODY_PARAMETERS]) -> Matrix3<f64> {
-    Matrix3::new(
-        pi[4], pi[5], pi[7], pi[5], pi[6], pi[8], pi[7], pi[8], pi[9],
-    )
-}
-
 /// `J(pi)` (Wensing, Kim & Slotine 2018, Eq. 6).
 pub fn pseudo_inertia(pi: &[f64; RIGID_BODY_PARAMETERS]) -> Matrix4<f64> {
-    let sigma = second_moment_of_rotational_inertia(&rotational(pi));
+    let sigma =
+        second_moment_of_rotational_inertia(&SpatialInertia::from_parameters(pi).rotational);
     let mut j = Matrix4::zeros();
     j.fixed_view_mut::<3, 3>(0, 0).copy_from(&sigma);
     for k in 0..3 {
@@ -51,20 +45,13 @@ pub fn parameters_of_pseudo_inertia(j: &Matrix4<f64>) -> [f64; RIGID_BODY_PARAME
             sigma[(r, c)] = 0.5 * (j[(r, c)] + j[(c, r)]);
         }
     }
-    let i = rotational_inertia_of_second_moment(&sigma);
     let h = |k: usize| 0.5 * (j[(k, 3)] + j[(3, k)]);
-    [
-        j[(3, 3)],
-        h(0),
-        h(1),
-        h(2),
-        i[(0, 0)],
-        i[(0, 1)],
-        i[(1, 1)],
-        i[(0, 2)],
-        i[(1, 2)],
-        i[(2, 2)],
-    ]
+    SpatialInertia {
+        mass: j[(3, 3)],
+        first_moment: Vector3::new(h(0), h(1), h(2)),
+        rotational: rotational_inertia_of_second_moment(&sigma),
+    }
+    .parameters()
 }
 
 /// The adjoint of `J`: the vector `a` with `a^T d_pi = <S, J(d_pi)>` (Frobenius inner

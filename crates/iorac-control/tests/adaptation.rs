@@ -11,22 +11,13 @@ use iorac_control::adaptation::{Adaptation, AdaptationConfig, AntiWindup, BlockL
 use iorac_control::natural::{bregman_divergence, natural_step};
 use iorac_control::pseudo_inertia::{parameters_of_pseudo_inertia, pseudo_inertia};
 use iorac_control::{
-    Controller, CoriolisMode, Ellipsoid, Feedback, Gains, MassRegion, ParameterBlock, ParameterSet,
-    PhysicalSet, TreePlant,
+    Controller, Ellipsoid, Feedback, Gains, MassRegion, ParameterBlock, ParameterSet, PhysicalSet,
+    TreePlant,
 };
-use iorac_dynamics::Factorisation;
 use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
 
 fn gains(np: usize, gamma: f64) -> Gains {
-    Gains {
-        k1: DMatrix::identity(4, 4) * 4.0,
-        k2: DMatrix::identity(4, 4) * 0.25,
-        k3: DMatrix::identity(4, 4) * 2.0,
-        c1: 2.0,
-        c2: 1.0,
-        jw: DMatrix::identity(4, 4),
-        gamma_inv: DMatrix::identity(np, np) * gamma,
-    }
+    common::gains(4, 2.0, DMatrix::identity(np, np) * gamma)
 }
 
 fn tool_region() -> PhysicalSet {
@@ -49,13 +40,7 @@ fn controller(
 ) -> Controller<TreePlant> {
     let model = arm();
     let np: usize = blocks.iter().map(|b| b.len()).sum();
-    let plant = TreePlant::new(
-        model.clone(),
-        blocks.clone(),
-        CoriolisMode::Exact(Factorisation::Christoffel),
-        DMatrix::identity(4, 4),
-    )
-    .unwrap();
+    let plant = common::plant_view(&model, &blocks);
     Controller::new(plant, gains(np, gamma), Feedback::IoRac, p0, vec![true; np])
         .unwrap()
         .with_adaptation(
@@ -385,13 +370,7 @@ fn the_default_options_reproduce_the_plain_law_bit_for_bit() {
     let model = arm();
     let blocks = vec![paper_block(&model), damping_block(), bmflc_block()];
     let np: usize = blocks.iter().map(|b| b.len()).sum();
-    let plant = TreePlant::new(
-        model.clone(),
-        blocks.clone(),
-        CoriolisMode::Exact(Factorisation::Christoffel),
-        DMatrix::identity(4, 4),
-    )
-    .unwrap();
+    let plant = common::plant_view(&model, &blocks);
     let mut g = gains(np, 1.0);
     g.gamma_inv = DMatrix::from_fn(np, np, |r, c| {
         if r == c {

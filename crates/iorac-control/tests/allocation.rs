@@ -132,22 +132,8 @@ fn supervised_step_with_projection_natural_law_and_modifications_does_not_alloca
     let mut gamma_inv = DMatrix::identity(np, np) * 20.0;
     gamma_inv[(17, 18)] = 1.0;
     gamma_inv[(18, 17)] = 1.0;
-    let plant = TreePlant::new(
-        model.clone(),
-        blocks.clone(),
-        CoriolisMode::Exact(Factorisation::Christoffel),
-        DMatrix::identity(4, 4),
-    )
-    .unwrap();
-    let gains = Gains {
-        k1: DMatrix::identity(4, 4) * 4.0,
-        k2: DMatrix::identity(4, 4) * 0.25,
-        k3: DMatrix::identity(4, 4) * 2.0,
-        c1: 2.0,
-        c2: 1.0,
-        jw: DMatrix::identity(4, 4),
-        gamma_inv,
-    };
+    let plant = common::plant_view(&model, &blocks);
+    let gains = common::gains(4, 2.0, gamma_inv);
     let mut p0 = vec![0.0; np];
     // a strictly physical tool: a spread of mass about its origin
     p0[7..17].copy_from_slice(&[1.0, 0.0, 0.05, 0.0, 0.02, 0.0, 0.02, 0.0, 0.0, 0.02]);
@@ -266,22 +252,8 @@ fn supervised_step_with_projection_natural_law_and_modifications_does_not_alloca
 fn rigid_body_projection_does_not_allocate() {
     let model = common::arm();
     let blocks = vec![common::rigid_block(&model)];
-    let plant = TreePlant::new(
-        model.clone(),
-        blocks.clone(),
-        CoriolisMode::Exact(Factorisation::Christoffel),
-        DMatrix::identity(4, 4),
-    )
-    .unwrap();
-    let gains = Gains {
-        k1: DMatrix::identity(4, 4) * 4.0,
-        k2: DMatrix::identity(4, 4) * 0.25,
-        k3: DMatrix::identity(4, 4) * 2.0,
-        c1: 2.0,
-        c2: 1.0,
-        jw: DMatrix::identity(4, 4),
-        gamma_inv: DMatrix::identity(10, 10) * 50.0,
-    };
+    let plant = common::plant_view(&model, &blocks);
+    let gains = common::gains(4, 2.0, DMatrix::identity(10, 10) * 50.0);
     let set = PhysicalSet::RigidBody {
         minimum_mass: 0.2,
         centre_of_mass: None,

@@ -570,32 +570,16 @@ fn the_physical_set_flags_an_impossible_paper_body_and_accepts_negative_vertex_w
 
 #[test]
 fn moving_the_tetrahedron_refreshes_the_centre_of_mass_rows() {
-    use iorac_control::{
-        AdaptationConfig, BlockLaw, Controller, CoriolisMode, Feedback, Gains, TreePlant,
-    };
-    use iorac_dynamics::{Factorisation, Pose};
+    use iorac_control::{AdaptationConfig, BlockLaw, Controller, Feedback};
+    use iorac_dynamics::Pose;
     let model = arm();
     let blocks = vec![paper_block(&model), full_block(&model)];
     let full_set = PhysicalSet::PaperBodyFullInertia {
         minimum_mass: 0.5,
         centre_of_mass: Some(com_box()),
     };
-    let plant = TreePlant::new(
-        model.clone(),
-        blocks.clone(),
-        CoriolisMode::Exact(Factorisation::Christoffel),
-        DMatrix::identity(4, 4),
-    )
-    .unwrap();
-    let gains = Gains {
-        k1: DMatrix::identity(4, 4),
-        k2: DMatrix::identity(4, 4),
-        k3: DMatrix::identity(4, 4),
-        c1: 2.0,
-        c2: 1.0,
-        jw: DMatrix::identity(4, 4),
-        gamma_inv: DMatrix::identity(17, 17),
-    };
+    let plant = common::plant_view(&model, &blocks);
+    let gains = common::gains(4, 2.0, DMatrix::identity(17, 17));
     let mut controller = Controller::new(plant, gains, Feedback::IoRac, &[0.0; 17], vec![true; 17])
         .unwrap()
         .with_adaptation(

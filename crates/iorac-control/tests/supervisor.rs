@@ -28,15 +28,7 @@ fn payload_truth() -> Vec<f64> {
 }
 
 fn gains(nq: usize, np: usize) -> Gains {
-    Gains {
-        k1: DMatrix::identity(nq, nq) * 4.0,
-        k2: DMatrix::identity(nq, nq) * 0.25,
-        k3: DMatrix::identity(nq, nq) * 2.0,
-        c1: 4.0,
-        c2: 2.0,
-        jw: DMatrix::identity(nq, nq),
-        gamma_inv: DMatrix::identity(np, np) * 2.0,
-    }
+    common::gains(nq, 4.0, DMatrix::identity(np, np) * 2.0)
 }
 
 /// A closed loop: controller, supervisor, model-class plant, state.
@@ -53,13 +45,7 @@ struct Rig {
 fn arm_rig(config: SupervisorConfig, adaptation: AdaptationConfig) -> Rig {
     let model = arm();
     let blocks = vec![paper_block(&model)];
-    let view = TreePlant::new(
-        model.clone(),
-        blocks.clone(),
-        CoriolisMode::Exact(Factorisation::Christoffel),
-        DMatrix::identity(4, 4),
-    )
-    .unwrap();
+    let view = common::plant_view(&model, &blocks);
     let controller = Controller::new(
         view.clone(),
         gains(4, 7),

@@ -236,3 +236,29 @@ impl ModelClassPlant {
         }
     }
 }
+
+/// The skew-consistent (Christoffel) plant view of `model` with `blocks`, one motor per joint.
+pub fn plant_view(model: &Model, blocks: &[ParameterBlock]) -> iorac_control::TreePlant {
+    let nq = model.nq();
+    iorac_control::TreePlant::new(
+        model.clone(),
+        blocks.to_vec(),
+        iorac_control::CoriolisMode::Exact(iorac_dynamics::Factorisation::Christoffel),
+        DMatrix::identity(nq, nq),
+    )
+    .unwrap()
+}
+
+/// Gains K1 = 4, K2 = 0.25, K3 = 2 (identity multiples), J_w = I, c2 = 1, the given c1 and
+/// Gamma^-1.
+pub fn gains(nq: usize, c1: f64, gamma_inv: DMatrix<f64>) -> iorac_control::Gains {
+    iorac_control::Gains {
+        k1: DMatrix::identity(nq, nq) * 4.0,
+        k2: DMatrix::identity(nq, nq) * 0.25,
+        k3: DMatrix::identity(nq, nq) * 2.0,
+        c1,
+        c2: 1.0,
+        jw: DMatrix::identity(nq, nq),
+        gamma_inv,
+    }
+}
