@@ -66,15 +66,17 @@ fn projected(c: Controller<TreePlant>) -> Controller<TreePlant> {
     .expect("projection")
 }
 
-/// Torque 60 N m, 2000 N m/s, soft range +-3 rad, 5 rad/s, watchdog 10 ms, damping brake.
+/// Torque 150 N m, 2000 N m/s, soft range +-3 rad, 5 rad/s (k_position 5 1/s, k_velocity
+/// 50 N m s/rad: the bounds stay clear of the commanded torque at the benchmark state),
+/// watchdog 10 ms, damping brake.
 fn supervisor() -> Supervisor {
     let joints = (0..4)
         .map(|c| {
             let mut l =
-                JointLimits::from_urdf_limit(c, Some(-3.1), Some(3.1), Some(60.0), Some(5.0), 0.1);
+                JointLimits::from_urdf_limit(c, Some(-3.1), Some(3.1), Some(150.0), Some(5.0), 0.1);
             l.torque_rate_limit = Some(2000.0);
             l.position_gain = 5.0;
-            l.velocity_gain = 5.0;
+            l.velocity_gain = 50.0;
             l.brake_damping = 2.0;
             l
         })
@@ -142,10 +144,14 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
-    // plain and projection + supervisor in one run
+    // plain and projection + supervisor in one run; both start every step from the same
+    // estimate (inside the sets), so that the fixed benchmark state does not drift the
+    // estimate onto a boundary
     let mut plain = controller(CoriolisMode::Exact(Factorisation::Christoffel));
+    let start = plain.p_hat().clone();
     c.bench_function("arm4d_iorac_step_plain", |b| {
         b.iter(|| {
+            plain.set_p_hat(start.as_slice()).expect("estimate");
             let out = plain
                 .step(0.1, black_box(&q), black_box(&qd), &r, &rd, &rdd, 0.004)
                 .expect("step");
@@ -161,8 +167,15 @@ fn bench(c: &mut Criterion) {
         rdot: &rd,
         rddot: &rdd,
     };
+    assert!(safe
+        .adaptation()
+        .projection()
+        .expect("projection")
+        .set()
+        .contains(start.as_slice()));
     c.bench_function("arm4d_iorac_step_projection_supervisor", |b| {
         b.iter(|| {
+            safe.set_p_hat(start.as_slice()).expect("estimate");
             t += 0.004;
             let m = Measurement {
                 t,
@@ -195,6 +208,12 @@ fn bench(c: &mut Criterion) {
             .all(|s| s.moved_steps == 1),
         "the estimate should be projected"
     );
+    // the supervisor only checked: no limit acted, no safe state, no pause
+    assert_eq!(guard.counts().safe_state_periods, 0);
+    for kind in iorac_control::JointIntervention::ALL {
+        assert_eq!(guard.counts().total(kind), 0, "{} acted", kind.name());
+    }
+    assert_eq!(safe.adaptation().statistics().paused_steps, 0);
     let mut guard = supervisor();
     c.bench_function("arm4d_iorac_step_projection_active_supervisor", |b| {
         b.iter(|| {

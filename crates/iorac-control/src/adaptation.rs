@@ -147,7 +147,7 @@ pub struct Adaptation {
     gamma_inv: DMatrix<f64>,
     gamma_inv_diagonal: bool,
     adapt: Vec<bool>,
-    /// Whether each parameter follows the Euclidean (gradient or projected) law.
+    /// Whether each parameter is adapted by the Euclidean (gradient or projected) law.
     euclidean: Vec<bool>,
     projection: Option<ParameterProjection>,
     natural: Vec<NaturalBlock>,
@@ -174,7 +174,7 @@ impl Adaptation {
             gamma_inv: gamma_inv.clone(),
             gamma_inv_diagonal,
             adapt: adapt.to_vec(),
-            euclidean: vec![true; np],
+            euclidean: adapt.to_vec(),
             projection: None,
             natural: Vec::new(),
             prior: DVector::zeros(np),
@@ -442,10 +442,10 @@ impl Adaptation {
             }
             self.statistics.excluded_steps += 1;
         }
-        let norm = self.xi_used.norm();
         let scale = match self.config.dead_zone {
             None => 1.0,
             Some(delta) => {
+                let norm = self.xi_used.norm();
                 if norm <= delta {
                     self.statistics.dead_zone_steps += 1;
                     return;
@@ -462,7 +462,7 @@ impl Adaptation {
         self.previous.copy_from(p_hat);
         let np = p_hat.len();
         for i in 0..np {
-            if !(self.adapt[i] && self.euclidean[i]) {
+            if !self.euclidean[i] {
                 continue;
             }
             let step = if self.gamma_inv_diagonal {
@@ -470,13 +470,17 @@ impl Adaptation {
             } else {
                 let mut s = 0.0;
                 for j in 0..np {
-                    if self.adapt[j] && self.euclidean[j] {
+                    if self.euclidean[j] {
                         s += self.gamma_inv[(i, j)] * self.gradient[j];
                     }
                 }
                 s
             };
-            p_hat[i] -= period * (step + leak * (self.previous[i] - self.prior[i]));
+            p_hat[i] -= if leak == 0.0 {
+                period * step
+            } else {
+                period * (step + leak * (self.previous[i] - self.prior[i]))
+            };
         }
         for block in &mut self.natural {
             let o = block.offset;
@@ -544,9 +548,7 @@ impl Adaptation {
     /// `Gamma^-1` is singular or a natural block is not strictly physical. Allocates
     /// (a monitor, not for the control loop).
     pub fn parameter_energy(&self, p_hat: &[f64], p: &[f64]) -> Option<f64> {
-        let idx: Vec<usize> = (0..p.len())
-            .filter(|&i| self.adapt[i] && self.euclidean[i])
-            .collect();
+        let idx: Vec<usize> = (0..p.len()).filter(|&i| self.euclidean[i]).collect();
         let gamma_inv = DMatrix::from_fn(idx.len(), idx.len(), |r, c| {
             self.gamma_inv[(idx[r], idx[c])]
         });

@@ -45,7 +45,12 @@ pub struct PolyhedralOutcome {
 /// The Goldfarb-Idnani projector for fixed `A` and `P = W^-1` (module doc).
 #[derive(Clone, Debug)]
 pub struct PolyhedralProjector {
+    /// The constraint normals `a_i` as columns (n x m: contiguous per constraint).
+    normals: DMatrix<f64>,
+    /// `A` (m x n), for all of `A x` in one product.
     rows: DMatrix<f64>,
+    /// Workspace of `A x`.
+    values: DVector<f64>,
     metric_inverse: DMatrix<f64>,
     /// `P A^T` (n x m).
     pa: DMatrix<f64>,
@@ -71,6 +76,8 @@ impl PolyhedralProjector {
         let mut s = Self {
             pa: DMatrix::zeros(n, m),
             gram: DMatrix::zeros(m, m),
+            normals: rows.transpose(),
+            values: DVector::zeros(m),
             rows,
             metric_inverse,
             active: Vec::with_capacity(cap),
@@ -88,8 +95,9 @@ impl PolyhedralProjector {
     /// Replaces the constraint rows by the columns `columns` of `rows` (same shape as at
     /// construction), e.g. after the geometry changed; no allocation.
     pub fn set_rows_from(&mut self, rows: &DMatrix<f64>, columns: &[usize]) {
-        for i in 0..self.rows.nrows() {
+        for i in 0..self.normals.ncols() {
             for (k, &c) in columns.iter().enumerate() {
+                self.normals[(k, i)] = rows[(i, c)];
                 self.rows[(i, k)] = rows[(i, c)];
             }
         }
@@ -97,12 +105,12 @@ impl PolyhedralProjector {
     }
 
     fn refresh_products(&mut self) {
-        let (m, n) = self.rows.shape();
+        let (n, m) = self.normals.shape();
         for k in 0..n {
             for j in 0..m {
                 let mut s = 0.0;
                 for l in 0..n {
-                    s += self.metric_inverse[(k, l)] * self.rows[(j, l)];
+                    s += self.metric_inverse[(k, l)] * self.normals[(l, j)];
                 }
                 self.pa[(k, j)] = s;
             }
@@ -111,7 +119,7 @@ impl PolyhedralProjector {
             for j in 0..m {
                 let mut s = 0.0;
                 for k in 0..n {
-                    s += self.rows[(i, k)] * self.pa[(k, j)];
+                    s += self.normals[(k, i)] * self.pa[(k, j)];
                 }
                 self.gram[(i, j)] = s;
             }
@@ -120,11 +128,11 @@ impl PolyhedralProjector {
 
     /// Number of constraints.
     pub fn len(&self) -> usize {
-        self.rows.nrows()
+        self.normals.ncols()
     }
     /// Whether there are no constraints.
     pub fn is_empty(&self) -> bool {
-        self.rows.nrows() == 0
+        self.normals.ncols() == 0
     }
 
     /// The multipliers of the last projection (`x = y - P A^T lambda`, `lambda >= 0`, zero
@@ -133,12 +141,20 @@ impl PolyhedralProjector {
         &self.multipliers
     }
 
+    fn clear_active(&mut self) {
+        self.active.clear();
+        self.is_active.iter_mut().for_each(|a| *a = false);
+        self.multipliers.fill(0.0);
+    }
+
     /// Excess of constraint `i` at `x` beyond its round-off (`<= 0`: satisfied).
     fn excess(&self, i: usize, x: &[f64], b: &[f64]) -> f64 {
+        let n = x.len();
+        let a = &self.normals.as_slice()[i * n..(i + 1) * n];
         let mut value = -b[i];
         let mut magnitude = b[i].abs();
-        for (k, xk) in x.iter().enumerate() {
-            let t = self.rows[(i, k)] * xk;
+        for (ak, xk) in a.iter().zip(x) {
+            let t = ak * xk;
             value += t;
             magnitude += t.abs();
         }
@@ -152,19 +168,31 @@ impl PolyhedralProjector {
         x: &mut [f64],
         b: &[f64],
     ) -> Result<PolyhedralOutcome, ProjectionFailure> {
-        let m = self.rows.nrows();
-        self.active.clear();
-        self.is_active.iter_mut().for_each(|a| *a = false);
-        self.multipliers.fill(0.0);
-        if (0..m).all(|i| self.excess(i, x, b) <= 0.0) {
+        let m = self.normals.ncols();
+        // all of A x in one product (no long chain of dependent additions); the round-off
+        // allowance of `excess` only loosens a constraint, so `a_i^T x <= b_i` already means
+        // satisfied
+        let n = x.len();
+        self.values.gemv(
+            1.0,
+            &self.rows,
+            &nalgebra::DVectorView::from_slice(x, n),
+            0.0,
+        );
+        if (0..m).all(|i| self.values[i] <= b[i] || self.excess(i, x, b) <= 0.0) {
+            // (the multipliers are zero whenever no constraint is active)
+            if !self.active.is_empty() {
+                self.clear_active();
+            }
             return Ok(PolyhedralOutcome {
                 moved: false,
                 iterations: 0,
             });
         }
+        self.clear_active();
         let size = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         for (i, bi) in b.iter().enumerate().take(m) {
-            let row: f64 = (0..x.len()).map(|k| self.rows[(i, k)].abs()).sum();
+            let row: f64 = (0..x.len()).map(|k| self.normals[(k, i)].abs()).sum();
             self.shrunk[i] = bi - 64.0 * f64::EPSILON * (bi.abs() + row * size);
         }
         let mut moved = false;
@@ -216,7 +244,7 @@ impl PolyhedralProjector {
                 }
                 let mut violation = -self.shrunk[p];
                 for (j, xj) in x.iter().enumerate() {
-                    violation += self.rows[(p, j)] * xj;
+                    violation += self.normals[(j, p)] * xj;
                 }
                 let full = if curvature > 1e-12 * self.gram[(p, p)] {
                     violation.max(0.0) / curvature
