@@ -303,7 +303,9 @@ impl<P: PlantModel> Controller<P> {
     pub fn p_hat(&self) -> &DVector<f64> {
         &self.p_hat
     }
-    /// Overwrites the parameter estimate.
+    /// Overwrites the parameter estimate. It is not projected: with a projection law the next
+    /// update projects it, and a natural-law block skips its steps until its pseudo-inertia is
+    /// positive definite again.
     pub fn set_p_hat(&mut self, p: &[f64]) -> Result<()> {
         check_len("parameter estimate", p.len(), self.p_hat.len())?;
         check_finite("parameter estimate", p)?;

@@ -56,15 +56,15 @@ pub fn supervised_step<'s, P: PlantModel>(
             reference.rddot,
         ) {
             Ok(out) => {
-                supervisor.actuate(Some(out.u.as_slice()), torque)?;
+                supervisor.actuate(Some(out.u.as_slice()), period, torque)?;
                 commanded = true;
             }
             Err(_) => {
-                supervisor.actuate(None, torque)?;
+                supervisor.actuate(None, period, torque)?;
             }
         }
     } else {
-        supervisor.actuate(None, torque)?;
+        supervisor.actuate(None, period, torque)?;
     }
     if commanded && !supervisor.status().is_safe_state() {
         controller.adapt(period, Some(supervisor.status().limited_coordinates()))?;

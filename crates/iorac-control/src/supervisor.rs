@@ -8,7 +8,8 @@
 //!    this very period (the controller is not run).
 //! 2. [`Supervisor::actuate`] turns the controller's command (or its absence, when the
 //!    controller failed) into the applied torque. In normal operation, per channel, in order:
-//!    * torque-rate limit `|u - u_prev| <= rate dt`;
+//!    * torque-rate limit `|u - u_prev| <= rate T` over the control period `T` (from zero
+//!      torque in the first period);
 //!    * soft joint range and velocity limit, in the form of the URDF `<safety_controller>`
 //!      (ROS wiki, "pr2_controller_manager/safety_limits"): the velocity is bounded by
 //!      `v_max` and, near the soft range, by `k_position (upper - q)` and
@@ -368,7 +369,6 @@ pub struct Supervisor {
     status: SupervisorStatus,
     counts: InterventionCounts,
     t_previous: Option<f64>,
-    dt: f64,
     admitted: bool,
     awaiting_actuate: bool,
     valid_streak: u32,
@@ -508,7 +508,6 @@ impl Supervisor {
             config,
             nq,
             t_previous: None,
-            dt: 0.0,
             admitted: false,
             awaiting_actuate: false,
             valid_streak: 0,
@@ -582,10 +581,6 @@ impl Supervisor {
             None => m.t.is_finite(),
             Some(p) => m.t.is_finite() && (!self.config.watchdog.require_time_advance || m.t > p),
         };
-        self.dt = match self.t_previous {
-            Some(p) if advanced => m.t - p,
-            _ => 0.0,
-        };
         if !advanced {
             self.raise(Fault::ClockNotAdvancing);
         } else {
@@ -629,13 +624,23 @@ impl Supervisor {
     }
 
     /// Phase 2 of a period: the applied torque from the controller's `command` (`None` when
-    /// the controller was not run or failed) into `torque` (one per channel). Errors only on
-    /// wrong sizes.
+    /// the controller was not run or failed) into `torque` (one per channel); `period` is the
+    /// time the torque is held (the control period), over which the rate limit allows
+    /// `rate period` of change (also in the first period, from zero torque). Errors only on
+    /// wrong sizes or a negative or non-finite period.
     pub fn actuate(
         &mut self,
         command: Option<&[f64]>,
+        period: f64,
         torque: &mut [f64],
     ) -> Result<&SupervisorStatus> {
+        if !(period.is_finite() && period >= 0.0) {
+            return Err(ControlError::NonFinite {
+                what: "control period",
+                index: 0,
+                value: period,
+            });
+        }
         if !self.awaiting_actuate {
             return Err(ControlError::Sequence(
                 "actuate() needs admit() with this period's measurement first",
@@ -692,8 +697,8 @@ impl Supervisor {
             };
             let flags = &mut self.status.flags[c];
             if !safe {
-                if let (Some(rate), true) = (j.torque_rate_limit, self.dt > 0.0) {
-                    let step = rate * self.dt;
+                if let Some(rate) = j.torque_rate_limit {
+                    let step = rate * period;
                     let prev = self.u_previous[c];
                     let clipped = u.clamp(prev - step, prev + step);
                     if clipped != u {

@@ -177,9 +177,7 @@ fn saturation_bounds_every_applied_torque_and_pauses_the_adaptation() {
     );
     let mut previous = [0.0; 4];
     let mut saturated_periods = 0u64;
-    let mut t_previous = 0.0;
     for k in 0..2500 {
-        let t = rig.t();
         rig.period(arm_reference, |_, _, _, _, _, _| {});
         let s = rig.supervisor.status();
         assert!(!s.is_safe_state(), "period {k}");
@@ -190,18 +188,15 @@ fn saturation_bounds_every_applied_torque_and_pauses_the_adaptation() {
                 "period {k} channel {c}: |u| = {}",
                 u.abs()
             );
-            if k > 0 {
-                assert!(
-                    // the supervisor's dt is the difference of the measurement times; plus
-                    // the round-off of u_prev +- rate dt at |u| <= limit
-                    (u - previous[c]).abs() <= rate * (t - t_previous) + 4.0 * f64::EPSILON * limit,
-                    "period {k} channel {c}: rate limit {} -> {u}",
-                    previous[c]
-                );
-            }
+            // from zero torque in the first period; round-off of u_prev +- rate T at
+            // |u| <= limit
+            assert!(
+                (u - previous[c]).abs() <= rate * PERIOD + 4.0 * f64::EPSILON * limit,
+                "period {k} channel {c}: rate limit {} -> {u}",
+                previous[c]
+            );
             previous[c] = u;
         }
-        t_previous = t;
         if (0..4).any(|c| s.active(c, JointIntervention::TorqueSaturation)) {
             saturated_periods += 1;
         }
@@ -560,7 +555,7 @@ fn invalid_settings_are_rejected_with_what_is_allowed() {
     let e = err(ok, SafeState::ZeroTorque, Recovery::AfterValidPeriods(0));
     assert!(e.contains("recovery") && e.contains("at least 1"), "{e}");
     let mut s = Supervisor::new(SupervisorConfig::default(), 2).unwrap();
-    let e = s.actuate(None, &mut []).unwrap_err().to_string();
+    let e = s.actuate(None, PERIOD, &mut []).unwrap_err().to_string();
     assert!(e.contains("admit()"), "{e}");
 }
 
