@@ -145,7 +145,8 @@ pub enum Recovery {
     /// Never (until [`Supervisor::reset`]).
     #[default]
     Latch,
-    /// After this many consecutive valid periods (>= 1).
+    /// After `n >= 1` consecutive valid periods: the n-th runs the controller again (the
+    /// safe state lasts the fault period and `n - 1` more).
     AfterValidPeriods(u32),
 }
 
