@@ -173,6 +173,26 @@ fn bench(c: &mut Criterion) {
         .expect("projection")
         .set()
         .contains(start.as_slice()));
+    // the first periods ramp the torque up from zero (rate limit, adaptation paused); the
+    // benchmark starts after them
+    let mut supervised =
+        |controller: &mut Controller<TreePlant>, guard: &mut Supervisor, t: f64| {
+            let m = Measurement {
+                t,
+                measured_at: t,
+                q: &q,
+                qdot: &qd,
+                constraint_residual: None,
+            };
+            supervised_step(controller, guard, &m, &reference, 0.004, &mut [0.0; 4]).map(|_| ())
+        };
+    for _ in 0..50 {
+        t += 0.004;
+        safe.set_p_hat(start.as_slice()).expect("estimate");
+        supervised(&mut safe, &mut guard, t).expect("step");
+    }
+    let ramp = guard.counts().clone();
+    let paused = safe.adaptation().statistics().paused_steps;
     c.bench_function("arm4d_iorac_step_projection_supervisor", |b| {
         b.iter(|| {
             safe.set_p_hat(start.as_slice()).expect("estimate");
@@ -208,12 +228,17 @@ fn bench(c: &mut Criterion) {
             .all(|s| s.moved_steps == 1),
         "the estimate should be projected"
     );
-    // the supervisor only checked: no limit acted, no safe state, no pause
+    // after the ramp the supervisor only checked: no limit acted, no safe state, no pause
     assert_eq!(guard.counts().safe_state_periods, 0);
     for kind in iorac_control::JointIntervention::ALL {
-        assert_eq!(guard.counts().total(kind), 0, "{} acted", kind.name());
+        assert_eq!(
+            guard.counts().total(kind),
+            ramp.total(kind),
+            "{} acted",
+            kind.name()
+        );
     }
-    assert_eq!(safe.adaptation().statistics().paused_steps, 0);
+    assert_eq!(safe.adaptation().statistics().paused_steps, paused);
     let mut guard = supervisor();
     c.bench_function("arm4d_iorac_step_projection_active_supervisor", |b| {
         b.iter(|| {
