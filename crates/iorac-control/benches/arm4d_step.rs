@@ -175,17 +175,16 @@ fn bench(c: &mut Criterion) {
         .contains(start.as_slice()));
     // the first periods ramp the torque up from zero (rate limit, adaptation paused); the
     // benchmark starts after them
-    let mut supervised =
-        |controller: &mut Controller<TreePlant>, guard: &mut Supervisor, t: f64| {
-            let m = Measurement {
-                t,
-                measured_at: t,
-                q: &q,
-                qdot: &qd,
-                constraint_residual: None,
-            };
-            supervised_step(controller, guard, &m, &reference, 0.004, &mut [0.0; 4]).map(|_| ())
+    let supervised = |controller: &mut Controller<TreePlant>, guard: &mut Supervisor, t: f64| {
+        let m = Measurement {
+            t,
+            measured_at: t,
+            q: &q,
+            qdot: &qd,
+            constraint_residual: None,
         };
+        supervised_step(controller, guard, &m, &reference, 0.004, &mut [0.0; 4]).map(|_| ())
+    };
     for _ in 0..50 {
         t += 0.004;
         safe.set_p_hat(start.as_slice()).expect("estimate");

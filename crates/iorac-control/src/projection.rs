@@ -230,6 +230,11 @@ impl ParameterProjection {
                 bounds,
                 point,
             } => {
+                if fixed.is_empty() {
+                    // every entry adapted: the block itself is the variable
+                    let outcome = solver.project(x, block.bounds().as_slice())?;
+                    return Ok((outcome.moved, 0.0, true));
+                }
                 let rows = block.rows();
                 for (i, bi) in bounds.iter_mut().enumerate() {
                     let mut v = block.bounds()[i];
