@@ -7,6 +7,7 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use iorac_paper::report::{generic_tables, settings_line, Claim, ReportSection};
@@ -15,7 +16,7 @@ use iorac_paper::Analysis;
 use iorac_sim::analysis::generic_merit;
 use iorac_sim::figures::generic_figure;
 use iorac_sim::output::{summary_document, write_data, write_summary};
-use iorac_sim::runner::{run_tasks, RunOutput, Task};
+use iorac_sim::runner::{run_tasks_with, RunOutput, Task};
 use iorac_sim::scenario::{self, RunDescription};
 use iorac_sim::warmup::WarmupCache;
 
@@ -86,14 +87,27 @@ fn progress_bar(total: u64, quiet: bool) -> Option<ProgressBar> {
     Some(bar)
 }
 
-/// The runs of every scenario (outer index: scenario; inner: its variants) and the wall
-/// time of each scenario's tasks summed (s). Up to `jobs` threads; results do not depend on
-/// the number of threads.
-pub fn run(
+/// Removes the earlier outputs of every scenario and marks each directory as being written
+/// (`iorac_sim::output::begin_outputs`), before any simulation.
+pub fn begin(prepared: &[Prepared]) -> Result<(), CliError> {
+    for p in prepared {
+        iorac_sim::output::begin_outputs(&p.out_dir).map_err(|source| CliError::Write {
+            scenario: p.description.path.display().to_string(),
+            source,
+        })?;
+    }
+    Ok(())
+}
+
+/// Runs every variant of every scenario on up to `jobs` threads (the longest first) and
+/// analyses and writes each scenario as soon as its last variant has finished, so that only
+/// the runs of unfinished scenarios are held in memory. Results (one per scenario, in
+/// order) do not depend on the number of threads.
+pub fn run_and_finish(
     prepared: &[Prepared],
     jobs: usize,
     quiet: bool,
-) -> Result<Vec<(Vec<RunOutput>, f64)>, CliError> {
+) -> Result<Vec<Finished>, CliError> {
     let mut tasks: Vec<(usize, Task)> = Vec::new();
     for (i, p) in prepared.iter().enumerate() {
         for variant in 0..p.description.controller.variants.len() {
@@ -127,35 +141,79 @@ pub fn run(
             b.set_position(all as u64);
         }
     };
+    // Per scenario: its runs so far (by variant), their summed wall time, the first set-up
+    // error, and how many variants have reported.
+    struct Pending {
+        runs: Vec<Option<RunOutput>>,
+        wall_s: f64,
+        error: Option<CliError>,
+        reported: usize,
+    }
+    let pending: Vec<Mutex<Pending>> = prepared
+        .iter()
+        .map(|p| {
+            let n = p.description.controller.variants.len();
+            Mutex::new(Pending {
+                runs: (0..n).map(|_| None).collect(),
+                wall_s: 0.0,
+                error: None,
+                reported: 0,
+            })
+        })
+        .collect();
+    let finished: Vec<Mutex<Option<Result<Finished, CliError>>>> =
+        prepared.iter().map(|_| Mutex::new(None)).collect();
     let only: Vec<Task> = tasks.iter().map(|(_, t)| *t).collect();
     let cache = WarmupCache::new();
-    let results = run_tasks(&only, jobs, &cache, &report);
+    let on_done = |k: usize, result: iorac_sim::runner::TaskResult| {
+        let (i, task) = &tasks[k];
+        let complete = {
+            let Ok(mut slot) = pending[*i].lock() else {
+                return;
+            };
+            match result.output {
+                Ok(output) => slot.runs[task.variant] = Some(output),
+                Err(source) => {
+                    let scenario = prepared[*i].description.path.display().to_string();
+                    slot.error.get_or_insert(CliError::Run { scenario, source });
+                }
+            }
+            slot.wall_s += result.seconds;
+            slot.reported += 1;
+            (slot.reported == slot.runs.len()).then(|| {
+                (
+                    std::mem::take(&mut slot.runs),
+                    slot.wall_s,
+                    slot.error.take(),
+                )
+            })
+        };
+        if let Some((runs, wall, error)) = complete {
+            let outcome = match error {
+                Some(e) => Err(e),
+                None => {
+                    let runs: Vec<RunOutput> = runs.into_iter().flatten().collect();
+                    finish(&prepared[*i], &runs, Some(wall))
+                }
+            };
+            if let Ok(mut slot) = finished[*i].lock() {
+                *slot = Some(outcome);
+            }
+        }
+    };
+    run_tasks_with(&only, jobs, &cache, &report, &on_done);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let mut out: Vec<(Vec<Option<RunOutput>>, f64)> = prepared
-        .iter()
-        .map(|p| {
-            (
-                (0..p.description.controller.variants.len())
-                    .map(|_| None)
-                    .collect(),
-                0.0,
-            )
-        })
-        .collect();
-    for ((i, task), result) in tasks.iter().zip(results) {
-        let output = result.output.map_err(|source| CliError::Run {
-            scenario: prepared[*i].description.path.display().to_string(),
-            source,
-        })?;
-        out[*i].0[task.variant] = Some(output);
-        out[*i].1 += result.seconds;
-    }
-    Ok(out
+    finished
         .into_iter()
-        .map(|(runs, s)| (runs.into_iter().flatten().collect(), s))
-        .collect())
+        .map(|m| {
+            m.into_inner()
+                .ok()
+                .flatten()
+                .unwrap_or_else(|| Err(CliError::input("run", "a worker thread did not finish")))
+        })
+        .collect()
 }
 
 /// A scenario's analysed and written results.

@@ -12,7 +12,7 @@ use iorac_paper::report::report_markdown;
 use iorac_paper::tawe::overview::{overview, Entry};
 
 use crate::error::CliError;
-use crate::pipeline::{check_output_dir, finish, prepare, run, Finished, Prepared};
+use crate::pipeline::{begin, check_output_dir, prepare, run_and_finish};
 
 /// The `--help` text of `iorac reproduce`.
 pub const LONG_ABOUT: &str = "\
@@ -23,8 +23,12 @@ measured numbers with a verdict (holds / does not hold), criteria of our own and
 sanity checks listed apart, and the Fig. 6 overview across the wrist-exoskeleton runs.
 --seeds 2,3 adds a table of the verdicts over further seeds (their outputs go to
 <out>/seeds/<scenario>-<seed>/). Every scenario is loaded and checked before the first run;
-all runs share a pool of --jobs threads (results do not depend on it). Claims that do not
-hold do not make the command fail; errors do (one line on stderr, exit 1).";
+all runs share a pool of --jobs threads (results do not depend on it), and each scenario is
+analysed and written as soon as its runs are done. Each timeseries.csv is decimated to about
+6 MB (--full-csv writes every sample; the figures of merit always use every sample). While a
+scenario directory is written it holds a file INCOMPLETE; a complete one has summary.json and
+no INCOMPLETE (REPORT.md is written last). Claims that do not hold do not make the command
+fail; errors do (one line on stderr, exit 1).";
 
 /// Arguments of `iorac reproduce`.
 #[derive(Debug, Args)]
@@ -50,6 +54,10 @@ pub struct ReproduceArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Write every sample to each timeseries.csv (by default each is decimated to about 6 MB,
+    /// keeping the whole output under 100 MB; the figures of merit always use every sample).
+    #[arg(long)]
+    pub full_csv: bool,
 }
 
 /// The scenario files of `dir`: every `*.toml`, sorted by file name.
@@ -80,46 +88,21 @@ fn stem(path: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// Analyses and writes every scenario on up to `jobs` threads (results in order).
-fn finish_all(
-    prepared: &[Prepared],
-    runs: Vec<(Vec<iorac_sim::runner::RunOutput>, f64)>,
-    jobs: usize,
-) -> Result<Vec<Finished>, CliError> {
-    let count = prepared.len();
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let slots: std::sync::Mutex<Vec<Option<Result<Finished, CliError>>>> =
-        std::sync::Mutex::new((0..count).map(|_| None).collect());
-    std::thread::scope(|s| {
-        for _ in 0..jobs.clamp(1, count.max(1)) {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                if i >= count {
-                    break;
-                }
-                let (r, wall) = &runs[i];
-                let result = finish(&prepared[i], r, Some(*wall));
-                if let Ok(mut guard) = slots.lock() {
-                    guard[i] = Some(result);
-                }
-            });
-        }
-    });
-    let results = match slots.into_inner() {
-        Ok(r) => r,
-        Err(p) => p.into_inner(),
-    };
-    results
-        .into_iter()
-        .map(|r| {
-            r.unwrap_or_else(|| {
-                Err(CliError::input(
-                    "reproduce",
-                    "a worker thread did not finish",
-                ))
-            })
-        })
-        .collect()
+/// CSV bytes per scenario `iorac reproduce` aims at by default (`--full-csv`: no limit).
+pub const CSV_BUDGET_BYTES: f64 = 6e6;
+
+/// Characters per CSV value, for the budget (a full-precision number and its comma).
+const CSV_BYTES_PER_VALUE: f64 = 20.0;
+
+/// The CSV stride that keeps `d`'s `timeseries.csv` near [`CSV_BUDGET_BYTES`] (at least the
+/// scenario's own stride).
+pub fn budget_stride(d: &iorac_sim::scenario::RunDescription) -> usize {
+    let layout = iorac_sim::runner::RecordLayout::of(d);
+    let per_variant = layout.names.len() - layout.shared;
+    let columns = layout.shared + per_variant * d.controller.variants.len();
+    let bytes = d.timing.samples as f64 * columns as f64 * CSV_BYTES_PER_VALUE;
+    let stride = (bytes / CSV_BUDGET_BYTES).ceil().max(1.0) as usize;
+    stride.max(d.output.csv_stride)
 }
 
 /// One line of the multi-seed table: scenario, seed, (claim id, holds) per claim.
@@ -165,8 +148,17 @@ pub fn run_reproduce(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<()
             prepared.push(prepare(file, Some(seed), args.out.join(&dir), dir)?);
         }
     }
-    let runs = run(&prepared, args.jobs, args.quiet)?;
-    let finished = finish_all(&prepared, runs, args.jobs)?;
+    if !args.full_csv {
+        for p in &mut prepared {
+            p.description.output.csv_stride = budget_stride(&p.description);
+        }
+    }
+    let report_path = args.out.join("REPORT.md");
+    if report_path.exists() {
+        std::fs::remove_file(&report_path).map_err(CliError::Output)?;
+    }
+    begin(&prepared)?;
+    let finished = run_and_finish(&prepared, args.jobs, args.quiet)?;
     let w = CliError::Output;
     let mut sections = Vec::new();
     let mut entries: Vec<Entry> = Vec::new();
@@ -206,10 +198,15 @@ pub fn run_reproduce(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<()
     let mut preamble = format!(
         "Generated by `iorac reproduce --scenarios {}` ({} scenario(s), wall time {wall:.1} s on {} thread(s); the run time of a section is the sum of its variants' run times). \
          The paper's signal draws are not available (docs/departures.md, EXP-D4), so every scenario uses its own seeded draw; the seeds are stated per section. \
-         The experiments, figures of merit and criteria are described in docs/experiments.md.",
+         The experiments, figures of merit and criteria are described in docs/experiments.md. {}",
         args.scenarios.display(),
         base,
-        args.jobs.max(1)
+        args.jobs.max(1),
+        if args.full_csv {
+            "Every timeseries.csv holds every sample (--full-csv)."
+        } else {
+            "Each timeseries.csv is decimated to about 6 MB (its stride is in its summary.json; --full-csv writes every sample); every figure of merit uses every sample."
+        }
     );
     if !args.seeds.is_empty() {
         preamble.push_str("\n\n## Verdicts over seeds\n\n| scenario | seed | claims holding | claims not holding |\n|---|---|---|---|\n");
@@ -230,8 +227,10 @@ pub fn run_reproduce(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<()
         }
     }
     let text = report_markdown(&sections, &preamble);
-    let path = args.out.join("REPORT.md");
-    std::fs::write(&path, text).map_err(CliError::Output)?;
+    let path = report_path;
+    let partial = args.out.join("REPORT.partial.md");
+    std::fs::write(&partial, text).map_err(CliError::Output)?;
+    std::fs::rename(&partial, &path).map_err(CliError::Output)?;
     writeln!(stdout, "report: {} (wall {wall:.1} s)", path.display()).map_err(w)?;
     match CliError::failed(&failures) {
         Some(e) => Err(e),

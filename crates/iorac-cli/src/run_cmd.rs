@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::error::CliError;
-use crate::pipeline::{check_output_dir, finish, prepare, run as run_all};
+use crate::pipeline::{begin, check_output_dir, prepare, run_and_finish};
 
 /// The `--help` text of `iorac run`.
 pub const LONG_ABOUT: &str = "\
@@ -57,9 +57,13 @@ pub fn run(args: &RunArgs, stdout: &mut impl Write) -> Result<(), CliError> {
     let start = std::time::Instant::now();
     let prepared = prepare(&args.scenario, args.seed, args.out.clone(), ".".into())?;
     check_output_dir(&args.out)?;
-    let mut runs = run_all(std::slice::from_ref(&prepared), args.jobs, args.quiet)?;
-    let (runs, _) = runs.remove(0);
-    let finished = finish(&prepared, &runs, None)?;
+    let prepared = [prepared];
+    begin(&prepared)?;
+    let finished = run_and_finish(&prepared, args.jobs, args.quiet)?
+        .into_iter()
+        .next()
+        .ok_or_else(|| CliError::input("run", "no result"))?;
+    let prepared = &prepared[0];
     if let Some(e) = CliError::failed(&finished.failures) {
         return Err(e);
     }

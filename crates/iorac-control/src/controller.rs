@@ -359,6 +359,15 @@ impl Controller<crate::plant::TreePlant> {
     }
 }
 
+impl Controller<crate::any_plant::AnyPlant> {
+    /// Recomputes the geometry-dependent set constraints after the tree model under the
+    /// plant view moved (a tree plant's model, or a reduced plant's full model); no
+    /// allocation.
+    pub fn refresh_set_geometry(&mut self) -> Result<()> {
+        self.adaptation.refresh_geometry(self.plant.tree().model())
+    }
+}
+
 impl Controller<crate::reduced::ReducedPlant> {
     /// Recomputes the geometry-dependent set constraints after the full plant view's frames
     /// moved; no allocation.

@@ -111,7 +111,7 @@ pub fn paper_body_com(vertices: &[Vector3<f64>; 4], p: &[f64]) -> Vector3<f64> {
 /// Time series of the COM error of a paper body (3 components), per sample.
 pub fn com_error(v: &RunView, info: &PaperBodyInfo, p_true: &[f64]) -> Result<[Vec<f64>; 3]> {
     let names = ["m", "phi_xx", "phi_yy", "phi_zz", "c1", "c2", "c3"];
-    let cols: Vec<&[f64]> = names
+    let cols: Vec<std::borrow::Cow<[f64]>> = names
         .iter()
         .map(|n| v.p_hat(&format!("{}.{n}", info.name)))
         .collect::<std::result::Result<_, _>>()

@@ -5,7 +5,8 @@
 //! Fig. 6 overview across scenarios. A scenario selects its analysis with
 //! `[analysis] kind = "..."`; [`compile`] checks its keys before the run.
 //!
-//! * [`arm4d`]: Figs. 2, 3 (with numerical identifiability, paper Eq. 22) and 4;
+//! * [`arm4d`]: Figs. 2, 3 (with numerical identifiability, paper Eq. 22) and 4, and a long
+//!   run of the Fig. 4 setting comparing update laws;
 //! * [`tawe`]: Fig. 6 per scenario and the overview;
 //! * [`common`]: the paper body's centre of mass (paper Eq. 21) and shared helpers;
 //! * [`report`]: claims, tables and the Markdown of `REPORT.md`.
@@ -39,12 +40,20 @@ pub enum Analysis {
     Arm4dFig3(arm4d::fig3::Settings),
     /// Paper Fig. 4.
     Arm4dFig4(arm4d::fig4::Settings),
+    /// The Fig. 4 setting over a long run, update laws side by side.
+    Arm4dLongRun(arm4d::long_run::Settings),
     /// Paper Fig. 6.
     TaweFig6(tawe::fig6::Settings),
 }
 
 /// The kinds of [`Analysis`], as written in scenario files.
-pub const KINDS: [&str; 4] = ["arm4d_fig2", "arm4d_fig3", "arm4d_fig4", "tawe_fig6"];
+pub const KINDS: [&str; 5] = [
+    "arm4d_fig2",
+    "arm4d_fig3",
+    "arm4d_fig4",
+    "arm4d_long_run",
+    "tawe_fig6",
+];
 
 fn invalid(d: &RunDescription, key: &str, message: impl Into<String>) -> ScenarioError {
     ScenarioError::Invalid {
@@ -223,6 +232,39 @@ fn validate(d: &RunDescription, a: &Analysis) -> std::result::Result<(), Scenari
                 }
             }
         }
+        Analysis::Arm4dLongRun(s) => {
+            check_window(d, "analysis.window_s", [0.0, s.window_s])?;
+            check_window(d, "analysis.reference_window", s.reference_window)?;
+            if !(s.rms_growth_limit.is_finite() && s.rms_growth_limit >= 1.0) {
+                return Err(invalid(
+                    d,
+                    "analysis.rms_growth_limit",
+                    format!("{} must be finite and >= 1", s.rms_growth_limit),
+                ));
+            }
+            for (key, name) in [
+                ("analysis.plain", &s.plain),
+                ("analysis.projection", &s.projection),
+                ("analysis.robust", &s.robust),
+            ] {
+                if !d.controller.variants.iter().any(|v| &v.name == name) {
+                    let names: Vec<&str> = d
+                        .controller
+                        .variants
+                        .iter()
+                        .map(|v| v.name.as_str())
+                        .collect();
+                    return Err(invalid(
+                        d,
+                        key,
+                        format!(
+                            "'{name}' is not a [[feedback]] of this scenario; they are: {}",
+                            names.join(", ")
+                        ),
+                    ));
+                }
+            }
+        }
         Analysis::TaweFig6(s) => {
             check_positive(d, "analysis.tremor_window_s", s.tremor_window_s)?;
             if s.tremor_window_s > end {
@@ -353,6 +395,16 @@ pub fn analyse(d: &RunDescription, runs: &[RunOutput], a: &Analysis) -> Result<O
                 claims: fig4::claims(&m, s),
                 tables: fig4::tables(&m),
                 figures: vec![fig4::figure(d, runs, s)?],
+                overview: None,
+            }
+        }
+        Analysis::Arm4dLongRun(s) => {
+            let m = arm4d::long_run::measure(d, runs, s)?;
+            Outcome {
+                merit: json("long run", &m)?,
+                claims: arm4d::long_run::claims(&m, s),
+                tables: arm4d::long_run::tables(&m, &d.controlled_names()),
+                figures: vec![arm4d::long_run::figure(d, &m)?],
                 overview: None,
             }
         }

@@ -17,7 +17,8 @@ use std::hint::black_box;
 use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use iorac_sim::control_stage::ControlStage;
+use iorac_control::Reference;
+use iorac_sim::control_stage::{ControlStage, Sensed};
 use iorac_sim::integrate::Rk4;
 use iorac_sim::scenario::{compile, parse, RunDescription};
 use iorac_sim::sim_plant::SimulatedPlant;
@@ -55,24 +56,28 @@ fn bench_control_step(c: &mut Criterion) {
     let noise = Vector6::new(1e-4, -2e-4, 0.0, 1e-3, 0.0, -1e-3);
     let (u, omega) = estimator.measure(&model, &q, &qdot, &noise).expect("IMU");
     let r = [0.1, -0.2];
+    let reference = Reference {
+        r: &r,
+        rdot: &[0.0; 2],
+        rddot: &[0.0; 2],
+    };
     let mut t = 0.0;
     group.bench_function("wki_bmflc", |b| {
         b.iter(|| {
             t += 0.004;
             estimator.update(black_box(&u)).expect("filter step");
             let est = estimator.estimate(&omega).expect("estimate");
+            let sensed = Sensed {
+                t,
+                measured_at: t,
+                q: black_box(&q),
+                qdot: &qdot,
+                constraint_residual: None,
+            };
             black_box(
                 stage
-                    .step(
-                        t,
-                        black_box(&q),
-                        &qdot,
-                        Some(&est),
-                        &r,
-                        &[0.0; 2],
-                        &[0.0; 2],
-                    )
-                    .map(|x| x.u[0]),
+                    .step(&sensed, Some(&est), &reference)
+                    .map(|()| stage.torque()[0]),
             )
         })
     });
@@ -80,10 +85,17 @@ fn bench_control_step(c: &mut Criterion) {
     let mut stage = ControlStage::new(&known, 0, None).expect("controller");
     group.bench_function("known", |b| {
         b.iter(|| {
+            let sensed = Sensed {
+                t: 0.0,
+                measured_at: 0.0,
+                q: black_box(&q),
+                qdot: &qdot,
+                constraint_residual: None,
+            };
             black_box(
                 stage
-                    .step(0.0, black_box(&q), &qdot, None, &r, &[0.0; 2], &[0.0; 2])
-                    .map(|x| x.u[0]),
+                    .step(&sensed, None, &reference)
+                    .map(|()| stage.torque()[0]),
             )
         })
     });

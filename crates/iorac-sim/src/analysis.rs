@@ -5,6 +5,9 @@
 //! cutoff is set, the parameter errors p̂ - p where the scenario gives p, the constraint
 //! residual of a closed chain, and the estimator's identification quality and state errors.
 
+use std::borrow::Cow;
+use std::ops::Range;
+
 use serde::Serialize;
 
 use crate::error::{SimError, SimResult};
@@ -30,17 +33,37 @@ impl<'a> RunView<'a> {
             output,
         }
     }
-    /// The column called `name`.
-    pub fn column(&self, name: &str) -> SimResult<&'a [f64]> {
+    /// The column called `name` (borrowed when the run's rows are all in memory, see
+    /// [`crate::recorder`]).
+    pub fn column(&self, name: &str) -> SimResult<Cow<'a, [f64]>> {
         self.output.recorder.column(name)
     }
+    /// Rows `rows` of the column called `name`.
+    pub fn column_range(&self, name: &str, rows: Range<usize>) -> SimResult<Cow<'a, [f64]>> {
+        self.output.recorder.column_range(name, rows)
+    }
     /// Sample times (s).
-    pub fn t(&self) -> SimResult<&'a [f64]> {
+    pub fn t(&self) -> SimResult<Cow<'a, [f64]>> {
         self.column("t")
+    }
+    /// Number of recorded samples.
+    pub fn len(&self) -> usize {
+        self.output.recorder.len()
+    }
+    /// Whether no sample was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.output.recorder.is_empty()
     }
     /// Plant rate (Hz).
     pub fn rate(&self) -> f64 {
         self.description.timing.sim_rate_hz
+    }
+    /// The rows of the samples with `a <= t <= b` (the sample grid's `t_k = k / rate`).
+    pub fn rows_within(&self, a: f64, b: f64) -> Range<usize> {
+        let rate = self.rate();
+        let start = (a * rate - 1e-9).ceil().max(0.0) as usize;
+        let end = ((b * rate + 1e-9).floor().max(-1.0) + 1.0) as usize;
+        start.min(self.len())..end.min(self.len()).max(start.min(self.len()))
     }
     /// Names of the controlled coordinates.
     pub fn controlled_names(&self) -> Vec<String> {
@@ -48,21 +71,25 @@ impl<'a> RunView<'a> {
     }
     /// Tracking error `ε_k = q - r` of controlled coordinate `k`, per sample.
     pub fn eps(&self, k: usize) -> SimResult<Vec<f64>> {
+        self.eps_range(k, 0..self.len())
+    }
+    /// Tracking error `ε_k` on rows `rows`.
+    pub fn eps_range(&self, k: usize, rows: Range<usize>) -> SimResult<Vec<f64>> {
         let names = self.controlled_names();
         let name = names.get(k).ok_or_else(|| SimError::UnknownColumn {
             name: format!("controlled coordinate {k}"),
             available: names.join(", "),
         })?;
-        let q = self.column(&format!("q.{name}"))?;
-        let r = self.column(&format!("r.{name}"))?;
-        Ok(q.iter().zip(r).map(|(a, b)| a - b).collect())
+        let q = self.column_range(&format!("q.{name}"), rows.clone())?;
+        let r = self.column_range(&format!("r.{name}"), rows)?;
+        Ok(q.iter().zip(r.iter()).map(|(a, b)| a - b).collect())
     }
     /// The estimate of parameter `name`, per sample (the value used at that sample).
-    pub fn p_hat(&self, name: &str) -> SimResult<&'a [f64]> {
+    pub fn p_hat(&self, name: &str) -> SimResult<Cow<'a, [f64]>> {
         self.column(&format!("p_hat.{name}"))
     }
     /// A uniform signal of `values` on the plant's sample grid.
-    pub fn signal(&self, values: &'a [f64]) -> SimResult<SampledSignal<'a>> {
+    pub fn signal<'s>(&self, values: &'s [f64]) -> SimResult<SampledSignal<'s>> {
         SampledSignal::uniform(values, 0.0, self.rate())
     }
     /// The control-update samples of a held column (one per control instant), with their
@@ -77,6 +104,19 @@ impl<'a> RunView<'a> {
             .copied()
             .collect();
         (samples, timing.time_of(every), timing.control_rate_hz)
+    }
+    /// The row of the sample nearest to time `t`.
+    pub fn row_at(&self, t: f64) -> usize {
+        ((t * self.rate()).round().max(0.0) as usize).min(self.len().saturating_sub(1))
+    }
+    /// Value of column `name` at the sample nearest to time `t` (NaN if nothing recorded).
+    pub fn value_at(&self, name: &str, t: f64) -> SimResult<f64> {
+        let k = self.row_at(t);
+        Ok(self
+            .column_range(name, k..k + 1)?
+            .first()
+            .copied()
+            .unwrap_or(f64::NAN))
     }
     /// Value of `values` at the sample nearest to time `t`.
     pub fn at(&self, values: &[f64], t: f64) -> f64 {
@@ -197,65 +237,87 @@ fn per<T>(n: usize, f: impl Fn(usize) -> SimResult<T>) -> SimResult<Vec<T>> {
     (0..n).map(f).collect()
 }
 
+/// Window statistics of one controlled coordinate: (rms, mean, max |ε|) per window.
+fn coordinate_windows(v: &RunView, k: usize) -> SimResult<Vec<[f64; 3]>> {
+    let eps = v.eps(k)?;
+    let signal = v.signal(&eps)?;
+    v.description
+        .metrics
+        .windows
+        .iter()
+        .map(|&[a, b]| {
+            let w = signal.window(a, b)?;
+            Ok([w.rms()?, w.mean()?, w.max_abs()?])
+        })
+        .collect()
+}
+
+/// The last metrics window (the whole run if there is none).
+fn last_window(d: &RunDescription) -> [f64; 2] {
+    *d.metrics
+        .windows
+        .last()
+        .unwrap_or(&[0.0, d.timing.duration_s])
+}
+
+// One column at a time is read (and dropped) so that a long, spilled run is never held in
+// memory whole.
 fn variant_merit(v: &RunView) -> SimResult<VariantMerit> {
     let d = v.description;
     let m = d.controller.n_controlled();
-    let eps: Vec<Vec<f64>> = per(m, |k| v.eps(k))?;
-    let mut tracking = Vec::new();
-    for &[a, b] in &d.metrics.windows {
-        let window = |k: usize| v.signal(&eps[k])?.window(a, b);
-        tracking.push(WindowErrors {
-            window_s: [a, b],
-            rms_rad: per(m, |k| window(k)?.rms())?,
-            mean_rad: per(m, |k| window(k)?.mean())?,
-            max_abs_rad: per(m, |k| window(k)?.max_abs())?,
-        });
-    }
+    let per_coordinate: Vec<Vec<[f64; 3]>> = per(m, |k| coordinate_windows(v, k))?;
+    let tracking = d
+        .metrics
+        .windows
+        .iter()
+        .enumerate()
+        .map(|(w, &window_s)| WindowErrors {
+            window_s,
+            rms_rad: per_coordinate.iter().map(|c| c[w][0]).collect(),
+            mean_rad: per_coordinate.iter().map(|c| c[w][1]).collect(),
+            max_abs_rad: per_coordinate.iter().map(|c| c[w][2]).collect(),
+        })
+        .collect();
     let motors = &d.plant.motor_names;
-    let u: Vec<&[f64]> = per(motors.len(), |i| v.column(&format!("u.{}", motors[i])))?;
-    let u_b: Vec<&[f64]> = per(motors.len(), |i| v.column(&format!("u_b.{}", motors[i])))?;
-    let effort = Effort {
-        rms_u: per(u.len(), |i| crate::metrics::rms(u[i]))?,
-        rms_u_b: per(u.len(), |i| crate::metrics::rms(u_b[i]))?,
-        max_abs_u: per(u.len(), |i| crate::metrics::max_abs(u[i]))?,
+    let mut effort = Effort {
+        rms_u: Vec::new(),
+        rms_u_b: Vec::new(),
+        max_abs_u: Vec::new(),
     };
-    let chatter = match d.metrics.chatter_cutoff_hz {
-        Some(cutoff) => {
-            let [a, b] = *d
-                .metrics
-                .windows
-                .last()
-                .unwrap_or(&[0.0, d.timing.duration_s]);
-            let mut above = Vec::new();
-            let mut raw = Vec::new();
-            for column in &u_b {
-                let (samples, start, rate) = v.control_samples(column);
-                let s = SampledSignal::uniform(&samples, start, rate)?.window(a, b)?;
-                above.push(s.high_passed_total_variation_rate(cutoff)?);
-                raw.push(s.total_variation_rate()?);
-            }
-            Some(Chatter {
-                window_s: [a, b],
-                cutoff_hz: cutoff,
-                tv_rate_above_cutoff: above,
-                tv_rate: raw,
-            })
+    let [a, b] = last_window(d);
+    let (mut above, mut raw) = (Vec::new(), Vec::new());
+    for motor in motors {
+        let u = v.column(&format!("u.{motor}"))?;
+        effort.rms_u.push(crate::metrics::rms(&u)?);
+        effort.max_abs_u.push(crate::metrics::max_abs(&u)?);
+        drop(u);
+        let u_b = v.column(&format!("u_b.{motor}"))?;
+        effort.rms_u_b.push(crate::metrics::rms(&u_b)?);
+        if let Some(cutoff) = d.metrics.chatter_cutoff_hz {
+            let (samples, start, rate) = v.control_samples(&u_b);
+            let s = SampledSignal::uniform(&samples, start, rate)?.window(a, b)?;
+            above.push(s.high_passed_total_variation_rate(cutoff)?);
+            raw.push(s.total_variation_rate()?);
         }
-        None => None,
-    };
+    }
+    let chatter = d.metrics.chatter_cutoff_hz.map(|cutoff| Chatter {
+        window_s: [a, b],
+        cutoff_hz: cutoff,
+        tv_rate_above_cutoff: above,
+        tv_rate: raw,
+    });
     let c = &d.controller;
     let known: Vec<usize> = (0..c.np()).filter(|&i| c.p_true[i].is_finite()).collect();
     let parameters = if known.is_empty() {
         None
     } else {
-        let columns: Vec<&[f64]> = per(known.len(), |j| v.p_hat(&c.parameter_names[known[j]]))?;
-        let norm_at = |t: f64| -> f64 {
-            known
-                .iter()
-                .zip(&columns)
-                .map(|(&i, col)| (v.at(col, t) - c.p_true[i]).powi(2))
-                .sum::<f64>()
-                .sqrt()
+        let norm_at = |t: f64| -> SimResult<f64> {
+            let mut sum = 0.0;
+            for &i in &known {
+                let p = v.value_at(&format!("p_hat.{}", c.parameter_names[i]), t)?;
+                sum += (p - c.p_true[i]).powi(2);
+            }
+            Ok(sum.sqrt())
         };
         let final_errors: Vec<f64> = known
             .iter()
@@ -270,23 +332,23 @@ fn variant_merit(v: &RunView) -> SimResult<VariantMerit> {
                 .metrics
                 .sample_times_s
                 .iter()
-                .map(|&t| (t, norm_at(t)))
-                .collect(),
-            initial_norm: norm_at(0.0),
+                .map(|&t| Ok((t, norm_at(t)?)))
+                .collect::<SimResult<_>>()?,
+            initial_norm: norm_at(0.0)?,
             final_norm: final_errors.iter().map(|e| e * e).sum::<f64>().sqrt(),
             final_errors,
         })
     };
     let residual = if d.plant.closure.is_some() {
         let r = v.column("residual")?;
-        let t = v.t()?;
+        let after_1s = v.rows_within(1.0, f64::INFINITY).start;
         Some(Residual {
             max: r.iter().copied().fold(0.0, f64::max),
             max_after_1s: r
+                .get(after_1s..)
+                .unwrap_or(&[])
                 .iter()
-                .zip(t)
-                .filter(|(_, t)| **t >= 1.0)
-                .map(|(r, _)| *r)
+                .copied()
                 .fold(0.0, f64::max),
         })
     } else {
@@ -297,15 +359,10 @@ fn variant_merit(v: &RunView) -> SimResult<VariantMerit> {
             let names = d.plant.model.coordinate_names();
             let coordinates: Vec<String> =
                 e.coordinates.iter().map(|&k| names[k].clone()).collect();
-            let [a, b] = *d
-                .metrics
-                .windows
-                .last()
-                .unwrap_or(&[0.0, d.timing.duration_s]);
             let error = |hat: &str, truth: &str| -> SimResult<f64> {
                 let h = v.column(hat)?;
                 let t = v.column(truth)?;
-                let diff: Vec<f64> = h.iter().zip(t).map(|(x, y)| x - y).collect();
+                let diff: Vec<f64> = h.iter().zip(t.iter()).map(|(x, y)| x - y).collect();
                 v.signal(&diff)?.window(a, b)?.rms()
             };
             Some(EstimatorMerit {

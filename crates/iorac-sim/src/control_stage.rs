@@ -5,11 +5,16 @@
 //! controller's model at its own full configuration). With an estimator the estimated
 //! coordinates come from it, the identified geometry moves the controller's model in place
 //! when it has changed by more than a tolerance, and the coupling row of the model follows
-//! the estimator's `c_w`. Allocation-free after construction.
+//! the estimator's `c_w`. The variant's adaptation options replace the paper's update law
+//! when the scenario gives any, and a safety supervisor (if configured) sits between the
+//! controller and the motors: it checks the measurement, limits the torque and applies the
+//! safe state on a fault (see `iorac_control::supervisor`). Allocation-free after
+//! construction.
 
+use iorac_control::supervisor::{Measurement, Supervisor, SupervisorStatus};
 use iorac_control::{
-    AnyPlant, ControlError, ControlOutput, Controller, CoriolisMode, DampingVelocity, Gains,
-    PlantModel, ReducedPlant, TreePlant,
+    supervised_step, AdaptationConfig, AnyPlant, ControlError, Controller, CoriolisMode,
+    DampingVelocity, Gains, PlantModel, ReducedPlant, Reference, TreePlant,
 };
 use iorac_dynamics::model_file::build_constraints;
 use iorac_dynamics::urdf::rotation_from_rpy;
@@ -50,10 +55,27 @@ struct Identified {
     updates: usize,
 }
 
+/// What the controller's sensors deliver at one control instant.
+#[derive(Clone, Copy, Debug)]
+pub struct Sensed<'a> {
+    /// Controller time (s).
+    pub t: f64,
+    /// Time the measurement was taken (s; `t` when fresh).
+    pub measured_at: f64,
+    /// Measured configuration (model order, n).
+    pub q: &'a [f64],
+    /// Measured velocities (model order, n).
+    pub qdot: &'a [f64],
+    /// Constraint residual of a closed chain (for the supervisor's check).
+    pub constraint_residual: Option<f64>,
+}
+
 /// The controller stage (module doc).
 #[derive(Clone, Debug)]
 pub struct ControlStage {
     controller: Controller<AnyPlant>,
+    supervisor: Option<Supervisor>,
+    torque: Vec<f64>,
     closure: Option<ClosureControl>,
     identified: Option<Identified>,
     controlled: Vec<usize>,
@@ -228,10 +250,23 @@ impl ControlStage {
             jw,
             ..c.gains.clone()
         };
-        let feedback = c.variants[variant.min(c.variants.len() - 1)]
-            .feedback
-            .clone();
-        let controller = Controller::new(plant, gains, feedback, &c.p_hat0, c.adapt.clone())?;
+        let chosen = &c.variants[variant.min(c.variants.len() - 1)];
+        let mut controller = Controller::new(
+            plant,
+            gains,
+            chosen.feedback.clone(),
+            &c.p_hat0,
+            c.adapt.clone(),
+        )?;
+        if chosen.adaptation != AdaptationConfig::default() {
+            let tree = controller.plant().tree();
+            let (model, blocks) = (tree.model().clone(), tree.blocks().to_vec());
+            controller = controller.with_adaptation(&model, &blocks, chosen.adaptation.clone())?;
+        }
+        let supervisor = match &c.supervisor {
+            Some(config) => Some(Supervisor::new(config.clone(), m)?),
+            None => None,
+        };
         let identified = match (estimator, coupling) {
             (Some(e), Some(coupling)) => Some(Identified {
                 targets: e.targets.clone(),
@@ -245,6 +280,8 @@ impl ControlStage {
         };
         Ok(Self {
             controller,
+            supervisor,
+            torque: vec![0.0; nu],
             closure,
             identified,
             controlled: c.controlled.clone(),
@@ -279,25 +316,70 @@ impl ControlStage {
             base,
             d1,
         )?;
+        self.controller.refresh_set_geometry()?;
         id.geometry = Some(*geometry);
         id.updates += 1;
         Ok(true)
     }
 
-    /// One control instant at time `t` with the measured plant state `(q, qdot)` (model
-    /// order), the estimate (if the scenario has an estimator) and the reference of the
-    /// controlled coordinates. Allocation-free.
-    #[allow(clippy::too_many_arguments)]
+    /// One control instant: the measurement `sensed` (model order), the estimate (if the
+    /// scenario has an estimator) and the reference of the controlled coordinates. The
+    /// torque to hold on the motors is then [`ControlStage::torque`]. Without a supervisor
+    /// an error of the controller ends the run; with one it ends in the safe state (and so
+    /// does a failure of the closed-chain kinematics before it). Allocation-free.
     pub fn step(
         &mut self,
-        t: f64,
+        sensed: &Sensed,
+        estimate: Option<&WristEstimate>,
+        reference: &Reference,
+    ) -> Result<(), ControlError> {
+        let prepared = self.prepare(sensed.q, sensed.qdot, estimate);
+        let Some(supervisor) = &mut self.supervisor else {
+            prepared?;
+            let out = self.controller.step(
+                sensed.t,
+                &self.q_c,
+                &self.qdot_c,
+                reference.r,
+                reference.rdot,
+                reference.rddot,
+                self.period,
+            )?;
+            self.torque.copy_from_slice(out.u.as_slice());
+            return Ok(());
+        };
+        let measurement = Measurement {
+            t: sensed.t,
+            measured_at: sensed.measured_at,
+            q: &self.q_c,
+            qdot: &self.qdot_c,
+            constraint_residual: sensed.constraint_residual,
+        };
+        if prepared.is_ok() {
+            supervised_step(
+                &mut self.controller,
+                supervisor,
+                &measurement,
+                reference,
+                self.period,
+                &mut self.torque,
+            )?;
+        } else {
+            // The controller cannot run: the supervisor applies its safe state.
+            supervisor.admit(&measurement)?;
+            supervisor.actuate(None, self.period, &mut self.torque)?;
+        }
+        Ok(())
+    }
+
+    /// The controller's coordinates from the measurement and the estimate, the identified
+    /// geometry, and the closed chain's `T`, `Tdot` on the controller's model.
+    fn prepare(
+        &mut self,
         q: &[f64],
         qdot: &[f64],
         estimate: Option<&WristEstimate>,
-        r: &[f64],
-        rdot: &[f64],
-        rddot: &[f64],
-    ) -> Result<&ControlOutput, ControlError> {
+    ) -> Result<(), ControlError> {
         self.q_full.copy_from_slice(q);
         for (k, &c) in self.controlled.iter().enumerate() {
             self.qdot_c[k] = qdot[c];
@@ -353,8 +435,21 @@ impl ControlStage {
                 plant.set_damping_velocity(qdot)?;
             }
         }
-        self.controller
-            .step(t, &self.q_c, &self.qdot_c, r, rdot, rddot, self.period)
+        Ok(())
+    }
+
+    /// The torque to hold on the motors after the last [`ControlStage::step`] (the
+    /// controller's `u`, or what the supervisor let through).
+    pub fn torque(&self) -> &[f64] {
+        &self.torque
+    }
+    /// The supervisor, if the scenario has one.
+    pub fn supervisor(&self) -> Option<&Supervisor> {
+        self.supervisor.as_ref()
+    }
+    /// The supervisor's status after the last step, if the scenario has one.
+    pub fn supervisor_status(&self) -> Option<&SupervisorStatus> {
+        self.supervisor.as_ref().map(Supervisor::status)
     }
 
     /// The controller (estimates, gains, last outputs).

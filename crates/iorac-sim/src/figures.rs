@@ -32,7 +32,7 @@ pub fn generic_figure(d: &RunDescription, runs: &[RunOutput]) -> SimResult<Figur
             .with_x_label("t (s)")
             .with_y_label(format!("ε_{joint} (rad)"));
         for v in &views {
-            p.add_line(v.output.name.clone(), v.t()?, &v.eps(k)?)?;
+            p.add_line(v.output.name.clone(), &v.t()?, &v.eps(k)?)?;
         }
         figure.add_panel(p)?;
     }
@@ -54,25 +54,19 @@ pub fn generic_figure(d: &RunDescription, runs: &[RunOutput]) -> SimResult<Figur
                     } else {
                         name.clone()
                     };
-                    p.add_line(label, v.t()?, v.p_hat(name)?)?;
+                    p.add_line(label, &v.t()?, &v.p_hat(name)?)?;
                 }
             } else {
-                let columns: Vec<&[f64]> = known
-                    .iter()
-                    .map(|&i| v.p_hat(&c.parameter_names[i]))
-                    .collect::<SimResult<_>>()?;
-                let len = v.t()?.len();
-                let norm: Vec<f64> = (0..len)
-                    .map(|s| {
-                        known
-                            .iter()
-                            .zip(&columns)
-                            .map(|(&i, col)| (col[s] - c.p_true[i]).powi(2))
-                            .sum::<f64>()
-                            .sqrt()
-                    })
-                    .collect();
-                p.add_line(v.output.name.clone(), v.t()?, &norm)?;
+                // One column at a time (a long run is not held whole).
+                let mut norm = vec![0.0; v.len()];
+                for &i in &known {
+                    let column = v.p_hat(&c.parameter_names[i])?;
+                    for (n, x) in norm.iter_mut().zip(column.iter()) {
+                        *n += (x - c.p_true[i]).powi(2);
+                    }
+                }
+                norm.iter_mut().for_each(|n| *n = n.sqrt());
+                p.add_line(v.output.name.clone(), &v.t()?, &norm)?;
             }
         }
         figure.add_panel(p)?;
@@ -92,7 +86,7 @@ pub fn generic_figure(d: &RunDescription, runs: &[RunOutput]) -> SimResult<Figur
             } else {
                 format!("u.{motor}")
             };
-            p.add_line(label, v.t()?, v.column(&format!("u.{motor}"))?)?;
+            p.add_line(label, &v.t()?, &v.column(&format!("u.{motor}"))?)?;
             lines += 1;
         }
     }

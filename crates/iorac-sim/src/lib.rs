@@ -7,7 +7,8 @@
 //! * [`sim_plant`] (the simulated true system), [`wrist_estimator`] (the estimator
 //!   stage), [`control_stage`] (the controller on a tree or a reduced closed chain),
 //!   [`warmup`] (an estimator-only phase before the run), [`runner`] (the multi-rate
-//!   loop and the recorder layout);
+//!   loop and the recorder layout), [`safety_report`] (the supervisor's and the update's
+//!   counters);
 //! * [`analysis`] (generic figures of merit as data), [`figures`] (the generic figure),
 //!   [`output`] (CSV, figures, summary.json);
 //! * building blocks: [`signals`] (multi-harmonic generators), [`integrate`] (RK4),
@@ -25,6 +26,7 @@ pub mod output;
 pub mod plot;
 pub mod recorder;
 pub mod runner;
+pub mod safety_report;
 pub mod scenario;
 pub mod signals;
 pub mod sim_plant;

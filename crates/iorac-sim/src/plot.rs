@@ -18,6 +18,11 @@
 //!   `MAX_POINTS_PER_SERIES / 2` equal index buckets (kept in index order, with the first
 //!   and last points), so spikes and chattering envelopes stay visible.
 //! * Non-finite points break a line.
+//! * **Long series**: a series of more than [`MAX_STORED_POINTS`] points is reduced when it
+//!   is created to the first and last points and, in each of [`STORED_BUCKETS`] equal index
+//!   buckets, its minimum, its maximum and its first non-finite point (in index order): a
+//!   figure of an hour-long run does not hold its samples, and the drawn envelope is the
+//!   same unless the x range is narrower than a few buckets.
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -38,6 +43,41 @@ const FONT_FAMILY: &str = "sans-serif";
 
 /// Most points of one series drawn per panel (see the module doc).
 pub const MAX_POINTS_PER_SERIES: usize = 4000;
+
+/// Longest series stored as given (see the module doc).
+pub const MAX_STORED_POINTS: usize = 1 << 19;
+
+/// Buckets of a reduced long series (see the module doc).
+pub const STORED_BUCKETS: usize = 1 << 15;
+
+/// Indices kept of a long series (module doc), increasing.
+fn stored_indices(y: &[f64]) -> Vec<usize> {
+    let n = y.len();
+    let mut keep = Vec::with_capacity(3 * STORED_BUCKETS + 2);
+    keep.push(0);
+    for b in 0..STORED_BUCKETS {
+        let (lo, hi) = (b * n / STORED_BUCKETS, (b + 1) * n / STORED_BUCKETS);
+        let (mut min_k, mut max_k, mut gap) = (None::<usize>, None::<usize>, None::<usize>);
+        for (k, &v) in y.iter().enumerate().take(hi).skip(lo) {
+            if !v.is_finite() {
+                gap.get_or_insert(k);
+            } else {
+                if min_k.is_none_or(|m| v < y[m]) {
+                    min_k = Some(k);
+                }
+                if max_k.is_none_or(|m| v > y[m]) {
+                    max_k = Some(k);
+                }
+            }
+        }
+        let mut bucket: Vec<usize> = [min_k, max_k, gap].into_iter().flatten().collect();
+        bucket.sort_unstable();
+        keep.extend(bucket);
+    }
+    keep.push(n - 1);
+    keep.dedup();
+    keep
+}
 
 /// Largest accepted image side (pixels).
 pub const MAX_IMAGE_SIDE: u32 = 20_000;
@@ -100,10 +140,19 @@ impl Series {
                 actual: y.len(),
             });
         }
+        let (x, y) = if x.len() > MAX_STORED_POINTS {
+            let keep = stored_indices(y);
+            (
+                keep.iter().map(|&k| x[k]).collect(),
+                keep.iter().map(|&k| y[k]).collect(),
+            )
+        } else {
+            (x.to_vec(), y.to_vec())
+        };
         Ok(Self {
             name: name.into(),
-            x: x.to_vec(),
-            y: y.to_vec(),
+            x,
+            y,
             style,
         })
     }
@@ -856,6 +905,23 @@ pub struct FigureOut {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_series_keep_extremes_and_gaps_in_order() {
+        let n = 3 * MAX_STORED_POINTS;
+        let x: Vec<f64> = (0..n).map(|k| k as f64 * 0.002).collect();
+        let mut y: Vec<f64> = (0..n).map(|k| (k as f64 * 1e-3).sin()).collect();
+        y[1_000_001] = 40.0;
+        y[777_777] = f64::NAN;
+        let s = Series::new("long", &x, &y, LineStyle::Solid).expect("series");
+        assert!(s.x().len() <= 3 * STORED_BUCKETS + 2, "{}", s.x().len());
+        assert!(s.y().contains(&40.0));
+        assert!(s.y().iter().any(|v| v.is_nan()));
+        assert_eq!((s.x()[0], *s.x().last().expect("last")), (x[0], x[n - 1]));
+        assert!(s.x().windows(2).all(|w| w[0] < w[1]));
+        let short = Series::new("short", &x[..10], &y[..10], LineStyle::Solid).expect("series");
+        assert_eq!(short.y(), &y[..10]);
+    }
 
     #[test]
     fn decimation_keeps_spikes_and_bounds_the_count() {

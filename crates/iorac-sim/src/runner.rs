@@ -12,22 +12,38 @@
 //! 3. record row n: shared `t, r, rdot, [w], [u_user]`, then `q, qdot` (the state at t_n,
 //!    before step n), `[q_hat, qdot_hat]` (what the estimator gave the controller),
 //!    `p_hat` (the estimate used at t_n, before its update), `u, u_b` (the held motor
-//!    command applied during step n), `[residual]` (closed chains), `[est.*]` (estimator
-//!    quality when the plant's geometry is known);
+//!    torque applied during step n and the feedback part of the controller's last command),
+//!    with a supervisor `[u_cmd, sup.flags, sup.safe_state, sup.fault]` (the controller's
+//!    command before the supervisor; per motor the interventions of the period as a bit
+//!    mask: 1 torque saturation, 2 torque rate, 4 position limit, 8 velocity limit,
+//!    16 non-finite measurement, 32 non-finite command; 1 in the safe state; the fault
+//!    detected in the period, 0 none, else 1 + its index in [`fault_names`]),
+//!    `[residual]` (closed chains), `[est.*]` (estimator quality when the plant's geometry is
+//!    known);
 //! 4. if n < N: one RK4 step of the plant with the held inputs.
 //!
+//! Injected sensor faults (`[[sensor_faults]]`) act on what the controller receives at a
+//! control instant: a `non_finite` fault sets a controlled coordinate's position (and its
+//! estimate) to NaN, a `frozen` fault repeats the last measurement before the fault with its
+//! time stamp.
+//!
 //! A warm-up phase (see [`crate::warmup`]) runs first when the scenario has one.
-//! [`Simulation::new`] allocates everything; [`Simulation::run`] allocates nothing.
+//! [`Simulation::new`] allocates everything; [`Simulation::run`] allocates nothing (a run
+//! longer than the recorder's resident budget writes its later rows to a spill file, with
+//! one allocation at the first spill).
 
-use iorac_control::{ControlError, ControlOutput};
+use iorac_control::supervisor::{Fault, JointIntervention, SupervisorStatus};
+use iorac_control::{ControlError, ControlOutput, Reference};
 use iorac_dynamics::DynamicsError;
 use nalgebra::{DMatrix, DVector};
 
-use crate::control_stage::ControlStage;
+use crate::control_stage::{ControlStage, Sensed};
 use crate::error::SimError;
 use crate::integrate::Rk4;
 use crate::recorder::Recorder;
+use crate::safety_report::{AdaptationCounts, SupervisorCounts};
 use crate::scenario::description::RunDescription;
+use crate::scenario::file::SensorFaultKind;
 use crate::sim_plant::{PlantError, SimulatedPlant};
 use crate::warmup::WarmupCache;
 use crate::wrist_estimator::{
@@ -186,7 +202,7 @@ impl RegressorSnapshots {
 }
 
 /// The record of one closed-loop run.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct RunOutput {
     /// Run (feedback variant) name.
     pub name: String,
@@ -204,6 +220,35 @@ pub struct RunOutput {
     pub final_estimates: Vec<f64>,
     /// Why the run ended before its last sample (the record holds the samples before).
     pub failure: Option<RunFailure>,
+    /// The supervisor's counters (scenarios with a `[supervisor]`).
+    pub supervisor: Option<SupervisorCounts>,
+    /// The parameter update's counters (variants with adaptation options).
+    pub adaptation: Option<AdaptationCounts>,
+}
+
+/// Fault names in the order of the `sup.fault` codes (code = 1 + index).
+pub fn fault_names() -> Vec<&'static str> {
+    Fault::ALL.iter().map(|f| f.name()).collect()
+}
+
+/// The `sup.flags` bit mask of channel `c` (runner module doc).
+fn intervention_mask(status: &SupervisorStatus, c: usize) -> f64 {
+    JointIntervention::ALL
+        .iter()
+        .enumerate()
+        .filter(|(_, &k)| status.active(c, k))
+        .map(|(bit, _)| (1u32 << bit) as f64)
+        .sum()
+}
+
+/// The `sup.fault` code of a fault.
+fn fault_code(fault: Option<Fault>) -> f64 {
+    fault.map_or(0.0, |f| {
+        Fault::ALL
+            .iter()
+            .position(|x| *x == f)
+            .map_or(f64::NAN, |i| (i + 1) as f64)
+    })
 }
 
 /// How a run that ended early failed.
@@ -280,6 +325,12 @@ impl RecordLayout {
         push_group(&mut names, "p_hat", &d.controller.parameter_names);
         push_group(&mut names, "u", &d.plant.motor_names);
         push_group(&mut names, "u_b", &d.plant.motor_names);
+        if d.controller.supervisor.is_some() {
+            push_group(&mut names, "u_cmd", &d.plant.motor_names);
+            push_group(&mut names, "sup.flags", &d.plant.motor_names);
+            names.push("sup.safe_state".into());
+            names.push("sup.fault".into());
+        }
         if d.plant.closure.is_some() {
             names.push("residual".into());
         }
@@ -315,6 +366,10 @@ pub struct Simulation<'a> {
     q_hat: [f64; 3],
     qdot_hat: [f64; 3],
     quality: [f64; 4],
+    sensed_q: Vec<f64>,
+    sensed_qdot: Vec<f64>,
+    held: Option<(f64, Option<WristEstimate>)>,
+    supervision: Vec<f64>,
     row: Vec<f64>,
     recorder: Recorder,
     regressors: RegressorSnapshots,
@@ -322,7 +377,8 @@ pub struct Simulation<'a> {
 
 impl<'a> Simulation<'a> {
     /// Prepares the run of feedback variant `variant` of `description` (allocates the
-    /// recorder for all samples); `warmup` is the estimator's state after the warm-up.
+    /// recorder's resident rows, see [`crate::recorder`]); `warmup` is the estimator's state
+    /// after the warm-up.
     pub fn new(
         description: &'a RunDescription,
         variant: usize,
@@ -349,7 +405,11 @@ impl<'a> Simulation<'a> {
             .map_err(|source| RunError::control(&phase, 0.0, source))?;
         let layout = RecordLayout::of(description);
         let timing = &description.timing;
-        let recorder = Recorder::new(layout.names.iter().cloned(), timing.samples)?;
+        let recorder = Recorder::with_budget(
+            layout.names.iter().cloned(),
+            timing.samples,
+            crate::recorder::DEFAULT_RESIDENT_BYTES,
+        )?;
         let n = plant.nq();
         let m = c.controlled.len();
         let nu = description.plant.nu();
@@ -392,6 +452,10 @@ impl<'a> Simulation<'a> {
             q_hat: [0.0; 3],
             qdot_hat: [0.0; 3],
             quality: [0.0; 4],
+            sensed_q: vec![0.0; n],
+            sensed_qdot: vec![0.0; n],
+            held: None,
+            supervision: vec![0.0; 2 * nu + 2],
             row: vec![0.0; layout.names.len()],
             recorder,
             regressors: RegressorSnapshots {
@@ -451,9 +515,17 @@ impl<'a> Simulation<'a> {
                 at += 6;
             }
             put(self.stage.controller().p_hat().as_slice(), &mut at);
+            let residual = match d.plant.closure {
+                Some(_) => Some(
+                    self.plant
+                        .residual_norm(&self.x.as_slice()[..n])
+                        .map_err(|source| RunError::plant(&self.phase, t, source.into()))?,
+                ),
+                None => None,
+            };
             if k.is_multiple_of(timing.control_every) {
                 let (q, qdot) = self.x.as_slice().split_at(n);
-                let estimate = match &mut self.estimator {
+                let mut estimate = match &mut self.estimator {
                     Some(e) => {
                         let noise = match self.frozen_noise {
                             Some(z) => z,
@@ -482,20 +554,63 @@ impl<'a> Simulation<'a> {
                     }
                     None => None,
                 };
-                let out = self
-                    .stage
-                    .step(
-                        t,
-                        q,
-                        qdot,
-                        estimate.as_ref(),
-                        &self.r,
-                        &self.rdot,
-                        &self.rddot,
-                    )
+                // What the controller receives: the measurement, unless a fault acts on it.
+                let mut measured_at = t;
+                let frozen = d
+                    .sensor_faults
+                    .iter()
+                    .any(|f| f.kind == SensorFaultKind::Frozen && f.active(t));
+                match (&self.held, frozen) {
+                    (Some((at, held_estimate)), true) => {
+                        measured_at = *at;
+                        estimate = *held_estimate;
+                    }
+                    _ => {
+                        self.sensed_q.copy_from_slice(q);
+                        self.sensed_qdot.copy_from_slice(qdot);
+                        self.held = Some((t, estimate));
+                    }
+                }
+                for f in &d.sensor_faults {
+                    if f.kind == SensorFaultKind::NonFinite && f.active(t) {
+                        let coordinate = d.controller.controlled[f.coordinate];
+                        self.sensed_q[coordinate] = f64::NAN;
+                        if let (Some(est), Some(e)) = (&mut estimate, &d.estimator) {
+                            for (j, &c) in e.coordinates.iter().enumerate() {
+                                if c == coordinate {
+                                    est.angles[j] = f64::NAN;
+                                }
+                            }
+                        }
+                    }
+                }
+                let sensed = Sensed {
+                    t,
+                    measured_at,
+                    q: &self.sensed_q,
+                    qdot: &self.sensed_qdot,
+                    constraint_residual: residual,
+                };
+                let reference = Reference {
+                    r: &self.r,
+                    rdot: &self.rdot,
+                    rddot: &self.rddot,
+                };
+                self.stage
+                    .step(&sensed, estimate.as_ref(), &reference)
                     .map_err(|source| RunError::control(&self.phase, t, source))?;
-                self.u.copy_from_slice(out.u.as_slice());
+                let out = self.stage.controller().output();
+                self.u.copy_from_slice(self.stage.torque());
                 self.u_b.copy_from_slice(out.u_b_motor.as_slice());
+                if let Some(status) = self.stage.supervisor_status() {
+                    let nu = self.u.len();
+                    self.supervision[..nu].copy_from_slice(status.commanded());
+                    for c in 0..nu {
+                        self.supervision[nu + c] = intervention_mask(status, c);
+                    }
+                    self.supervision[2 * nu] = f64::from(u8::from(status.is_safe_state()));
+                    self.supervision[2 * nu + 1] = fault_code(status.fault());
+                }
                 controls += 1;
                 if every > 0 && controls.is_multiple_of(every) {
                     self.regressors.times.push(t);
@@ -524,11 +639,10 @@ impl<'a> Simulation<'a> {
             };
             put(&self.u, &mut at);
             put(&self.u_b, &mut at);
-            if d.plant.closure.is_some() {
-                let residual = self
-                    .plant
-                    .residual_norm(&self.x.as_slice()[..n])
-                    .map_err(|source| RunError::plant(&self.phase, t, source.into()))?;
+            if d.controller.supervisor.is_some() {
+                put(&self.supervision, &mut at);
+            }
+            if let Some(residual) = residual {
                 put(&[residual], &mut at);
             }
             if self.estimator.is_some() {
@@ -579,6 +693,12 @@ impl<'a> Simulation<'a> {
             quality_after_warmup: self.warmup_quality,
             geometry_updates: self.stage.geometry_updates(),
             final_estimates: self.stage.controller().p_hat().as_slice().to_vec(),
+            supervisor: self.stage.supervisor().map(SupervisorCounts::of),
+            adaptation: {
+                let c = self.stage.controller();
+                (*c.adaptation().config() != iorac_control::AdaptationConfig::default())
+                    .then(|| AdaptationCounts::of(c.adaptation(), c.plant().tree().blocks()))
+            },
             name: self.name,
             recorder: self.recorder,
             regressors: self.regressors,
@@ -649,30 +769,11 @@ pub fn run_tasks(
     cache: &WarmupCache,
     progress: &(dyn Fn(usize, usize, usize) + Sync),
 ) -> Vec<TaskResult> {
-    let count = tasks.len();
-    let jobs = jobs.clamp(1, count.max(1));
-    let next = std::sync::atomic::AtomicUsize::new(0);
     let slots: std::sync::Mutex<Vec<Option<TaskResult>>> =
-        std::sync::Mutex::new((0..count).map(|_| None).collect());
-    std::thread::scope(|s| {
-        for _ in 0..jobs {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                if i >= count {
-                    break;
-                }
-                let task = tasks[i];
-                let start = std::time::Instant::now();
-                let mut report = |done: usize, total: usize| progress(i, done, total);
-                let output = attempt_variant(task.description, task.variant, cache, &mut report);
-                let result = TaskResult {
-                    output,
-                    seconds: start.elapsed().as_secs_f64(),
-                };
-                if let Ok(mut guard) = slots.lock() {
-                    guard[i] = Some(result);
-                }
-            });
+        std::sync::Mutex::new((0..tasks.len()).map(|_| None).collect());
+    run_tasks_with(tasks, jobs, cache, progress, &|i, result| {
+        if let Ok(mut guard) = slots.lock() {
+            guard[i] = Some(result);
         }
     });
     let results = match slots.into_inner() {
@@ -690,6 +791,42 @@ pub fn run_tasks(
             })
         })
         .collect()
+}
+
+/// As [`run_tasks`], but each task's result goes to `done(task index, result)` on the worker
+/// thread as soon as it is ready (e.g. to analyse and drop a scenario's runs while others
+/// still run).
+pub fn run_tasks_with(
+    tasks: &[Task<'_>],
+    jobs: usize,
+    cache: &WarmupCache,
+    progress: &(dyn Fn(usize, usize, usize) + Sync),
+    done: &(dyn Fn(usize, TaskResult) + Sync),
+) {
+    let count = tasks.len();
+    let jobs = jobs.clamp(1, count.max(1));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..jobs {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                if i >= count {
+                    break;
+                }
+                let task = tasks[i];
+                let start = std::time::Instant::now();
+                let mut report = |n: usize, total: usize| progress(i, n, total);
+                let output = attempt_variant(task.description, task.variant, cache, &mut report);
+                done(
+                    i,
+                    TaskResult {
+                        output,
+                        seconds: start.elapsed().as_secs_f64(),
+                    },
+                );
+            });
+        }
+    });
 }
 
 /// Runs every feedback variant of `description` on up to `jobs` threads.

@@ -6,9 +6,9 @@
 
 use std::path::PathBuf;
 
-use iorac_control::{AnyPlant, PlantModel};
+use iorac_control::{AnyPlant, PlantModel, Reference};
 use iorac_dynamics::{tangent_basis_derivative, ReducedData};
-use iorac_sim::control_stage::ControlStage;
+use iorac_sim::control_stage::{ControlStage, Sensed};
 use iorac_sim::scenario::load;
 use iorac_sim::sim_plant::SimulatedPlant;
 
@@ -35,9 +35,20 @@ fn controller_map_and_rate_match_the_dynamics_crate() {
     .enumerate()
     {
         let (q, qdot) = plant.consistent_state(qr, qdr).unwrap();
-        stage
-            .step(0.004 * k as f64, &q, &qdot, None, qr, &[0.0; 2], &[0.0; 2])
-            .unwrap();
+        let t = 0.004 * k as f64;
+        let sensed = Sensed {
+            t,
+            measured_at: t,
+            q: &q,
+            qdot: &qdot,
+            constraint_residual: None,
+        };
+        let reference = Reference {
+            r: qr,
+            rdot: &[0.0; 2],
+            rddot: &[0.0; 2],
+        };
+        stage.step(&sensed, None, &reference).unwrap();
         let AnyPlant::Reduced(reduced) = stage.controller().plant() else {
             panic!("a closed chain has a reduced plant view");
         };

@@ -187,7 +187,7 @@ fn christoffel_tracking_error_within_ten_percent_of_the_reference_run() {
     let q_chr = christoffel.recorder.column("q.q1").expect("q1");
     let max_diff = q_ref
         .iter()
-        .zip(q_chr)
+        .zip(q_chr.iter())
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max);
     println!("max |q1 difference| between the two controllers: {max_diff:.3e} rad");

@@ -37,7 +37,7 @@ fn tremor_rms_band_and_line_amplitudes_match_the_coefficients() {
     let times = recorder.column("t").expect("t");
     for (dim, name) in ["tremor_rud", "tremor_fe"].iter().enumerate() {
         let values = recorder.column(name).expect("column");
-        let signal = SampledSignal::with_times(values, times).expect("signal");
+        let signal = SampledSignal::with_times(&values, &times).expect("signal");
         let window = signal.window_half_open(20.0, 120.0).expect("window");
         assert_eq!(window.len(), 50_000);
         let expected_rms = tremor.long_run_rms(dim).expect("dim");

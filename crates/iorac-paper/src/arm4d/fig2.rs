@@ -182,7 +182,8 @@ pub fn measure(d: &RunDescription, runs: &[RunOutput], s: &Settings) -> Result<M
         message: "no runs".into(),
     })?;
     let v = RunView::new(d, run);
-    let t = v.t().within(ANALYSIS)?;
+    let t_column = v.t().within(ANALYSIS)?;
+    let t: &[f64] = &t_column;
     let t_end = end_time(d);
     let (sr, body) = series(d, &v)?;
     let m_true = p_true_of(d, &format!("{}.m", body.name));
@@ -402,7 +403,8 @@ pub fn figure(d: &RunDescription, runs: &[RunOutput], s: &Settings) -> Result<Fi
         message: "no runs".into(),
     })?;
     let v = RunView::new(d, run);
-    let t = v.t().within(ANALYSIS)?;
+    let t_column = v.t().within(ANALYSIS)?;
+    let t: &[f64] = &t_column;
     let t_end = end_time(d);
     let (sr, _) = series(d, &v)?;
     let w = [0.0, s.plot_window_s.min(t_end)];

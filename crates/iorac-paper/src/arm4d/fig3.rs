@@ -337,7 +337,8 @@ pub fn figure(d: &RunDescription, runs: &[RunOutput], s: &Settings) -> Result<Fi
         message: "no runs".into(),
     })?;
     let v = RunView::new(d, run);
-    let t = v.t().within(ANALYSIS)?;
+    let t_column = v.t().within(ANALYSIS)?;
+    let t: &[f64] = &t_column;
     let t_end = end_time(d);
     let blocks = two_bodies(d)?;
     let sr = series(d, &v, &blocks)?;

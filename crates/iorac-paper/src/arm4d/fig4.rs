@@ -159,7 +159,7 @@ fn controller_metrics(v: &RunView, w: [f64; 2], cutoff: f64) -> Result<Controlle
     };
     for motor in &v.description.plant.motor_names {
         let ub = v.column(&format!("u_b.{motor}")).within(ANALYSIS)?;
-        let (samples, start, rate) = v.control_samples(ub);
+        let (samples, start, rate) = v.control_samples(&ub);
         let s = SampledSignal::uniform(&samples, start, rate)
             .and_then(|s| s.window(w[0], w[1]))
             .within(ANALYSIS)?;
@@ -468,7 +468,7 @@ pub fn figure(d: &RunDescription, runs: &[RunOutput], s: &Settings) -> Result<Fi
         }
         for (&i, l) in order.iter().zip(labels) {
             let v = &views[i];
-            p.add_line(l, v.t().within(ANALYSIS)?, &v.eps(j).within(ANALYSIS)?)
+            p.add_line(l, &v.t().within(ANALYSIS)?, &v.eps(j).within(ANALYSIS)?)
                 .within(ANALYSIS)?;
         }
         figure.add_panel(p).within(ANALYSIS)?;
@@ -485,8 +485,8 @@ pub fn figure(d: &RunDescription, runs: &[RunOutput], s: &Settings) -> Result<Fi
             let v = &views[i];
             p.add_line(
                 l,
-                v.t().within(ANALYSIS)?,
-                v.column(&format!("u_b.{motor}")).within(ANALYSIS)?,
+                &v.t().within(ANALYSIS)?,
+                &v.column(&format!("u_b.{motor}")).within(ANALYSIS)?,
             )
             .within(ANALYSIS)?;
         }

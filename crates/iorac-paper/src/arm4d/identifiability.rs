@@ -110,7 +110,7 @@ fn inertia_check(
         .collect();
     let poses = 15;
     let len = v.t().within(ANALYSIS)?.len();
-    let q_cols: Vec<&[f64]> = c
+    let q_cols: Vec<std::borrow::Cow<[f64]>> = c
         .model
         .coordinate_names()
         .iter()

@@ -1,10 +1,12 @@
 //! The 4-DOF stationary exoskeleton of the paper (Section IV-A, Figs. 2-4; the model in
-//! docs/models/arm4d.md): one analysis per figure.
+//! docs/models/arm4d.md): one analysis per figure, and a long run of the Fig. 4 setting
+//! comparing update laws.
 
 pub mod fig2;
 pub mod fig3;
 pub mod fig4;
 pub mod identifiability;
+pub mod long_run;
 
 use iorac_sim::analysis::RunView;
 use iorac_sim::plot::{Figure, Panel};
@@ -14,7 +16,8 @@ use crate::common::{Context, Result};
 /// One panel per controlled coordinate: `θ - θ(0)` and `r - θ(0)` on the window `w`.
 pub(crate) fn tracking_panels(v: &RunView, w: [f64; 2], figure: &mut Figure) -> Result<()> {
     const ANALYSIS: &str = "tracking panels";
-    let t = v.t().within(ANALYSIS)?;
+    let t_column = v.t().within(ANALYSIS)?;
+    let t: &[f64] = &t_column;
     let names = v.controlled_names();
     for (k, joint) in names.iter().enumerate() {
         let q = v.column(&format!("q.{joint}")).within(ANALYSIS)?;

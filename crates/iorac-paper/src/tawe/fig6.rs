@@ -526,7 +526,8 @@ pub fn figure(d: &RunDescription, runs: &[RunOutput], s: &Settings) -> Result<Fi
         message: "no runs".into(),
     })?;
     let v = RunView::new(d, run);
-    let t = v.t().within(ANALYSIS)?;
+    let t_column = v.t().within(ANALYSIS)?;
+    let t: &[f64] = &t_column;
     let duration = d.timing.duration_s;
     let names = d.controlled_names();
     let title = format!(
@@ -555,9 +556,11 @@ pub fn figure(d: &RunDescription, runs: &[RunOutput], s: &Settings) -> Result<Fi
                 .with_line(
                     format!("θ_{n}"),
                     t,
-                    v.column(&format!("q.{n}")).within(ANALYSIS)?,
+                    &v.column(&format!("q.{n}")).within(ANALYSIS)?,
                 )
-                .and_then(|p| p.with_dashed_line(format!("r_{n}"), t, v.column(&format!("r.{n}"))?))
+                .and_then(|p| {
+                    p.with_dashed_line(format!("r_{n}"), t, &v.column(&format!("r.{n}"))?)
+                })
                 .within(ANALYSIS)?;
             fig.add_panel(with_range(p, s.y_ranges.angles))
                 .within(ANALYSIS)?;
@@ -610,7 +613,7 @@ pub fn figure(d: &RunDescription, runs: &[RunOutput], s: &Settings) -> Result<Fi
                             .add_line(
                                 format!("b_{joint}"),
                                 t,
-                                v.p_hat(&format!("{name}.{joint}")).within(ANALYSIS)?,
+                                &v.p_hat(&format!("{name}.{joint}")).within(ANALYSIS)?,
                             )
                             .within(ANALYSIS)?;
                     }

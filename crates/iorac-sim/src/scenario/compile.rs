@@ -44,27 +44,27 @@ use crate::signals::{AmplitudeConfig, MultiSine, SignalConfig};
 pub const MAX_STEPS: f64 = 1e9;
 
 /// Compile context: the file's name and text for locations.
-struct Ctx<'a> {
+pub(super) struct Ctx<'a> {
     path: &'a Path,
     source: &'a SourceText,
 }
 
 impl Ctx<'_> {
-    fn invalid(&self, key: &str, message: impl Into<String>) -> ScenarioError {
+    pub(super) fn invalid(&self, key: &str, message: impl Into<String>) -> ScenarioError {
         ScenarioError::Invalid {
             location: self.source.location(key),
             key: key.to_string(),
             message: message.into(),
         }
     }
-    fn model(&self, key: &str, source: DynamicsError) -> ScenarioError {
+    pub(super) fn model(&self, key: &str, source: DynamicsError) -> ScenarioError {
         ScenarioError::Model {
             location: self.source.location(key),
             key: key.to_string(),
             source,
         }
     }
-    fn control(&self, key: &str, source: ControlError) -> ScenarioError {
+    pub(super) fn control(&self, key: &str, source: ControlError) -> ScenarioError {
         ScenarioError::Control {
             location: self.source.location(key),
             key: key.to_string(),
@@ -74,28 +74,28 @@ impl Ctx<'_> {
     fn base_dir(&self) -> &Path {
         self.path.parent().unwrap_or_else(|| Path::new("."))
     }
-    fn finite(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    pub(super) fn finite(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() {
             Ok(v)
         } else {
             Err(self.invalid(key, format!("{v} is not finite; give a finite number")))
         }
     }
-    fn positive(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    pub(super) fn positive(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
             Err(self.invalid(key, format!("{v} must be finite and > 0")))
         }
     }
-    fn non_negative(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    pub(super) fn non_negative(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
             Err(self.invalid(key, format!("{v} must be finite and >= 0")))
         }
     }
-    fn finite_list(&self, key: &str, v: &[f64]) -> Result<(), ScenarioError> {
+    pub(super) fn finite_list(&self, key: &str, v: &[f64]) -> Result<(), ScenarioError> {
         match v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             Some((i, x)) => Err(self.invalid(
                 &format!("{key}[{i}]"),
@@ -104,7 +104,7 @@ impl Ctx<'_> {
             None => Ok(()),
         }
     }
-    fn matrix(
+    pub(super) fn matrix(
         &self,
         key: &str,
         spec: &MatrixSpec,
@@ -707,6 +707,7 @@ fn variants(
             kind: FeedbackKind::Iorac,
             switching_gain: None,
             sharpness: None,
+            adaptation: None,
         }]
     } else {
         file.feedback.clone()
@@ -757,6 +758,7 @@ fn variants(
         out.push(FeedbackVariant {
             name: f.name.clone(),
             feedback,
+            adaptation: iorac_control::AdaptationConfig::default(),
         });
     }
     Ok(out)
@@ -1153,7 +1155,30 @@ pub fn compile(
             DampingVelocity::External
         }
     };
-    let variant_list = variants(&ctx, &file, m)?;
+    let mut variant_list = variants(&ctx, &file, m)?;
+    let configs =
+        super::safety::adaptation_configs(&ctx, &file, &compiled.blocks, variant_list.len())?;
+    for (variant, config) in variant_list.iter_mut().zip(configs) {
+        variant.adaptation = config;
+    }
+    let supervisor = match &file.supervisor {
+        Some(section) => Some(super::safety::supervisor(
+            &ctx,
+            section,
+            &controller_model.model,
+            &motor_jacobian,
+            &motor_names,
+            &controlled,
+        )?),
+        None => None,
+    };
+    let controlled_names: Vec<String> = controlled.iter().map(|&c| pn[c].clone()).collect();
+    let sensor_faults = super::safety::sensor_faults(
+        &ctx,
+        &file,
+        &controlled_names,
+        timing.time_of(timing.samples),
+    )?;
     let estimator_description = match &file.estimator {
         Some(e) => Some(estimator(&ctx, e, &plant, &controller_model, base_seed)?),
         None => None,
@@ -1249,6 +1274,7 @@ pub fn compile(
             adapt: compiled.adapt,
             controlled,
             damping_velocity,
+            supervisor,
         },
         signals: Signals {
             reference,
@@ -1263,6 +1289,7 @@ pub fn compile(
             snapshot_every,
         },
         metrics,
+        sensor_faults,
         warnings,
         file,
     };

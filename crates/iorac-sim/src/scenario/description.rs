@@ -4,13 +4,14 @@
 
 use std::path::PathBuf;
 
-use iorac_control::{DampingVelocity, Feedback, Gains, ParameterBlock};
+use iorac_control::supervisor::SupervisorConfig;
+use iorac_control::{AdaptationConfig, DampingVelocity, Feedback, Gains, ParameterBlock};
 use iorac_dynamics::model_file::ModelFile;
 use iorac_dynamics::{ConstrainedDynamicsSettings, ConstraintSet, Factorisation, Model, Reduction};
 use iorac_estimation::wki::{WkiSettings, WristGeometry};
 use nalgebra::{DMatrix, Vector3};
 
-use super::file::{CouplingGainSpec, NoiseSamplingSpec, ScenarioFile};
+use super::file::{CouplingGainSpec, NoiseSamplingSpec, ScenarioFile, SensorFaultKind};
 use super::location::SourceText;
 use crate::signals::MultiSine;
 
@@ -125,6 +126,28 @@ pub struct FeedbackVariant {
     pub name: String,
     /// The feedback law.
     pub feedback: Feedback,
+    /// The parameter update's options (the paper's plain law unless the scenario says).
+    pub adaptation: AdaptationConfig,
+}
+
+/// A fault of the controller's measurement injected on `[start_s, end_s)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorFault {
+    /// What happens.
+    pub kind: SensorFaultKind,
+    /// Start (s).
+    pub start_s: f64,
+    /// End (s).
+    pub end_s: f64,
+    /// The controlled coordinate that reads NaN (index into the controlled coordinates).
+    pub coordinate: usize,
+}
+
+impl SensorFault {
+    /// Whether the fault is active at time `t`.
+    pub fn active(&self, t: f64) -> bool {
+        t >= self.start_s && t < self.end_s
+    }
 }
 
 /// The controller side: model, blocks, gains and variants.
@@ -162,6 +185,8 @@ pub struct ControllerDescription {
     pub controlled: Vec<usize>,
     /// Velocity of the damping blocks of a closed chain.
     pub damping_velocity: DampingVelocity,
+    /// The safety supervisor between the controller and the motors (one channel per motor).
+    pub supervisor: Option<SupervisorConfig>,
 }
 
 impl ControllerDescription {
@@ -286,6 +311,8 @@ pub struct RunDescription {
     pub output: OutputSettings,
     /// Generic figures of merit.
     pub metrics: MetricSettings,
+    /// Injected sensor faults.
+    pub sensor_faults: Vec<SensorFault>,
     /// Warnings of the model loaders (e.g. a non-physical inertia loaded on request).
     pub warnings: Vec<String>,
 }

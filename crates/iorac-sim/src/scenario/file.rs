@@ -41,6 +41,11 @@ pub struct ScenarioFile {
     /// Feedback variants: one closed-loop run each (default one IO-RAC run "iorac").
     #[serde(default)]
     pub feedback: Vec<FeedbackSection>,
+    /// A safety supervisor between the controller and the motors (default none, the paper).
+    pub supervisor: Option<SupervisorSection>,
+    /// Sensor faults injected into the controller's measurement (tests of the supervisor).
+    #[serde(default)]
+    pub sensor_faults: Vec<SensorFaultSection>,
     /// Reference `r(t)` of the controlled coordinates.
     pub reference: SignalSection,
     /// Torque added to every motor command at every plant step.
@@ -196,6 +201,143 @@ pub struct BlockSection {
     pub adapt: Option<AdaptSpec>,
     /// This block's part of `Gamma^-1`: a number (times I) or the diagonal.
     pub gamma_inv: Option<MatrixSpec>,
+    /// This block's adaptation law (default: `controller.adaptation.law`, else `gradient`).
+    pub law: Option<LawSpec>,
+    /// The gain gamma of the natural law (`law = "natural"`, rigid bodies).
+    pub natural_gain: Option<f64>,
+    /// The physical set of the projection law (default the plain set of the block's kind).
+    pub set: Option<BlockSetSection>,
+}
+
+/// The adaptation law of a parameter block.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LawSpec {
+    /// Paper Eq. (14b), unconstrained (default).
+    #[default]
+    Gradient,
+    /// Eq. (14b) followed by the Gamma-metric projection onto the block's physical set.
+    Projection,
+    /// The natural log-det law of a rigid body (its pseudo-inertia stays positive definite).
+    Natural,
+}
+
+/// A box `lower <= x <= upper`, entry by entry.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// Lower bounds.
+    pub lower: Vec<f64>,
+    /// Upper bounds.
+    pub upper: Vec<f64>,
+}
+
+/// An ellipsoid `{x : |diag(semi_axes)^-1 (x - centre)| <= 1}` in body axes (m).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EllipsoidSpec {
+    /// Centre (3, m).
+    pub centre: Vec<f64>,
+    /// Semi-axes along the body axes (3, m, > 0).
+    pub semi_axes: Vec<f64>,
+}
+
+/// The region holding all of a rigid body's mass.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum MassRegionSpec {
+    /// An ellipsoid (an exact condition on the pseudo-inertia).
+    Ellipsoid(EllipsoidSpec),
+    /// A box (three slab conditions: necessary, not sufficient).
+    Box(BoxSpec),
+}
+
+/// `[blocks.set]`: the physical set a projected block is kept in. Which keys apply depends
+/// on the block's kind (body blocks: `minimum_mass`, `centre_of_mass`, rigid bodies also
+/// `mass_region`; damping: `maximum`; BMFLC: `lower`, `upper`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlockSetSection {
+    /// Smallest admissible mass (kg, >= 0; default 0).
+    pub minimum_mass: Option<f64>,
+    /// A box for the centre of mass in body axes (3 + 3, m).
+    pub centre_of_mass: Option<BoxSpec>,
+    /// Rigid bodies: a region holding all the mass.
+    pub mass_region: Option<MassRegionSpec>,
+    /// Damping blocks: upper bounds `d_k <= maximum[k]` (N m s/rad, one per joint).
+    pub maximum: Option<Vec<f64>>,
+    /// BMFLC blocks: lower bounds, one per weight.
+    pub lower: Option<Vec<f64>>,
+    /// BMFLC blocks: upper bounds, one per weight.
+    pub upper: Option<Vec<f64>>,
+}
+
+/// Leakage of the update towards a prior estimate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LeakageSpec {
+    /// No leakage (the paper).
+    None,
+    /// sigma-modification `-sigma (p_hat - p_0)` (sigma in 1/s, > 0).
+    Sigma {
+        /// sigma (1/s).
+        sigma: f64,
+    },
+    /// e-modification `-nu |xi| (p_hat - p_0)` (nu in 1/rad, > 0).
+    E {
+        /// nu (1/rad).
+        nu: f64,
+    },
+}
+
+/// The prior estimate `p_0` the leakage pulls towards.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PriorSpec {
+    /// `"initial"` (the initial estimate, default) or `"zero"`.
+    Named(PriorName),
+    /// Explicit values, one per parameter.
+    Values(Vec<f64>),
+}
+
+/// A named prior.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PriorName {
+    /// The initial estimate `p_hat0`.
+    Initial,
+    /// Zero.
+    Zero,
+}
+
+/// What the update does while the supervisor limits a joint's command.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AntiWindupSpec {
+    /// Adapt as if nothing were limited (default).
+    #[default]
+    Off,
+    /// Freeze the estimate while any joint is limited.
+    Pause,
+    /// Drop the limited joints' components of `xi` from the update.
+    ExcludeLimitedJoints,
+}
+
+/// `[controller.adaptation]` (and a variant's `adaptation` override): options of the update.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptationSection {
+    /// The law of every block (a variant's `law` overrides the blocks' own `law`; here it is
+    /// the default of blocks without one).
+    pub law: Option<LawSpec>,
+    /// Leakage (default none).
+    pub leakage: Option<LeakageSpec>,
+    /// Prior of the leakage (default `"initial"`).
+    pub prior: Option<PriorSpec>,
+    /// Dead-zone width on `|xi|` (rad/s, > 0; default none).
+    pub dead_zone: Option<f64>,
+    /// Anti-windup while the supervisor limits a command (default `"off"`).
+    pub anti_windup: Option<AntiWindupSpec>,
 }
 
 /// The Coriolis factorisation of the controller (`controller.factorisation`).
@@ -261,6 +403,8 @@ pub struct ControllerSection {
     /// Closed chains: the velocity of the damping blocks.
     #[serde(default)]
     pub damping_velocity: DampingVelocitySpec,
+    /// Options of the parameter update (default the paper's plain law).
+    pub adaptation: Option<AdaptationSection>,
 }
 
 /// The kind of a feedback variant.
@@ -287,6 +431,138 @@ pub struct FeedbackSection {
     pub switching_gain: Option<Vec<f64>>,
     /// SMC sharpness c_S.
     pub sharpness: Option<f64>,
+    /// This variant's adaptation options: each key given replaces `controller.adaptation`'s,
+    /// and `law` replaces every block's law.
+    pub adaptation: Option<AdaptationSection>,
+}
+
+/// A value per motor: one number for every motor or a list (one per motor).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PerMotor {
+    /// The same for every motor.
+    All(f64),
+    /// One per motor, in `[actuation]` order.
+    Each(Vec<f64>),
+}
+
+/// The supervisor's safe state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SafeStateSpec {
+    /// Zero torque (default).
+    #[default]
+    ZeroTorque,
+    /// A damping brake `-brake_damping qdot`.
+    DampingBrake,
+    /// Hold the position at entry: `-hold_stiffness (q - q_hold) - brake_damping qdot`.
+    Hold,
+}
+
+/// When the supervisor leaves the safe state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum RecoverySpec {
+    /// `"latch"`: never (default).
+    Latch(LatchName),
+    /// `{ after_valid_periods = n }`: after n >= 1 consecutive valid control periods.
+    AfterValidPeriods {
+        /// n.
+        after_valid_periods: u32,
+    },
+}
+
+/// The word `latch`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LatchName {
+    /// Latch.
+    Latch,
+}
+
+/// `[supervisor]`: limits per motor (from the controller model's joint limits, e.g. the URDF
+/// `<limit>`, overridden here), the watchdog and the safe state.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupervisorSection {
+    /// Take effort, velocity and range limits from the controller model's joint limits
+    /// (default true).
+    pub limits_from_model: Option<bool>,
+    /// The soft range is the joint range shrunk by this margin on each side (rad or m, >= 0;
+    /// default 0).
+    pub soft_margin: Option<f64>,
+    /// `|u| <= torque_limit` (N m); replaces the model's effort limit.
+    pub torque_limit: Option<PerMotor>,
+    /// `|du/dt| <= torque_rate_limit` (N m/s).
+    pub torque_rate_limit: Option<PerMotor>,
+    /// `|qdot| <= velocity_limit` (rad/s); replaces the model's velocity limit.
+    pub velocity_limit: Option<PerMotor>,
+    /// `k_position` (1/s) of the soft range: allowed velocity per rad of distance to it.
+    pub position_gain: Option<PerMotor>,
+    /// `k_velocity` (N m s/rad): torque per rad/s of velocity beyond its bound.
+    pub velocity_gain: Option<PerMotor>,
+    /// Damping of the brake and hold safe states (N m s/rad; default 0).
+    pub brake_damping: Option<PerMotor>,
+    /// Stiffness of the hold safe state (N m/rad; default 0).
+    pub hold_stiffness: Option<PerMotor>,
+    /// The safe state (default `"zero_torque"`).
+    #[serde(default)]
+    pub safe_state: SafeStateSpec,
+    /// Leaving the safe state (default `"latch"`).
+    pub recovery: Option<RecoverySpec>,
+    /// Largest accepted measurement age (s, >= 0; default not checked).
+    pub max_measurement_age_s: Option<f64>,
+    /// Whether time must advance from one control period to the next (default true).
+    pub require_time_advance: Option<bool>,
+    /// Closed chains: largest accepted constraint residual (default not checked).
+    pub max_constraint_residual: Option<f64>,
+    /// Per-motor overrides.
+    #[serde(default)]
+    pub joints: Vec<SupervisorJointSection>,
+}
+
+/// One `[[supervisor.joints]]` entry: limits of one motor, replacing the others.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupervisorJointSection {
+    /// The motor (its name in `[actuation]`: the joint name, or `u1`, `u2`, ...).
+    pub motor: String,
+    /// Lower end of the joint range (rad or m).
+    pub lower: Option<f64>,
+    /// Upper end of the joint range.
+    pub upper: Option<f64>,
+    /// Torque limit (N m).
+    pub torque_limit: Option<f64>,
+    /// Torque-rate limit (N m/s).
+    pub torque_rate_limit: Option<f64>,
+    /// Velocity limit (rad/s).
+    pub velocity_limit: Option<f64>,
+}
+
+/// The kind of an injected sensor fault.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorFaultKind {
+    /// The coordinate's position reads NaN.
+    NonFinite,
+    /// The measurement stops updating: the controller receives the last value before the
+    /// fault, with its time stamp (a stale measurement).
+    Frozen,
+}
+
+/// One `[[sensor_faults]]` entry: a fault of the controller's measurement on `[start_s,
+/// end_s)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorFaultSection {
+    /// What happens.
+    pub kind: SensorFaultKind,
+    /// Start (s).
+    pub start_s: f64,
+    /// End (s), > start.
+    pub end_s: f64,
+    /// `non_finite`: the controlled coordinate that reads NaN (default the first).
+    pub coordinate: Option<String>,
 }
 
 /// Amplitudes of a signal.

@@ -121,6 +121,7 @@ pub mod error;
 pub mod file;
 pub mod location;
 pub mod matrix;
+pub mod safety;
 
 use std::path::Path;
 
