@@ -10,6 +10,7 @@ mod pipeline;
 mod reproduce_cmd;
 mod run_cmd;
 mod states;
+mod view_cmd;
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -43,6 +44,9 @@ enum Command {
     /// Run all scenarios of a directory and write REPORT.md (claims of the paper vs measured).
     #[command(long_about = reproduce_cmd::LONG_ABOUT)]
     Reproduce(reproduce_cmd::ReproduceArgs),
+    /// Write a 3D replay (replay.html, opens in a browser) of the outputs of an earlier run.
+    #[command(long_about = view_cmd::LONG_ABOUT)]
+    View(view_cmd::ViewArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +57,7 @@ fn main() -> ExitCode {
         Command::Reproduce(args) => {
             reproduce_cmd::run_reproduce(args, &mut std::io::stdout().lock())
         }
+        Command::View(args) => view_cmd::run(args, &mut std::io::stdout().lock()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -50,6 +50,9 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Also write DIR/replay.html, a 3D replay of the run (see `iorac view --help`).
+    #[arg(long)]
+    pub view: bool,
 }
 
 /// Runs `iorac run`, printing what was written and the claims' verdicts to `stdout`.
@@ -60,6 +63,9 @@ pub fn run(args: &RunArgs, stdout: &mut impl Write) -> Result<(), CliError> {
     let mut runs = run_all(std::slice::from_ref(&prepared), args.jobs, args.quiet)?;
     let (runs, _) = runs.remove(0);
     let finished = finish(&prepared, &runs, None)?;
+    if args.view {
+        crate::view_cmd::write_after_run(&prepared.description, &runs, &args.out, stdout)?;
+    }
     if let Some(e) = CliError::failed(&finished.failures) {
         return Err(e);
     }
