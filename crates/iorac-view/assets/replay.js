@@ -9,7 +9,8 @@
 'use strict';
 (async function main() {
   const statusEl = document.getElementById('status');
-  const api = (window.ioracReplay = { ready: false });
+  // Milliseconds after navigation start at each stage of the start-up.
+  const api = (window.ioracReplay = { ready: false, timings: { script: performance.now() } });
   function fail(message) {
     statusEl.textContent = message;
     statusEl.classList.add('error');
@@ -23,6 +24,7 @@
       throw new Error('this replay needs a little-endian computer');
     }
     data = JSON.parse(document.getElementById('iorac-replay').textContent);
+    api.timings.parsed = performance.now();
     if (data.format !== 1) throw new Error('replay format ' + data.format + ' is not known to this page');
     const text = (id) => document.getElementById(id).textContent;
     const blobUrl = (src) => URL.createObjectURL(new Blob([src], { type: 'text/javascript' }));
@@ -31,6 +33,7 @@
     const controlsUrl = blobUrl(text('three-orbit-controls').replace("from 'three'", "from '" + moduleUrl + "'"));
     THREE = await import(moduleUrl);
     OrbitControls = (await import(controlsUrl)).OrbitControls;
+    api.timings.three = performance.now();
   } catch (e) {
     fail('cannot start the replay: ' + e.message);
     return;
@@ -250,14 +253,14 @@
       const comRadius = markerRadius * 1.3;
       out.com = new THREE.Mesh(new THREE.SphereGeometry(comRadius, 20, 14), material(colors.belief));
       out.com.userData = { kind: 'belief-com', name: b.name, layer: 'belief' };
-      out.ellipsoid = new THREE.Mesh(unitSphere, new THREE.MeshBasicMaterial({ color: colors.belief, wireframe: true, transparent: true, opacity: 0.45 }));
+      out.ellipsoid = new THREE.Mesh(unitSphere, material(colors.belief, { transparent: true, opacity: 0.16, depthWrite: false }));
       out.ellipsoid.userData = { kind: 'belief-ellipsoid', name: b.name, layer: 'ellipsoids' };
       out.error = new THREE.Line(new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(), new THREE.Vector3()]), new THREE.LineBasicMaterial({ color: colors.belief }));
       out.error.userData = { kind: 'belief-com-error', name: b.name, layer: 'belief' };
       out.error.frustumCulled = false;
       group.add(out.com, out.ellipsoid, out.error);
       if (truth) {
-        const wire = new THREE.MeshBasicMaterial({ color: colors.truth, wireframe: true, transparent: true, opacity: 0.35 });
+        const wire = new THREE.MeshBasicMaterial({ color: colors.truth, wireframe: true, transparent: true, opacity: 0.3 });
         if (truth[I.com] !== null) {
           const c = new THREE.Mesh(new THREE.SphereGeometry(comRadius * 1.25, 12, 8), wire);
           c.position.set(truth[I.com], truth[I.com + 1], truth[I.com + 2]);
@@ -266,7 +269,7 @@
           out.trueCom = c;
         }
         if (truth[I.semi] !== null) {
-          const e = new THREE.Mesh(new THREE.SphereGeometry(1, 16, 8), wire);
+          const e = new THREE.Mesh(new THREE.SphereGeometry(1, 12, 6), wire);
           setEllipsoid(e, truth, 0);
           e.userData = { kind: 'true-ellipsoid', name: b.name, layer: 'ellipsoids' };
           group.add(e);
@@ -283,12 +286,15 @@
       }
       mesh.position.set(row[o + I.centre], row[o + I.centre + 1], row[o + I.centre + 2]);
       mesh.quaternion.set(row[o + I.quat], row[o + I.quat + 1], row[o + I.quat + 2], row[o + I.quat + 3]).normalize();
-      mesh.scale.set(Math.max(semi[0], 1e-4), Math.max(semi[1], 1e-4), Math.max(semi[2], 1e-4));
+      // Drawn no larger than 3 scene scales (an adapting estimate can be far off); the
+      // belief table gives the numbers.
+      const cap = 3 * scale;
+      mesh.scale.set(Math.min(Math.max(semi[0], 1e-4), cap), Math.min(Math.max(semi[1], 1e-4), cap), Math.min(Math.max(semi[2], 1e-4), cap));
     }
 
     // ---------------------------------------------------------------- state and time
-    const variants = data.variants.map((v) => ({ name: v.name, q: decode(v.q), plots: v.plots, ended: v.ended_early }));
-    const state = { t: times[0], frame: 0, playing: false, speed: 1, variant: 0, joint: 0, lastWall: 0 };
+    const variants = data.variants.map((v) => ({ name: v.name, q: decode(v.q), errors: v.errors, torques: v.torques, ended: v.ended_early }));
+    const state = { t: times[0], frame: 0, playing: false, speed: 1, variant: 0, joint: 0, motor: data.joint_motor[0] ?? -1, lastWall: 0 };
     const layers = { bodies: true, frames: false, coms: true, tetrahedra: true, belief: true, truth: true, ellipsoids: true, reference: !!ghost, closures: true, grid: true };
     const layerNames = { bodies: 'bodies', frames: 'frames', coms: 'centres of mass', tetrahedra: 'tetrahedrons', belief: 'estimated COM', truth: 'true COM', ellipsoids: 'inertia ellipsoids', reference: 'reference r', closures: 'closures', grid: 'grid' };
     const q = new Float64Array(nq);
@@ -368,7 +374,9 @@
         }
         setEllipsoid(b.ellipsoid, row, o);
         if (layers.ellipsoids && Number.isFinite(row[o + I.semi])) b.ellipsoid.visible = true;
-        b.ellipsoid.material.color.setHex(row[o + I.physical] === 1 ? colors.belief : 0x7a1a88);
+        const physical = row[o + I.physical] === 1;
+        b.ellipsoid.material.color.setHex(physical ? colors.belief : 0x7a1a88);
+        b.ellipsoid.material.opacity = physical ? 0.16 : 0.07;
         if (b.trueCom && comOk) {
           const p = b.error.geometry.attributes.position;
           p.setXYZ(0, com[0], com[1], com[2]);
@@ -434,8 +442,19 @@
     });
     const jointSelect = $('joint');
     data.controlled.forEach((c, i) => jointSelect.add(new Option(data.coordinates[c], String(i))));
+    const motorSelect = $('motor');
+    motorSelect.add(new Option('none', '-1'));
+    data.motors.forEach((m, i) => motorSelect.add(new Option(m, String(i))));
+    motorSelect.value = String(state.motor);
     jointSelect.addEventListener('change', () => {
       state.joint = Number(jointSelect.value);
+      state.motor = data.joint_motor[state.joint] ?? -1;
+      motorSelect.value = String(state.motor);
+      plotCache = null;
+      requestRender();
+    });
+    motorSelect.addEventListener('change', () => {
+      state.motor = Number(motorSelect.value);
       plotCache = null;
       requestRender();
     });
@@ -488,7 +507,8 @@
           html += '<tr><td>COM ' + axis + ' (m)</td><td>' + fmt(e(I.com + j), 4) + '</td><td>' + fmt(tv(I.com + j), 4) + '</td></tr>';
         });
         html += '<tr><td>|COM error| (m)</td><td colspan="2">' + fmt(comErr, 4) + '</td></tr>';
-        html += '<tr><td>ellipsoid (m)</td><td' + (physical ? '' : ' class="nonphysical" title="mass or inertia not physical"') + '>' + [0, 1, 2].map((j) => fmt(e(I.semi + j), 3)).join(' ') + '</td><td>' + (t ? [0, 1, 2].map((j) => fmt(t[I.semi + j], 3)).join(' ') : '–') + '</td></tr>';
+        const clipped = [0, 1, 2].some((j) => e(I.semi + j) > 3 * scale) ? ' <small title="drawn at most ' + fmt(3 * scale, 2) + ' m">(clipped)</small>' : '';
+        html += '<tr><td>ellipsoid (m)</td><td' + (physical ? '' : ' class="nonphysical" title="mass or inertia not physical"') + '>' + [0, 1, 2].map((j) => fmt(e(I.semi + j), 3)).join(' ') + clipped + '</td><td>' + (t ? [0, 1, 2].map((j) => fmt(t[I.semi + j], 3)).join(' ') : '–') + '</td></tr>';
         if (b.vertices) html += '<tr><td>c1..c4 (kg)</td><td>' + [0, 1, 2, 3].map((j) => fmt(e(I.c + j), 2)).join(' ') + '</td><td>' + (t ? [0, 1, 2, 3].map((j) => fmt(t[I.c + j], 2)).join(' ') : '–') + '</td></tr>';
         html += '</table>';
       });
@@ -551,18 +571,22 @@
     const plotCanvas = $('plot');
     let plotCache = null;
     const plotTracks = new Map();
-    function tracksOf(variant, joint) {
-      const key = variant + '/' + joint;
+    function tracksOf(variant, joint, motor) {
+      const key = variant + '/' + joint + '/' + motor;
       if (!plotTracks.has(key)) {
-        const p = variants[variant].plots[joint];
+        const v = variants[variant];
         const d = (t) => (t ? { value: decode(t.value), min: decode(t.min), max: decode(t.max) } : null);
-        plotTracks.set(key, { error: d(p.error), torque: d(p.torque), feedback: d(p.feedback), coordinate: p.coordinate, motor: p.motor });
+        const m = motor >= 0 ? v.torques[motor] : null;
+        plotTracks.set(key, { error: d(v.errors[joint]), torque: m && d(m.u), feedback: m && d(m.u_b), coordinate: data.coordinates[data.controlled[joint]], motor: m ? m.motor : null });
       }
       return plotTracks.get(key);
     }
-    function unitsOf(coordinate) {
-      const b = sceneData.bodies.find((x) => x.joint.name === coordinate && x.joint.coordinate !== null);
-      return b && b.joint.kind === 'prismatic' ? ['m', 'N'] : ['rad', 'N m'];
+    function unitsOf(coordinate, motor) {
+      const kind = (name) => {
+        const b = sceneData.bodies.find((x) => x.joint.name === name && x.joint.coordinate !== null);
+        return b ? b.joint.kind : 'revolute';
+      };
+      return [kind(coordinate) === 'prismatic' ? 'm' : 'rad', motor && kind(motor) === 'prismatic' ? 'N' : 'N m'];
     }
     function drawPlotBase(width, height) {
       const c = document.createElement('canvas');
@@ -573,13 +597,13 @@
       g.scale(dpr, dpr);
       const w = width / dpr;
       const h = height / dpr;
-      const tr = tracksOf(state.variant, state.joint);
-      const units = unitsOf(tr.coordinate);
+      const tr = tracksOf(state.variant, state.joint, state.motor);
+      const units = unitsOf(tr.coordinate, tr.motor);
       const left = 64;
       const right = 10;
       const panels = [
         { title: 'tracking error ε = q − r of ' + tr.coordinate + ' (' + units[0] + ')', series: [[tr.error, '#1f5fa8']], y0: 16, y1: h / 2 - 6 },
-        { title: 'torque of motor ' + (tr.motor || '–') + ': u (dark), its feedback part u_b (light) (' + units[1] + ')', series: tr.torque ? [[tr.feedback, '#e4a52e'], [tr.torque, '#7a3b10']] : [], y0: h / 2 + 12, y1: h - 18 },
+        { title: tr.motor ? 'command of motor ' + tr.motor + ': u (dark), its feedback part u_b (light) (' + units[1] + ')' : 'no motor selected', series: tr.torque ? [[tr.feedback, '#e4a52e'], [tr.torque, '#7a3b10']] : [], y0: h / 2 + 12, y1: h - 18 },
       ];
       const t0 = times[0];
       const t1 = times[frames - 1];
@@ -814,6 +838,7 @@
       drawPlot();
       if (!api.firstFrameMs) {
         api.firstFrameMs = performance.now();
+        api.timings.first_frame = api.firstFrameMs;
         api.ready = true;
       }
       if (state.playing) requestRender();
@@ -852,8 +877,13 @@
         jointSelect.value = String(i);
         jointSelect.dispatchEvent(new Event('change'));
       },
+      setMotor(i) {
+        motorSelect.value = String(i);
+        motorSelect.dispatchEvent(new Event('change'));
+      },
       layers,
     });
+    api.timings.scene = performance.now();
     requestRender();
   }
 })();

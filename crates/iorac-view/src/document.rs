@@ -4,10 +4,11 @@
 //! The page (`assets/replay.js`) reads nothing else; the format is versioned by `format`.
 //!
 //! Per frame `k` (rows of [`crate::frames::Frames`]): `time[k]`; per variant, `q` holds the
-//! `n_q` coordinates of frame `k` at `k n_q ..`; per variant and controlled coordinate, the
-//! tracking error `epsilon = q - r` (rad or m), the motor command `u` and its feedback part
-//! `u_b` (N m or N) of the motor of that joint, each as the value at the frame and the
-//! smallest and largest value up to the next frame; per variant and block, the
+//! `n_q` coordinates of frame `k` at `k n_q ..`; per variant, the tracking error
+//! `epsilon = q - r` (rad or m) of each controlled coordinate (`errors`) and the command `u`
+//! and its feedback part `u_b` (N m or N) of each motor (`torques`; `joint_motor` names the
+//! motor of each controlled joint), each as the value at the frame and the smallest and
+//! largest value up to the next frame; per variant and block, the
 //! [`crate::belief::BELIEF_ROW`] numbers of its belief at the frame (estimate `p_hat` used
 //! at that sample).
 
@@ -150,7 +151,7 @@ pub fn replay_document(
     let per_frame = encoded_bytes(1, 8)
         + variants.len()
             * (encoded_bytes(nq, 8)
-                + encoded_bytes(controlled.len() * 9, 4)
+                + encoded_bytes((controlled.len() + 2 * motors.len()) * 3, 4)
                 + encoded_bytes(blocks.len() * BELIEF_ROW, 4))
         + if reference_whole {
             encoded_bytes(nq, 4)
@@ -182,6 +183,18 @@ pub fn replay_document(
         frames = Frames::every(times.len(), stride);
     }
 
+    // The motor of each controlled joint: the motor of its name, else the motor of its index
+    // when there are as many motors as controlled joints.
+    let joint_motor: Vec<Option<usize>> = controlled_names
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            motors
+                .iter()
+                .position(|m| m == name)
+                .or_else(|| (motors.len() == controlled.len()).then_some(k))
+        })
+        .collect();
     let mut variant_docs = Vec::new();
     let mut markers = supervisor_markers(series, &variants)?;
     for v in &variants {
@@ -193,31 +206,23 @@ pub fn replay_document(
         for &r in &frames.rows {
             q.extend(q_columns.iter().map(|c| c[r]));
         }
-        let mut plots = Vec::new();
-        for (k, name) in controlled_names.iter().enumerate() {
-            let qc = series.require(&format!("{v}.q.{name}"))?;
-            let rc = series.require(&format!("r.{name}"))?;
-            let error: Vec<f64> = qc.iter().zip(rc).map(|(q, r)| q - r).collect();
-            let motor = motors
-                .iter()
-                .position(|m| m == name)
-                .or_else(|| (motors.len() == controlled.len()).then_some(k));
-            let (torque, feedback) = match motor {
-                Some(m) => {
-                    let u = series.require(&format!("{v}.u.{}", motors[m]))?;
-                    let ub = series.require(&format!("{v}.u_b.{}", motors[m]))?;
-                    (Some(track(&frames, u)), Some(track(&frames, ub)))
-                }
-                None => (None, None),
-            };
-            plots.push(json!({
-                "coordinate": name,
-                "motor": motor.map(|m| motors[m].clone()),
-                "error": track(&frames, &error),
-                "torque": torque,
-                "feedback": feedback,
-            }));
-        }
+        let errors: Vec<Track> = controlled_names
+            .iter()
+            .map(|name| {
+                let qc = series.require(&format!("{v}.q.{name}"))?;
+                let rc = series.require(&format!("r.{name}"))?;
+                let error: Vec<f64> = qc.iter().zip(rc).map(|(q, r)| q - r).collect();
+                Ok(track(&frames, &error))
+            })
+            .collect::<Result<_>>()?;
+        let torques: Vec<Value> = motors
+            .iter()
+            .map(|m| {
+                let u = series.require(&format!("{v}.u.{m}"))?;
+                let ub = series.require(&format!("{v}.u_b.{m}"))?;
+                Ok(json!({"motor": m, "u": track(&frames, u), "u_b": track(&frames, ub)}))
+            })
+            .collect::<Result<_>>()?;
         let mut beliefs = Vec::new();
         for b in &blocks {
             let names = &d.controller.parameter_names[b.offset..b.offset + b.len];
@@ -242,7 +247,8 @@ pub fn replay_document(
         variant_docs.push(json!({
             "name": v,
             "q": Buffer::f64(&q),
-            "plots": plots,
+            "errors": errors,
+            "torques": torques,
             "beliefs": beliefs,
             "ended_early": failure.map(|f| json!({"t_s": f.t_s, "message": f.message})),
         }));
@@ -303,6 +309,7 @@ pub fn replay_document(
         "coordinates": coordinates,
         "controlled": controlled,
         "motors": motors,
+        "joint_motor": joint_motor,
         "scene": {
             "up": scene.up,
             "scale": scene.scale,

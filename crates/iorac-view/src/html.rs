@@ -1,10 +1,10 @@
 //! The replay file: one HTML page holding its document, three.js and the application, so
 //! that it opens from disk with no network.
 //!
-//! Layout: a 3D view (`#scene`) with the side panel (`#panel`: variant, joint, layers, the
+//! Layout: a 3D view (`#scene`) with the side panel (`#panel`: variant, joint, motor, layers, the
 //! belief table, notes), below them the transport bar (`#play`, `#speed`, the time slider
 //! `#time`, `#clock`), the time line of marks (`#markers`) and the plot of the selected
-//! joint (`#plot`: tracking error above, torque below, a band from the smallest to the
+//! joint and motor (`#plot`: tracking error above, torque below, a band from the smallest to the
 //! largest value between frames, a cursor at the current time). The document is in
 //! `<script type="application/json" id="iorac-replay">`; three.js
 //! (`assets/three`, the npm package's module files as published) and its orbit controls are
@@ -74,6 +74,7 @@ const BODY: &str = r#"<div id="layout">
 <p id="description"></p>
 <label>variant <select id="variant"></select></label>
 <label>joint <select id="joint"></select></label>
+<label>motor <select id="motor"></select></label>
 <fieldset id="layers"><legend>show</legend></fieldset>
 <section id="belief"><h2>belief</h2><div id="belief-table"></div></section>
 <section id="closures-panel"></section>

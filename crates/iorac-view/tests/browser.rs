@@ -200,9 +200,10 @@ fn fig2_replay_matches_the_kinematics_of_the_csv_at_100_s() {
     assert!(bytes < 20_000_000, "the 300 s replay has {bytes} bytes");
     let r = drive(&page, 100.0, &dir);
     println!(
-        "fig2 replay: {:.2} MB, first frame {:.0} ms after navigation start",
+        "fig2 replay: {:.2} MB, first frame {:.0} ms after navigation start (ms: {})",
         bytes as f64 / 1e6,
-        r.json["firstFrameMs"].as_f64().unwrap()
+        r.json["firstFrameMs"].as_f64().unwrap(),
+        r.json["timings"]
     );
     assert_eq!(
         r.json["time"].as_f64(),

@@ -7,7 +7,7 @@
 // the time slider to T, waits for the next frame, writes a screenshot of the page and one of
 // the 3D view alone, and prints one JSON object on stdout: the time to first frame (ms after
 // navigation start), any page error, the slider's time, and every scene-graph object that
-// carries userData.kind with its world matrix (column-major, three.js order) and, for meshes,
+// carries userData.kind with its world matrix (and the start-up timings) (column-major, three.js order) and, for meshes,
 // the world positions of its vertices (at most 64).
 import fs from 'node:fs';
 import os from 'node:os';
@@ -45,6 +45,7 @@ try {
   await page.goto('file://' + path.resolve(args.html));
   await page.waitForFunction(() => window.ioracReplay && (window.ioracReplay.firstFrameMs || window.ioracReplay.error), null, { timeout: 60000 });
   const firstFrameMs = await page.evaluate(() => window.ioracReplay.firstFrameMs);
+  const timings = await page.evaluate(() => window.ioracReplay.timings);
   const pageError = await page.evaluate(() => window.ioracReplay.error || null);
   // Move the slider as a user does: it fires 'input'.
   await page.locator('#time').fill(String(args.seek));
@@ -73,7 +74,7 @@ try {
   });
   await page.screenshot({ path: args['page-shot'] });
   await page.locator('#scene').screenshot({ path: args['view-shot'] });
-  process.stdout.write(JSON.stringify({ firstFrameMs, pageError, errors, requests, ...result }) + '\n');
+  process.stdout.write(JSON.stringify({ firstFrameMs, timings, pageError, errors, requests, ...result }) + '\n');
 } finally {
   await context.close();
   fs.rmSync(profile, { recursive: true, force: true });
