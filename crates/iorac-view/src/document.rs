@@ -283,7 +283,7 @@ pub fn replay_document(
                 "kind": b.kind,
                 "body": b.plant_body,
                 "placement": Placement::from(&b.in_plant_body),
-                "vertices": b.vertices.map(|x| x.map(|v| <[f64; 3]>::from(v))),
+                "vertices": b.vertices.map(|x| x.map(<[f64; 3]>::from)),
                 "vertex_frames": b.vertex_frames,
                 "parameters": d.controller.parameter_names[b.offset..b.offset + b.len],
                 "truth": truth,

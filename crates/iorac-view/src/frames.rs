@@ -78,11 +78,11 @@ impl Frames {
 /// Samples between frames for about `frame_rate_hz` frames per second of simulated time,
 /// given the sample times: `round(1 / (period * rate))`, at least 1.
 pub fn stride_for(times: &[f64], frame_rate_hz: f64) -> usize {
-    if times.len() < 2 || !(frame_rate_hz > 0.0) {
+    if times.len() < 2 || frame_rate_hz.is_nan() || frame_rate_hz <= 0.0 {
         return 1;
     }
     let period = (times[times.len() - 1] - times[0]) / (times.len() - 1) as f64;
-    if !(period > 0.0) {
+    if period.is_nan() || period <= 0.0 {
         return 1;
     }
     let stride = (1.0 / (period * frame_rate_hz)).round();

@@ -134,4 +134,25 @@ mod tests {
         );
         assert!(THREE_LICENSE.starts_with("The MIT License"));
     }
+
+    #[test]
+    fn the_inlined_three_js_is_the_version_the_lock_file_pins() {
+        let package = include_str!("../web/package.json");
+        let lock = include_str!("../web/package-lock.json");
+        assert!(
+            package.contains(&format!("\"three\": \"{THREE_VERSION}\"")),
+            "web/package.json"
+        );
+        let entry = lock
+            .find("\"node_modules/three\"")
+            .expect("three in the lock file");
+        assert!(
+            lock[entry..].contains(&format!("\"version\": \"{THREE_VERSION}\"")),
+            "web/package-lock.json"
+        );
+        assert!(THREE_CORE.contains(&format!(
+            "const REVISION = '{}';",
+            THREE_VERSION.split('.').nth(1).unwrap()
+        )));
+    }
 }

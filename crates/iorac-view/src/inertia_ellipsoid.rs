@@ -81,8 +81,8 @@ mod tests {
             m * (a * a + c * c) / 5.0,
             m * (a * a + b * b) / 5.0,
         ));
-        // Rotate it by 30 degrees about z: the semi-axes stay, the axes turn.
-        let r = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), 0.5236).matrix();
+        // Rotate it by 0.6 rad about z: the semi-axes stay, the axes turn.
+        let r = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), 0.6).matrix();
         let e = Ellipsoid::of_inertia(
             m,
             &(r * inertia * r.transpose()),

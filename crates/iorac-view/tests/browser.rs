@@ -296,6 +296,16 @@ fn fig2_replay_matches_the_kinematics_of_the_csv_at_100_s() {
     assert_not_blank(&r.view_shot);
 }
 
+/// A `<visual>` of the test URDF: its link, index, origin, scale and mesh file.
+struct ExpectedVisual {
+    link: &'static str,
+    index: usize,
+    xyz: [f64; 3],
+    rpy: [f64; 3],
+    scale: [f64; 3],
+    mesh: Option<&'static str>,
+}
+
 /// The vertices of an ASCII STL or OBJ file (as written, in file units).
 fn file_vertices(path: &Path) -> Vec<Vector3<f64>> {
     let text = std::fs::read_to_string(path).unwrap();
@@ -331,10 +341,19 @@ fn urdf_meshes_are_drawn_at_their_link_poses() {
         Ok(f) => frame_pose(model, &data, f).unwrap(),
         Err(_) => Pose::identity(), // the root link: the world
     };
-    // (link, visual index, origin xyz, rpy, scale, mesh file) as mesh_arm.urdf writes them.
-    let visuals: [(&str, usize, [f64; 3], [f64; 3], [f64; 3], Option<&str>); 6] = [
-        ("world", 0, [0.0, 0.0, 0.01], [0.0; 3], [1.0; 3], None),
-        (
+    // The visuals as mesh_arm.urdf writes them.
+    let v = |link, index, xyz, rpy, scale, mesh| ExpectedVisual {
+        link,
+        index,
+        xyz,
+        rpy,
+        scale,
+        mesh,
+    };
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let visuals = [
+        v("world", 0, [0.0, 0.0, 0.01], [0.0; 3], [1.0; 3], None),
+        v(
             "column",
             0,
             [0.0, 0.0, -0.2],
@@ -342,7 +361,7 @@ fn urdf_meshes_are_drawn_at_their_link_poses() {
             [1.0; 3],
             None,
         ),
-        (
+        v(
             "upper_arm",
             0,
             [0.01, 0.0, 0.02],
@@ -350,8 +369,8 @@ fn urdf_meshes_are_drawn_at_their_link_poses() {
             [1.0; 3],
             Some("meshes/upper_arm.stl"),
         ),
-        ("upper_arm", 1, [0.0; 3], [0.0; 3], [1.0; 3], None),
-        (
+        v("upper_arm", 1, [0.0; 3], [0.0; 3], [1.0; 3], None),
+        v(
             "forearm",
             0,
             [0.0; 3],
@@ -359,11 +378,11 @@ fn urdf_meshes_are_drawn_at_their_link_poses() {
             [0.001; 3],
             Some("meshes/forearm.obj"),
         ),
-        (
+        v(
             "tool",
             0,
             [0.0; 3],
-            [0.0, -std::f64::consts::FRAC_PI_2, 0.0],
+            [0.0, -half_pi, 0.0],
             [0.2, 0.5, 0.5],
             Some("meshes/upper_arm.stl"),
         ),
@@ -382,7 +401,15 @@ fn urdf_meshes_are_drawn_at_their_link_poses() {
         2,
         "shoulder and elbow bodies; column and tool are merged"
     );
-    for (link, index, xyz, rpy, scale, mesh) in visuals {
+    for ExpectedVisual {
+        link,
+        index,
+        xyz,
+        rpy,
+        scale,
+        mesh,
+    } in visuals
+    {
         let o = shapes
             .iter()
             .find(|o| o["link"] == link && o["visual"] == index)
