@@ -26,6 +26,20 @@ fn iorac(args: &[&str]) -> Output {
         .expect("the iorac binary runs")
 }
 
+/// `iorac run` of the mesh_arm scenario into `out`, with `extra` arguments.
+fn run_into(out: &Path, extra: &[&str]) -> Output {
+    let s = scenario();
+    let mut args = vec![
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    iorac(&args)
+}
+
 fn one_error_line(out: &Output, needles: &[&str]) {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
@@ -41,15 +55,7 @@ fn one_error_line(out: &Output, needles: &[&str]) {
 fn run_with_view_writes_the_replay_and_view_rewrites_it_identically() {
     let dir = scratch("run");
     let out = dir.join("out");
-    let s = scenario();
-    let o = iorac(&[
-        "run",
-        s.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--view",
-    ]);
+    let o = run_into(&out, &["--view"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
     let page = out.join("replay.html");
@@ -73,14 +79,7 @@ fn run_with_view_writes_the_replay_and_view_rewrites_it_identically() {
     );
     // Without --view, no replay.
     let plain = dir.join("plain");
-    let o = iorac(&[
-        "run",
-        s.to_str().unwrap(),
-        "--out",
-        plain.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(o.status.success());
+    assert!(run_into(&plain, &[]).status.success());
     assert!(!Path::new(&plain.join("replay.html")).exists());
 }
 
@@ -94,16 +93,7 @@ fn bad_view_inputs_are_one_error_line() {
         &["replay", "summary.json", "cannot read"],
     );
     let out = dir.join("out");
-    let s = scenario();
-    assert!(iorac(&[
-        "run",
-        s.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet"
-    ])
-    .status
-    .success());
+    assert!(run_into(&out, &[]).status.success());
     one_error_line(
         &iorac(&["view", out.to_str().unwrap(), "--scenario", "missing.toml"]),
         &["missing.toml", "--scenario"],

@@ -198,14 +198,8 @@ pub fn replay_document(
     let mut variant_docs = Vec::new();
     let mut markers = supervisor_markers(series, &variants)?;
     for v in &variants {
-        let q_columns: Vec<&[f64]> = coordinates
-            .iter()
-            .map(|c| series.require(&format!("{v}.q.{c}")))
-            .collect::<Result<_>>()?;
-        let mut q = Vec::with_capacity(frames.len() * nq);
-        for &r in &frames.rows {
-            q.extend(q_columns.iter().map(|c| c[r]));
-        }
+        let q = frames
+            .interleave(&series.require_all(coordinates.iter().map(|c| format!("{v}.q.{c}")))?);
         let errors: Vec<Track> = controlled_names
             .iter()
             .map(|name| {
@@ -226,18 +220,12 @@ pub fn replay_document(
         let mut beliefs = Vec::new();
         for b in &blocks {
             let names = &d.controller.parameter_names[b.offset..b.offset + b.len];
-            let columns: Vec<&[f64]> = names
-                .iter()
-                .map(|n| series.require(&format!("{v}.p_hat.{n}")))
-                .collect::<Result<_>>()?;
-            let mut rows = Vec::with_capacity(frames.len() * BELIEF_ROW);
-            let mut p = vec![0.0; b.len];
-            for &r in &frames.rows {
-                for (x, c) in p.iter_mut().zip(&columns) {
-                    *x = c[r];
-                }
-                rows.extend(b.belief(&p).to_row());
-            }
+            let p_hat = frames
+                .interleave(&series.require_all(names.iter().map(|n| format!("{v}.p_hat.{n}")))?);
+            let rows: Vec<f64> = p_hat
+                .chunks(b.len)
+                .flat_map(|p| b.belief(p).to_row())
+                .collect();
             beliefs.push(Buffer::f32(&rows));
         }
         let failure = ended_early.iter().find(|e| &e.variant == v);
@@ -257,14 +245,8 @@ pub fn replay_document(
     sort_markers(&mut markers);
 
     let reference = if reference_whole {
-        let columns: Vec<&[f64]> = coordinates
-            .iter()
-            .map(|c| series.require(&format!("r.{c}")))
-            .collect::<Result<_>>()?;
-        let mut r = Vec::with_capacity(frames.len() * nq);
-        for &row in &frames.rows {
-            r.extend(columns.iter().map(|c| c[row]));
-        }
+        let r =
+            frames.interleave(&series.require_all(coordinates.iter().map(|c| format!("r.{c}")))?);
         Some(Buffer::f32(&r))
     } else {
         None

@@ -52,6 +52,16 @@ impl Frames {
         self.rows.iter().map(|&r| column[r]).collect()
     }
 
+    /// `columns` at the frames, frame by frame: frame `k` holds `columns[j][row_k]` at
+    /// `k * columns.len() + j`.
+    pub fn interleave(&self, columns: &[&[f64]]) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.len() * columns.len());
+        for &r in &self.rows {
+            out.extend(columns.iter().map(|c| c[r]));
+        }
+        out
+    }
+
     /// The smallest and largest finite value of `column` in each frame's bucket (NaN for a
     /// bucket without a finite value).
     pub fn envelope(&self, column: &[f64]) -> (Vec<f64>, Vec<f64>) {
@@ -117,6 +127,8 @@ mod tests {
         assert_eq!((lo[0], hi[0]), (-3.0, 5.0));
         assert_eq!((lo[1], hi[1]), (1.0, 2.0));
         assert!(lo[2].is_nan() && hi[2].is_nan());
+        let y = [10.0, 11.0, 12.0, 13.0, 14.0, 15.0, 16.0];
+        assert_eq!(f.interleave(&[&x[..], &y[..]])[..4], [0.0, 10.0, 1.0, 13.0]);
     }
 
     #[test]

@@ -18,7 +18,7 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::inertia_ellipsoid::quaternion_of;
-use crate::visuals::{Geometry, UrdfVisuals};
+use crate::visuals::{Geometry, Primitive, UrdfVisuals};
 
 /// A placement as the page reads it: position and unit quaternion `(x, y, z, w)`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -77,41 +77,25 @@ pub struct FrameNode {
     pub placement: Placement,
 }
 
-/// The geometry of a shape (URDF conventions: cylinders and capsules along local z).
+/// The geometry of a shape: a primitive (URDF conventions), or a mesh of the scene.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(untagged)]
 pub enum ShapeGeometry {
-    /// A centred box.
-    Box {
-        /// Side lengths (m).
-        size: [f64; 3],
-    },
-    /// A centred cylinder along z.
-    Cylinder {
-        /// Radius (m).
-        radius: f64,
-        /// Length (m).
-        length: f64,
-    },
-    /// A centred capsule along z.
-    Capsule {
-        /// Radius (m).
-        radius: f64,
-        /// Length of the cylindrical part (m).
-        length: f64,
-    },
-    /// A centred sphere.
-    Sphere {
-        /// Radius (m).
-        radius: f64,
-    },
-    /// Mesh `mesh` of the replay's mesh list, scaled per axis.
-    Mesh {
-        /// Index in the mesh list.
-        mesh: usize,
-        /// Scale per axis.
-        scale: [f64; 3],
-    },
+    /// A box, cylinder, capsule or sphere.
+    Primitive(Primitive),
+    /// A mesh.
+    Mesh(MeshShape),
+}
+
+/// Mesh `mesh` of the scene's mesh list, scaled per axis (`kind` is `"mesh"`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MeshShape {
+    /// `"mesh"`.
+    pub kind: &'static str,
+    /// Index in the mesh list.
+    pub mesh: usize,
+    /// Scale per axis.
+    pub scale: [f64; 3],
 }
 
 /// Where a shape comes from.
@@ -278,16 +262,7 @@ pub fn scene_of(
                 has_visual[b] = true;
             }
             let geometry = match &visual.geometry {
-                Geometry::Box { size } => ShapeGeometry::Box { size: *size },
-                Geometry::Cylinder { radius, length } => ShapeGeometry::Cylinder {
-                    radius: *radius,
-                    length: *length,
-                },
-                Geometry::Capsule { radius, length } => ShapeGeometry::Capsule {
-                    radius: *radius,
-                    length: *length,
-                },
-                Geometry::Sphere { radius } => ShapeGeometry::Sphere { radius: *radius },
+                Geometry::Primitive(p) => ShapeGeometry::Primitive(*p),
                 Geometry::Mesh {
                     filename,
                     mesh,
@@ -299,10 +274,11 @@ pub fn scene_of(
                         positions: mesh.positions.clone(),
                         indices: mesh.indices.clone(),
                     });
-                    ShapeGeometry::Mesh {
+                    ShapeGeometry::Mesh(MeshShape {
+                        kind: "mesh",
                         mesh: meshes.len() - 1,
                         scale: *scale,
-                    }
+                    })
                 }
             };
             shapes.push(Shape {
@@ -349,7 +325,7 @@ pub fn scene_of(
             shapes.push(Shape {
                 body: Some(b),
                 origin: Placement::from(&Pose::identity()),
-                geometry: ShapeGeometry::Sphere { radius: 0.02 },
+                geometry: ShapeGeometry::Primitive(Primitive::Sphere { radius: 0.02 }),
                 color: None,
                 source: ShapeSource::Generated,
                 tip: None,
@@ -360,7 +336,7 @@ pub fn scene_of(
             shapes.push(Shape {
                 body: Some(b),
                 origin: Placement::from(&along(end * 0.5, &end)),
-                geometry: ShapeGeometry::Capsule { radius, length },
+                geometry: ShapeGeometry::Primitive(Primitive::Capsule { radius, length }),
                 color: None,
                 source: ShapeSource::Generated,
                 tip: target.map(|target| Tip {

@@ -178,6 +178,11 @@ impl TimeSeries {
         })
     }
 
+    /// The columns named `names`, in order, or an error naming the first one missing.
+    pub fn require_all<I: IntoIterator<Item = String>>(&self, names: I) -> Result<Vec<&[f64]>> {
+        names.into_iter().map(|n| self.require(&n)).collect()
+    }
+
     /// The times `t` (s).
     pub fn times(&self) -> Result<&[f64]> {
         self.require("t")

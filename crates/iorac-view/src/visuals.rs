@@ -14,38 +14,47 @@ use iorac_dynamics::input::{read_text_file, MAX_URDF_BYTES};
 use iorac_dynamics::urdf::rotation_from_rpy;
 use iorac_dynamics::Pose;
 use nalgebra::Vector3;
+use serde::Serialize;
 
 use crate::error::{Result, ViewError};
 use crate::mesh::{read_mesh, TriangleMesh};
 
-/// The shape of a visual, in the conventions of URDF (cylinders and capsules along the
-/// local z axis, centred on the origin).
-#[derive(Clone, Debug, PartialEq)]
-pub enum Geometry {
-    /// A box of these side lengths (m), centred.
+/// A primitive shape in the conventions of URDF: centred on its origin, cylinders and
+/// capsules along the local z axis (serialised with its `kind` for the page).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Primitive {
+    /// A box of these side lengths (m).
     Box {
         /// Side lengths along x, y, z.
         size: [f64; 3],
     },
-    /// A cylinder along z, centred.
+    /// A cylinder along z.
     Cylinder {
         /// Radius (m).
         radius: f64,
         /// Length (m).
         length: f64,
     },
-    /// A capsule along z (a cylinder of `length` with hemispherical ends), centred.
+    /// A capsule along z (a cylinder of `length` with hemispherical ends).
     Capsule {
         /// Radius (m).
         radius: f64,
         /// Length of the cylindrical part (m).
         length: f64,
     },
-    /// A sphere, centred.
+    /// A sphere.
     Sphere {
         /// Radius (m).
         radius: f64,
     },
+}
+
+/// The shape of a visual.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Geometry {
+    /// A box, cylinder, capsule or sphere.
+    Primitive(Primitive),
     /// A triangle mesh scaled per axis.
     Mesh {
         /// The `filename` attribute as written.
@@ -130,24 +139,28 @@ pub fn read_visuals(urdf: &Path) -> Result<UrdfVisuals> {
                 }
             };
             let geometry = match &v.geometry {
-                urdf_rs::Geometry::Box { size } => Geometry::Box {
+                urdf_rs::Geometry::Box { size } => Geometry::Primitive(Primitive::Box {
                     size: [
                         positive("box size x", size.0[0])?,
                         positive("box size y", size.0[1])?,
                         positive("box size z", size.0[2])?,
                     ],
-                },
-                urdf_rs::Geometry::Cylinder { radius, length } => Geometry::Cylinder {
-                    radius: positive("cylinder radius", *radius)?,
-                    length: positive("cylinder length", *length)?,
-                },
-                urdf_rs::Geometry::Capsule { radius, length } => Geometry::Capsule {
-                    radius: positive("capsule radius", *radius)?,
-                    length: positive("capsule length", *length)?,
-                },
-                urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere {
+                }),
+                urdf_rs::Geometry::Cylinder { radius, length } => {
+                    Geometry::Primitive(Primitive::Cylinder {
+                        radius: positive("cylinder radius", *radius)?,
+                        length: positive("cylinder length", *length)?,
+                    })
+                }
+                urdf_rs::Geometry::Capsule { radius, length } => {
+                    Geometry::Primitive(Primitive::Capsule {
+                        radius: positive("capsule radius", *radius)?,
+                        length: positive("capsule length", *length)?,
+                    })
+                }
+                urdf_rs::Geometry::Sphere { radius } => Geometry::Primitive(Primitive::Sphere {
                     radius: positive("sphere radius", *radius)?,
-                },
+                }),
                 urdf_rs::Geometry::Mesh { filename, scale } => {
                     let scale = scale.map_or([1.0; 3], |s| s.0);
                     if !scale.iter().all(|s| s.is_finite() && *s != 0.0) {
@@ -252,6 +265,16 @@ mod tests {
         d
     }
 
+    /// A URDF of one link with one visual of `geometry`, in its own directory.
+    fn one_visual(name: &str, geometry: &str) -> PathBuf {
+        let urdf = dir(name).join("r.urdf");
+        let text = format!(
+            r#"<robot name="r"><link name="base"><visual><geometry>{geometry}</geometry></visual></link></robot>"#
+        );
+        std::fs::write(&urdf, text).unwrap();
+        urdf
+    }
+
     const CUBE_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n";
 
     #[test]
@@ -283,9 +306,9 @@ mod tests {
         assert_eq!((v[0].link.as_str(), v[0].index), ("base", 0));
         assert_eq!(
             v[0].geometry,
-            Geometry::Box {
+            Geometry::Primitive(Primitive::Box {
                 size: [0.1, 0.2, 0.3]
-            }
+            })
         );
         assert_eq!(v[0].color, Some([1.0, 0.0, 0.0, 1.0]));
         assert!((v[0].origin.translation - Vector3::new(0.0, 0.0, 0.5)).norm() < 1e-15);
@@ -307,14 +330,7 @@ mod tests {
 
     #[test]
     fn missing_and_remote_meshes_are_errors_naming_link_and_file() {
-        let d = dir("missing");
-        let urdf = d.join("r.urdf");
-        std::fs::write(
-            &urdf,
-            r#"<robot name="r"><link name="base"><visual><geometry>
-               <mesh filename="meshes/gone.stl"/></geometry></visual></link></robot>"#,
-        )
-        .unwrap();
+        let urdf = one_visual("missing", r#"<mesh filename="meshes/gone.stl"/>"#);
         let e = read_visuals(&urdf).unwrap_err().to_string();
         assert!(
             e.contains("link 'base'")
@@ -322,20 +338,13 @@ mod tests {
                 && e.contains("no such file"),
             "{e}"
         );
-        let e = resolve_mesh("https://example.invalid/x.stl", &d).unwrap_err();
+        let e = resolve_mesh("https://example.invalid/x.stl", urdf.parent().unwrap()).unwrap_err();
         assert!(e.contains("reads no network"), "{e}");
     }
 
     #[test]
     fn a_non_positive_primitive_is_an_error() {
-        let d = dir("bad");
-        let urdf = d.join("r.urdf");
-        std::fs::write(
-            &urdf,
-            r#"<robot name="r"><link name="base"><visual><geometry>
-               <sphere radius="-1"/></geometry></visual></link></robot>"#,
-        )
-        .unwrap();
+        let urdf = one_visual("bad", r#"<sphere radius="-1"/>"#);
         let e = read_visuals(&urdf).unwrap_err().to_string();
         assert!(
             e.contains("link 'base', visual 1: sphere radius is -1"),

@@ -23,17 +23,34 @@ use iorac_sim::warmup::WarmupCache;
 use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::root;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("browser")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch("browser", name)
+}
+
+/// The distance from `p` to the nearest of `points`.
+fn nearest(points: &[Vector3<f64>], p: &Vector3<f64>) -> f64 {
+    points
+        .iter()
+        .map(|x| (x - p).norm())
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Points `[[x, y, z], ..]` of the page's report.
+fn points(v: &Value) -> Vec<Vector3<f64>> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            Vector3::new(
+                p[0].as_f64().unwrap(),
+                p[1].as_f64().unwrap(),
+                p[2].as_f64().unwrap(),
+            )
+        })
+        .collect()
 }
 
 /// Runs `scenario`, writes its CSV and its replay into `dir`.
@@ -269,27 +286,13 @@ fn fig2_replay_matches_the_kinematics_of_the_csv_at_100_s() {
     let mut cdata = Data::new(controller);
     forward_kinematics(controller, &mut cdata, &q).unwrap();
     let vertices = d.controller.blocks[0].tetrahedron_vertices().unwrap();
-    let seen: Vec<Vector3<f64>> = tetrahedra[0]["vertices"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| {
-            Vector3::new(
-                v[0].as_f64().unwrap(),
-                v[1].as_f64().unwrap(),
-                v[2].as_f64().unwrap(),
-            )
-        })
-        .collect();
+    let seen = points(&tetrahedra[0]["vertices"]);
     for &f in vertices {
         let expected = frame_pose(controller, &cdata, f).unwrap().translation;
-        let nearest = seen
-            .iter()
-            .map(|v| (v - expected).norm())
-            .fold(f64::INFINITY, f64::min);
+        let off = nearest(&seen, &expected);
         assert!(
-            nearest < 1e-6,
-            "tetrahedron vertex {} off by {nearest:e} m",
+            off < 1e-6,
+            "tetrahedron vertex {} off by {off:e} m",
             controller.frames()[f].name
         );
     }
@@ -430,18 +433,7 @@ fn urdf_meshes_are_drawn_at_their_link_poses() {
             let mut corners = file_vertices(&data_dir.join(file));
             corners.sort_by(|a, b| a.as_slice().partial_cmp(b.as_slice()).unwrap());
             corners.dedup();
-            let drawn: Vec<Vector3<f64>> = o["vertices"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| {
-                    Vector3::new(
-                        v[0].as_f64().unwrap(),
-                        v[1].as_f64().unwrap(),
-                        v[2].as_f64().unwrap(),
-                    )
-                })
-                .collect();
+            let drawn = points(&o["vertices"]);
             assert_eq!(o["vertex_count"].as_u64(), Some(drawn.len() as u64));
             let placed: Vec<Vector3<f64>> = corners
                 .iter()
@@ -449,20 +441,14 @@ fn urdf_meshes_are_drawn_at_their_link_poses() {
                 .collect();
             // Every drawn vertex is a file vertex at the visual's pose, and every file vertex is drawn.
             for v in &drawn {
-                let off = placed
-                    .iter()
-                    .map(|p| (p - v).norm())
-                    .fold(f64::INFINITY, f64::min);
+                let off = nearest(&placed, v);
                 assert!(
                     off < 1e-6,
                     "{what}: a drawn vertex is {off:e} m from the mesh"
                 );
             }
             for p in &placed {
-                let off = drawn
-                    .iter()
-                    .map(|v| (p - v).norm())
-                    .fold(f64::INFINITY, f64::min);
+                let off = nearest(&drawn, p);
                 assert!(off < 1e-6, "{what}: a mesh vertex is not drawn ({off:e} m)");
             }
             println!("{what}: {} vertices at their poses ({file})", drawn.len());

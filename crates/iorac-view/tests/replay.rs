@@ -14,78 +14,11 @@ use iorac_sim::warmup::WarmupCache;
 use iorac_view::{replay_document, EndedEarly, ReplayOptions, TimeSeries};
 use serde_json::Value;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::{root, short_fig4};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("replay")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// A short Arm4D scenario: both bodies uncertain, a disturbance, PD and IO-RAC, every 2nd
-/// sample written.
-fn short_scenario(dir: &Path, duration: f64) -> PathBuf {
-    let m = root().join("models/arm4d");
-    let text = format!(
-        r#"name = "short"
-seed = 3
-[models]
-plant = "{plant}"
-controller = "{ctrl}"
-[timing]
-sim_rate_hz = 500.0
-control_rate_hz = 250.0
-duration_s = {duration}
-[initial]
-q = [0.5235987755982988, -1.0471975511965976, -0.7853981633974483, 1.0471975511965976]
-qdot = [0.0, 0.0, 0.0, 0.0]
-[[blocks]]
-kind = "paper_body"
-name = "body1"
-body = "upper_arm"
-vertices = ["Link3Tetra1", "Link3Tetra2", "Link3Tetra3", "Link3Tetra4"]
-[[blocks]]
-kind = "paper_body"
-name = "body2"
-body = "forearm"
-vertices = ["Link4Tetra1", "Link4Tetra2", "Link4Tetra3", "Link4Tetra4"]
-[controller]
-k1 = 4.0
-k2 = 0.25
-k3 = 2.0
-c1 = 2.0
-jw = [1.2, 0.4, 1.2, 0.4]
-gamma_inv = [2.0, 0.2, 0.2, 0.2, 2.0, 2.0, 2.0, 2.0, 0.2, 0.2, 0.2, 2.0, 2.0, 2.0]
-[[feedback]]
-name = "pd"
-kind = "pd"
-[[feedback]]
-name = "iorac"
-kind = "iorac"
-[reference]
-frequencies = {{ kind = "linspace", lo_hz = 0.2, hi_hz = 0.3, n = 10 }}
-amplitudes = {{ kind = "seeded", base = 0.4 }}
-scale = [1.0, 1.0, 0.5, 1.0]
-offset = [0.5235987755982988, -1.0471975511965976, -0.7853981633974483, 1.0471975511965976]
-[disturbance]
-frequencies = {{ kind = "linspace", lo_hz = 4.0, hi_hz = 8.94427190999916, n = 20 }}
-amplitudes = {{ kind = "seeded", base = 1.0 }}
-seed_offset = 1
-scale = [3.0, 1.0, 3.0, 1.0]
-[output]
-csv_stride = 2
-"#,
-        plant = m.join("plant.toml").display(),
-        ctrl = m.join("controller_both.toml").display(),
-    );
-    let path = dir.join("short.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+    common::scratch("replay", name)
 }
 
 fn run(path: &Path) -> (RunDescription, Vec<RunOutput>) {
@@ -129,7 +62,7 @@ fn decode_f64(buffer: &Value) -> Vec<f64> {
 #[test]
 fn the_replay_of_runs_in_memory_equals_the_replay_of_their_written_outputs() {
     let dir = scratch("same");
-    let (d, runs) = run(&short_scenario(&dir, 3.0));
+    let (d, runs) = run(&short_fig4(&dir, 3.0));
     let out = dir.join("out");
     write_outputs(&d, &runs, &out);
     let from_memory = iorac_view::write_replay(&d, &runs, &out).unwrap();
@@ -148,15 +81,15 @@ fn the_replay_of_runs_in_memory_equals_the_replay_of_their_written_outputs() {
     let t = decode_f64(&doc["time"]["t"]);
     assert_eq!(t.len(), 76);
     assert_eq!((t[0], t[1], t[75]), (0.0, 0.04, 3.0));
-    assert_eq!(doc["variants"].as_array().unwrap().len(), 2);
+    assert_eq!(doc["variants"].as_array().unwrap().len(), 3);
     assert_eq!(doc["blocks"].as_array().unwrap().len(), 2);
     assert_eq!(doc["scene"]["bodies"].as_array().unwrap().len(), 4);
     // Each block on the plant body of its controller body's parent (upper_arm on Link3,
-    // forearm on Link4); the scenario gives no p_true, so there is no truth to draw.
+    // forearm on Link4), with the scenario's p_true drawn as the truth.
     for (b, body) in doc["blocks"].as_array().unwrap().iter().zip([2, 3]) {
         assert_eq!(b["body"], body);
         assert_eq!(b["kind"], "paper_body");
-        assert!(b["truth"].is_null());
+        assert_eq!(b["truth"].as_array().unwrap().len(), 19);
     }
     // q of the last frame is the last recorded sample, exactly.
     let q = decode_f64(&doc["variants"][1]["q"]);
@@ -203,7 +136,7 @@ fn a_300_s_fig2_replay_is_under_20_mb_and_keeps_the_coordinates_at_100_s() {
 #[test]
 fn the_size_budget_lowers_the_frame_rate() {
     let dir = scratch("budget");
-    let (d, runs) = run(&short_scenario(&dir, 3.0));
+    let (d, runs) = run(&short_fig4(&dir, 3.0));
     let series = TimeSeries::from_runs(&d, &runs).unwrap();
     let full = ReplayOptions {
         frame_rate_hz: 1000.0,
@@ -225,7 +158,7 @@ fn the_size_budget_lowers_the_frame_rate() {
 #[test]
 fn ended_runs_supervisor_columns_and_events_are_marks() {
     let dir = scratch("marks");
-    let (d, runs) = run(&short_scenario(&dir, 1.0));
+    let (d, runs) = run(&short_fig4(&dir, 1.0));
     let series = TimeSeries::from_runs(&d, &runs).unwrap();
     let mut names = series.names().to_vec();
     let mut columns: Vec<Vec<f64>> = names
@@ -266,8 +199,11 @@ fn ended_runs_supervisor_columns_and_events_are_marks() {
     assert_eq!(marks[2]["kind"], "fault");
     assert_eq!(marks[2]["variant"], "pd");
     assert!(marks[2]["label"].as_str().unwrap().contains("not finite"));
-    assert!(doc["variants"][0]["ended_early"].is_object());
-    assert!(doc["variants"][1]["ended_early"].is_null());
+    assert!(
+        doc["variants"][1]["ended_early"].is_object(),
+        "pd ended early"
+    );
+    assert!(doc["variants"][2]["ended_early"].is_null());
 }
 
 #[test]
@@ -281,7 +217,7 @@ fn errors_name_the_file_and_what_to_do() {
         "{e}"
     );
 
-    let (d, runs) = run(&short_scenario(&dir, 0.5));
+    let (d, runs) = run(&short_fig4(&dir, 0.5));
     let out = dir.join("out");
     write_outputs(&d, &runs, &out);
     let e = iorac_view::write_replay_of_outputs(
@@ -305,7 +241,7 @@ fn errors_name_the_file_and_what_to_do() {
     let e = replay_document(&d, &series, &[], &[], &ReplayOptions::default())
         .unwrap_err()
         .to_string();
-    assert!(e.contains("'pd.q.q1'") && e.contains("missing"), "{e}");
+    assert!(e.contains("'smc.q.q1'") && e.contains("missing"), "{e}");
 
     // A malformed events.json stops the replay with its reason.
     std::fs::write(out.join("events.json"), "{\"events\": 3}").unwrap();
