@@ -703,6 +703,7 @@
       if (!plotCache) plotCache = drawPlotBase(width, height);
       const g = plotCanvas.getContext('2d');
       g.setTransform(1, 0, 0, 1, 0, 0);
+      g.clearRect(0, 0, width, height);
       g.drawImage(plotCache.canvas, 0, 0);
       g.scale(dpr, dpr);
       const cx = plotCache.x(state.t);

@@ -58,9 +58,6 @@ pub struct EndedEarly {
     pub message: String,
 }
 
-/// Bytes of the page itself (three.js, the application, the markup), for the size budget.
-pub(crate) const PAGE_BYTES: usize = 2_300_000;
-
 #[derive(Serialize)]
 struct Track {
     value: Buffer,
@@ -158,7 +155,7 @@ pub fn replay_document(
         } else {
             0
         };
-    let fixed = PAGE_BYTES
+    let fixed = crate::html::page_bytes()
         + scene
             .meshes
             .iter()

@@ -27,6 +27,11 @@ pub const APP_JS: &str = include_str!("../assets/replay.js");
 /// Its style sheet.
 pub const APP_CSS: &str = include_str!("../assets/replay.css");
 
+/// Bytes of a page without its document: three.js, the application and the markup.
+pub fn page_bytes() -> usize {
+    replay_page("", "").len()
+}
+
 /// Escapes text for an HTML element's content: `&`, `<` and `>`.
 fn escape_text(s: &str) -> String {
     s.replace('&', "&amp;")

@@ -343,6 +343,24 @@ mod tests {
     }
 
     #[test]
+    fn a_model_file_names_its_urdf_relative_to_itself() {
+        let d = dir("toml");
+        let toml = d.join("m.toml");
+        std::fs::write(&toml, "urdf = \"robots/arm.urdf\"\n").unwrap();
+        assert_eq!(
+            urdf_of_model_source(&toml).unwrap(),
+            Some(d.join("robots/arm.urdf"))
+        );
+        std::fs::write(&toml, "gravity = [0.0, 0.0, -9.81]\n").unwrap();
+        assert_eq!(urdf_of_model_source(&toml).unwrap(), None);
+        let urdf = d.join("x.URDF");
+        assert_eq!(urdf_of_model_source(&urdf).unwrap(), Some(urdf.clone()));
+        std::fs::write(&toml, "urdf = 3\n").unwrap();
+        let e = urdf_of_model_source(&toml).unwrap_err().to_string();
+        assert!(e.contains("m.toml"), "{e}");
+    }
+
+    #[test]
     fn a_non_positive_primitive_is_an_error() {
         let urdf = one_visual("bad", r#"<sphere radius="-1"/>"#);
         let e = read_visuals(&urdf).unwrap_err().to_string();

@@ -66,6 +66,7 @@ fn run_and_replay(scenario: &Path, dir: &Path) -> (RunDescription, Vec<RunOutput
 struct Report {
     json: Value,
     view_shot: PathBuf,
+    plot_shot: PathBuf,
 }
 
 fn drive(page: &Path, seek: f64, dir: &Path) -> Report {
@@ -76,6 +77,7 @@ fn drive(page: &Path, seek: f64, dir: &Path) -> Report {
         web.display()
     );
     let view_shot = dir.join("view.png");
+    let plot_shot = dir.join("plot.png");
     let output = Command::new("node")
         .current_dir(&web)
         .arg("test/drive.mjs")
@@ -83,6 +85,7 @@ fn drive(page: &Path, seek: f64, dir: &Path) -> Report {
         .args(["--seek", &seek.to_string()])
         .args(["--page-shot", &dir.join("page.png").display().to_string()])
         .args(["--view-shot", &view_shot.display().to_string()])
+        .args(["--plot-shot", &plot_shot.display().to_string()])
         .output()
         .expect("node runs");
     assert!(
@@ -98,7 +101,16 @@ fn drive(page: &Path, seek: f64, dir: &Path) -> Report {
         serde_json::json!([]),
         "the page asked the network"
     );
-    Report { json, view_shot }
+    let played = json["played"].as_f64().unwrap();
+    assert!(
+        played > 0.1 && played < 5.0,
+        "0.7 s of play at 1x moved the replay by {played} s"
+    );
+    Report {
+        json,
+        view_shot,
+        plot_shot,
+    }
 }
 
 fn objects<'a>(r: &'a Report, kind: &str) -> Vec<&'a Value> {
@@ -171,9 +183,12 @@ fn coordinates_at(model: &Model, variant: &str, header: &[String], row: &[f64]) 
         .collect()
 }
 
-/// The 3D view's screenshot is not blank: many pixels differ from the background and from
+/// The background of the 3D view (`assets/replay.js`).
+const VIEW_BACKGROUND: [u8; 3] = [0xe9, 0xed, 0xf1];
+
+/// A screenshot is not blank: many pixels differ from the background and from
 /// each other.
-fn assert_not_blank(png_path: &Path) {
+fn assert_not_blank(png_path: &Path, background: [u8; 3]) {
     let decoder = png::Decoder::new(std::io::BufReader::new(
         std::fs::File::open(png_path).unwrap(),
     ));
@@ -182,7 +197,6 @@ fn assert_not_blank(png_path: &Path) {
     let info = reader.next_frame(&mut buf).unwrap();
     let channels = info.color_type.samples();
     let pixels: Vec<&[u8]> = buf[..info.buffer_size()].chunks(channels).collect();
-    let background = [0xe9u8, 0xed, 0xf1];
     let differing = pixels
         .iter()
         .filter(|p| p.iter().zip(background).any(|(a, b)| a.abs_diff(b) > 8))
@@ -242,7 +256,7 @@ fn fig2_replay_matches_the_kinematics_of_the_csv_at_100_s() {
     assert_eq!(tetrahedra.len(), paper_bodies, "one object per tetrahedron");
 
     let (header, row) = csv_row(&dir.join("timeseries.csv"), 100.0);
-    let q = coordinates_at(model, "iorac", &header, &row);
+    let q = coordinates_at(model, &d.controller.variants[0].name, &header, &row);
     let mut data = Data::new(model);
     forward_kinematics(model, &mut data, &q).unwrap();
     for o in &bodies {
@@ -296,7 +310,8 @@ fn fig2_replay_matches_the_kinematics_of_the_csv_at_100_s() {
             controller.frames()[f].name
         );
     }
-    assert_not_blank(&r.view_shot);
+    assert_not_blank(&r.view_shot, VIEW_BACKGROUND);
+    assert_not_blank(&r.plot_shot, [0xff; 3]);
 }
 
 /// A `<visual>` of the test URDF: its link, index, origin, scale and mesh file.
@@ -337,7 +352,7 @@ fn urdf_meshes_are_drawn_at_their_link_poses() {
     let r = drive(&page, t, &dir);
     let model = &d.plant.model;
     let (header, row) = csv_row(&dir.join("timeseries.csv"), t);
-    let q = coordinates_at(model, "iorac", &header, &row);
+    let q = coordinates_at(model, &d.controller.variants[0].name, &header, &row);
     let mut data = Data::new(model);
     forward_kinematics(model, &mut data, &q).unwrap();
     let link_pose = |link: &str| match model.frame_index(link) {
@@ -454,5 +469,6 @@ fn urdf_meshes_are_drawn_at_their_link_poses() {
             println!("{what}: {} vertices at their poses ({file})", drawn.len());
         }
     }
-    assert_not_blank(&r.view_shot);
+    assert_not_blank(&r.view_shot, VIEW_BACKGROUND);
+    assert_not_blank(&r.plot_shot, [0xff; 3]);
 }

@@ -1,12 +1,14 @@
 // Drives a replay page in Debian's Chromium (headless, through playwright-core) for the
 // browser test of crates/iorac-view/tests/browser.rs, which checks what this prints.
 //
-//   node test/drive.mjs --html FILE --seek T --page-shot PAGE.png --view-shot VIEW.png
+//   node test/drive.mjs --html FILE --seek T --page-shot PAGE.png --view-shot VIEW.png --plot-shot PLOT.png
 //
 // Opens FILE from disk (file://, as a user would), waits for the first rendered frame, moves
-// the time slider to T, waits for the next frame, writes a screenshot of the page and one of
-// the 3D view alone, and prints one JSON object on stdout: the time to first frame (ms after
-// navigation start), any page error, the slider's time, and every scene-graph object that
+// the time slider to T, waits for the next frame and reads the scene graph; plays for 0.7 s
+// and pauses; goes back to T and writes screenshots of the page, the 3D view and the plot.
+// Prints one JSON object on stdout: the time to first frame (ms after navigation start), any
+// page error or network request, the slider's time, how far playing moved the time, and
+// every scene-graph object that
 // carries userData.kind with its world matrix (and the start-up timings) (column-major, three.js order) and, for meshes,
 // the world positions of its vertices (at most 64).
 import fs from 'node:fs';
@@ -17,9 +19,9 @@ import { chromium } from 'playwright-core';
 const args = Object.fromEntries(
   process.argv.slice(2).reduce((pairs, a, i, all) => (a.startsWith('--') ? [...pairs, [a.slice(2), all[i + 1]]] : pairs), []),
 );
-for (const key of ['html', 'seek', 'page-shot', 'view-shot']) {
+for (const key of ['html', 'seek', 'page-shot', 'view-shot', 'plot-shot']) {
   if (!args[key]) {
-    console.error(`usage: node test/drive.mjs --html FILE --seek T --page-shot PNG --view-shot PNG (missing --${key})`);
+    console.error(`usage: node test/drive.mjs --html FILE --seek T --page-shot PNG --view-shot PNG --plot-shot PNG (missing --${key})`);
     process.exit(2);
   }
 }
@@ -72,9 +74,17 @@ try {
     });
     return { time: R.time(), slider: Number(document.getElementById('time').value), objects };
   });
+  // Play for a moment at 1x, then pause: the replay's time moves on.
+  await page.click('#play');
+  await page.waitForTimeout(700);
+  await page.click('#play');
+  const played = (await page.evaluate(() => window.ioracReplay.time())) - result.time;
+  await page.evaluate((t) => window.ioracReplay.seek(t), result.time);
+  await page.evaluate(() => new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done))));
   await page.screenshot({ path: args['page-shot'] });
+  await page.locator('#plot').screenshot({ path: args['plot-shot'] });
   await page.locator('#scene').screenshot({ path: args['view-shot'] });
-  process.stdout.write(JSON.stringify({ firstFrameMs, timings, pageError, errors, requests, ...result }) + '\n');
+  process.stdout.write(JSON.stringify({ firstFrameMs, timings, pageError, errors, requests, played, ...result }) + '\n');
 } finally {
   await context.close();
   fs.rmSync(profile, { recursive: true, force: true });
