@@ -6,6 +6,8 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+
+use iorac_view::ReplayOptions;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
@@ -33,6 +35,8 @@ pub struct Prepared {
     pub out_dir: PathBuf,
     /// The output directory relative to the report.
     pub report_dir: String,
+    /// How to write the 3D replay (`replay.html`) next to the outputs; `None`: no replay.
+    pub replay: Option<ReplayOptions>,
 }
 
 /// Loads and compiles the scenario at `path` (with `seed` replacing its seed) and its
@@ -53,6 +57,7 @@ pub fn prepare(
         analysis,
         out_dir,
         report_dir,
+        replay: None,
     })
 }
 
@@ -216,6 +221,23 @@ pub fn run_and_finish(
         .collect()
 }
 
+/// Writes the replay of `runs` into the outputs of `p` if `p.replay` asks for one, and lists
+/// it in `files` (before `summary.json`, which comes last); returns its file name.
+fn write_replay(
+    p: &Prepared,
+    runs: &[RunOutput],
+    files: &mut Vec<String>,
+) -> Result<Option<String>, CliError> {
+    let Some(options) = &p.replay else {
+        return Ok(None);
+    };
+    iorac_view::write_replay_with(&p.description, runs, &p.out_dir, options)
+        .map_err(|e| CliError::input("replay", e.to_string()))?;
+    let name = iorac_view::REPLAY_FILE.to_string();
+    files.insert(files.len().saturating_sub(1), name.clone());
+    Ok(Some(name))
+}
+
 /// A scenario's analysed and written results.
 #[derive(Debug)]
 pub struct Finished {
@@ -256,7 +278,8 @@ fn finish_failed(
         scenario: d.path.display().to_string(),
         source,
     };
-    let files = write_data(d, runs, &[], &p.out_dir).map_err(write)?;
+    let mut files = write_data(d, runs, &[], &p.out_dir).map_err(write)?;
+    let replay = write_replay(p, runs, &mut files)?;
     let document = summary_document(
         d,
         runs,
@@ -293,6 +316,7 @@ fn finish_failed(
                     .collect(),
             }],
             wall_time_s: wall_s,
+            replay: replay.clone(),
         },
         claims: Vec::new(),
         overview: None,
@@ -330,7 +354,8 @@ pub fn finish(p: &Prepared, runs: &[RunOutput], wall_s: Option<f64>) -> Result<F
         overview = outcome.overview;
     }
     tables.extend(generic_tables(&generic));
-    let files = write_data(d, runs, &figures, &p.out_dir).map_err(write)?;
+    let mut files = write_data(d, runs, &figures, &p.out_dir).map_err(write)?;
+    let replay = write_replay(p, runs, &mut files)?;
     let json = |v: serde_json::Result<serde_json::Value>| {
         v.map_err(|e| CliError::Write {
             scenario: scenario.clone(),
@@ -355,6 +380,7 @@ pub fn finish(p: &Prepared, runs: &[RunOutput], wall_s: Option<f64>) -> Result<F
             claims: claims.clone(),
             tables,
             wall_time_s: wall_s,
+            replay: replay.clone(),
         },
         claims,
         overview,

@@ -25,7 +25,9 @@ sanity checks listed apart, and the Fig. 6 overview across the wrist-exoskeleton
 <out>/seeds/<scenario>-<seed>/). Every scenario is loaded and checked before the first run;
 all runs share a pool of --jobs threads (results do not depend on it), and each scenario is
 analysed and written as soon as its runs are done. Each timeseries.csv is decimated to about
-6 MB (--full-csv writes every sample; the figures of merit always use every sample). While a
+3 MB (--full-csv writes every sample; the figures of merit always use every sample), and
+each scenario gets a 3D replay, replay.html of 3 MB at most, linked from REPORT.md
+(--no-replay: none; 'iorac view' writes a larger one from the outputs). While a
 scenario directory is written it holds a file INCOMPLETE; a complete one has summary.json and
 no INCOMPLETE (REPORT.md is written last). Claims that do not hold do not make the command
 fail; errors do (one line on stderr, exit 1).";
@@ -54,10 +56,13 @@ pub struct ReproduceArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// Write every sample to each timeseries.csv (by default each is decimated to about 6 MB,
+    /// Write every sample to each timeseries.csv (by default each is decimated to about 3 MB,
     /// keeping the whole output under 100 MB; the figures of merit always use every sample).
     #[arg(long)]
     pub full_csv: bool,
+    /// Write no 3D replay (by default each scenario gets replay.html, see `iorac view`).
+    #[arg(long)]
+    pub no_replay: bool,
 }
 
 /// The scenario files of `dir`: every `*.toml`, sorted by file name.
@@ -89,7 +94,7 @@ fn stem(path: &Path) -> String {
 }
 
 /// CSV bytes per scenario `iorac reproduce` aims at by default (`--full-csv`: no limit).
-pub const CSV_BUDGET_BYTES: f64 = 6e6;
+pub const CSV_BUDGET_BYTES: f64 = 3e6;
 
 /// Characters per CSV value, for the budget (a full-precision number and its comma).
 const CSV_BYTES_PER_VALUE: f64 = 20.0;
@@ -104,6 +109,10 @@ pub fn budget_stride(d: &iorac_sim::scenario::RunDescription) -> usize {
     let stride = (bytes / CSV_BUDGET_BYTES).ceil().max(1.0) as usize;
     stride.max(d.output.csv_stride)
 }
+
+/// Largest replay file per scenario `iorac reproduce` writes (bytes; the frame rate is
+/// lowered until the replay fits).
+pub const REPLAY_BUDGET_BYTES: usize = 3_000_000;
 
 /// One line of the multi-seed table: scenario, seed, (claim id, holds) per claim.
 type SeedRow = (String, u64, Vec<(String, bool)>);
@@ -151,6 +160,14 @@ pub fn run_reproduce(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<()
     if !args.full_csv {
         for p in &mut prepared {
             p.description.output.csv_stride = budget_stride(&p.description);
+        }
+    }
+    if !args.no_replay {
+        for p in prepared.iter_mut().take(base) {
+            p.replay = Some(iorac_view::ReplayOptions {
+                max_bytes: REPLAY_BUDGET_BYTES,
+                ..iorac_view::ReplayOptions::default()
+            });
         }
     }
     let report_path = args.out.join("REPORT.md");
@@ -205,9 +222,15 @@ pub fn run_reproduce(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<()
         if args.full_csv {
             "Every timeseries.csv holds every sample (--full-csv)."
         } else {
-            "Each timeseries.csv is decimated to about 6 MB (its stride is in its summary.json; --full-csv writes every sample); every figure of merit uses every sample."
+            "Each timeseries.csv is decimated to about 3 MB (its stride is in its summary.json; --full-csv writes every sample); every figure of merit uses every sample."
         }
     );
+    if !args.no_replay {
+        preamble.push_str(&format!(
+            " Each section links a 3D replay of its runs (replay.html, at most {} MB, opens in a browser with no network; `iorac view <dir>` writes one of up to 19 MB from the written outputs).",
+            REPLAY_BUDGET_BYTES as f64 / 1e6
+        ));
+    }
     if !args.seeds.is_empty() {
         preamble.push_str("\n\n## Verdicts over seeds\n\n| scenario | seed | claims holding | claims not holding |\n|---|---|---|---|\n");
         for (name, seed, claims) in &seed_rows {
@@ -235,5 +258,19 @@ pub fn run_reproduce(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<()
     match CliError::failed(&failures) {
         Some(e) => Err(e),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn help_states_the_budgets_in_force() {
+        let csv = format!("about {} MB", CSV_BUDGET_BYTES / 1e6);
+        let replay = format!("{} MB at most", REPLAY_BUDGET_BYTES as f64 / 1e6);
+        let help = LONG_ABOUT.replace('\n', " ");
+        assert!(help.contains(&csv), "help lacks '{csv}'");
+        assert!(help.contains(&replay), "help lacks '{replay}'");
     }
 }

@@ -50,12 +50,16 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Also write DIR/replay.html, a 3D replay of the run (see `iorac view --help`).
+    #[arg(long)]
+    pub view: bool,
 }
 
 /// Runs `iorac run`, printing what was written and the claims' verdicts to `stdout`.
 pub fn run(args: &RunArgs, stdout: &mut impl Write) -> Result<(), CliError> {
     let start = std::time::Instant::now();
-    let prepared = prepare(&args.scenario, args.seed, args.out.clone(), ".".into())?;
+    let mut prepared = prepare(&args.scenario, args.seed, args.out.clone(), ".".into())?;
+    prepared.replay = args.view.then(iorac_view::ReplayOptions::default);
     check_output_dir(&args.out)?;
     let prepared = [prepared];
     begin(&prepared)?;
@@ -88,6 +92,9 @@ pub fn run(args: &RunArgs, stdout: &mut impl Write) -> Result<(), CliError> {
             c.measured
         )
         .map_err(w)?;
+    }
+    if let Some(name) = &finished.section.replay {
+        crate::view_cmd::report(&args.out.join(name), stdout)?;
     }
     Ok(())
 }

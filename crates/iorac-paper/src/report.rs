@@ -70,6 +70,8 @@ pub struct ReportSection {
     pub tables: Vec<Table>,
     /// Wall time (s), if measured.
     pub wall_time_s: Option<f64>,
+    /// File name of its 3D replay in `output_dir`, if one was written.
+    pub replay: Option<String>,
 }
 
 /// A number with 4 significant digits (scientific outside 1e-3 .. 1e5; "inf", "-inf", "NaN").
@@ -361,6 +363,12 @@ pub fn report_markdown(sections: &[ReportSection], preamble: &str) -> String {
         if let Some(w) = s.wall_time_s {
             out.push_str(&format!(" Wall time {w:.1} s."));
         }
+        if let Some(r) = &s.replay {
+            out.push_str(&format!(
+                " 3D replay: [{dir}/{r}]({dir}/{r}) (open in a browser).",
+                dir = s.output_dir
+            ));
+        }
         out.push_str("\n\n");
         for f in &s.figures {
             out.push_str(&format!(
@@ -433,6 +441,7 @@ mod tests {
             ],
             tables: vec![],
             wall_time_s: None,
+            replay: None,
         };
         let md = report_markdown(&[section], "p");
         let paper = md.find("**Claims of the paper**").expect("paper section");

@@ -6,8 +6,8 @@
 //! sample): the shared columns `t, r.<c>.., rdot.<c>.., [w.<motor>..], [u_user.<name>..]`,
 //! then for each feedback variant its columns prefixed with `<variant>.`: `q.<joint>..,
 //! qdot.<joint>.., [q_hat.<c>.., qdot_hat.<c>..], p_hat.<block>.<parameter>..,
-//! u.<motor>.., u_b.<motor>.., [u_cmd.<motor>.., sup.flags.<motor>.., sup.safe_state,
-//! sup.fault], [residual], [est.<quantity>..]` (see [`crate::runner`] for
+//! u.<motor>.., u_b.<motor>.., [u_cmd.<motor>.., supervisor.flags.<motor>.., supervisor.safe_state,
+//! supervisor.fault], [residual], [est.<quantity>..]` (see [`crate::runner`] for
 //! the meaning at a sample). Numbers use the shortest round-trip formatting, so the file is
 //! bit-reproducible. A run that ended early (a diverging loop) has `NaN` after its last
 //! sample, and `summary.json` lists it under `failed_runs`.

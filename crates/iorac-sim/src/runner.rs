@@ -13,7 +13,7 @@
 //!    before step n), `[q_hat, qdot_hat]` (what the estimator gave the controller),
 //!    `p_hat` (the estimate used at t_n, before its update), `u, u_b` (the held motor
 //!    torque applied during step n and the feedback part of the controller's last command),
-//!    with a supervisor `[u_cmd, sup.flags, sup.safe_state, sup.fault]` (the controller's
+//!    with a supervisor `[u_cmd, supervisor.flags, supervisor.safe_state, supervisor.fault]` (the controller's
 //!    command before the supervisor; per motor the interventions of the period as a bit
 //!    mask: 1 torque saturation, 2 torque rate, 4 position limit, 8 velocity limit,
 //!    16 non-finite measurement, 32 non-finite command; 1 in the safe state; the fault
@@ -226,12 +226,12 @@ pub struct RunOutput {
     pub adaptation: Option<AdaptationCounts>,
 }
 
-/// Fault names in the order of the `sup.fault` codes (code = 1 + index).
+/// Fault names in the order of the `supervisor.fault` codes (code = 1 + index).
 pub fn fault_names() -> Vec<&'static str> {
     Fault::ALL.iter().map(|f| f.name()).collect()
 }
 
-/// The `sup.flags` bit mask of channel `c` (runner module doc).
+/// The `supervisor.flags` bit mask of channel `c` (runner module doc).
 fn intervention_mask(status: &SupervisorStatus, c: usize) -> f64 {
     JointIntervention::ALL
         .iter()
@@ -241,7 +241,7 @@ fn intervention_mask(status: &SupervisorStatus, c: usize) -> f64 {
         .sum()
 }
 
-/// The `sup.fault` code of a fault.
+/// The `supervisor.fault` code of a fault.
 fn fault_code(fault: Option<Fault>) -> f64 {
     fault.map_or(0.0, |f| {
         Fault::ALL
@@ -327,9 +327,9 @@ impl RecordLayout {
         push_group(&mut names, "u_b", &d.plant.motor_names);
         if d.controller.supervisor.is_some() {
             push_group(&mut names, "u_cmd", &d.plant.motor_names);
-            push_group(&mut names, "sup.flags", &d.plant.motor_names);
-            names.push("sup.safe_state".into());
-            names.push("sup.fault".into());
+            push_group(&mut names, "supervisor.flags", &d.plant.motor_names);
+            names.push("supervisor.safe_state".into());
+            names.push("supervisor.fault".into());
         }
         if d.plant.closure.is_some() {
             names.push("residual".into());

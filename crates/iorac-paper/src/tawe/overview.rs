@@ -239,5 +239,6 @@ pub fn overview(entries: &[Entry]) -> Option<ReportSection> {
         claims,
         tables,
         wall_time_s: None,
+        replay: None,
     })
 }
