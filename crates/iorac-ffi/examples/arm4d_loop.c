@@ -55,7 +55,7 @@ int main(int argc, char **argv) {
     /* The loop: per plant sample, the controller every control_every samples. */
     for (size_t k = 1; k <= timing.samples; ++k) {
         if (check(iorac_plant_state(plant, &t, q, qdot, n), "plant state")) return 1;
-        t = (double)(k - 1) * timing.sim_step_s;
+        t = (double)(k - 1) / timing.sim_rate_hz;
         if (check(iorac_scenario_reference(scenario, t, r, rdot, rddot, n), "reference")) return 1;
         if (k % timing.control_every == 0) {
             IoracStatus s = iorac_controller_step(controller, t, q, qdot, n, r, rdot, rddot, n, u, nu);

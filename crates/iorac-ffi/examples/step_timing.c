@@ -46,7 +46,7 @@ int main(int argc, char **argv) {
     double u[N] = {0}, t = 0.0;
     /* Record BATCH closed-loop control instants (2 s at 500 Hz). */
     for (size_t k = 1, i = 0; i < BATCH; ++k) {
-        t = (double)(k - 1) * timing.sim_step_s;
+        t = (double)(k - 1) / timing.sim_rate_hz;
         iorac_plant_state(plant, NULL, q[i], qdot[i], N);
         iorac_scenario_reference(scenario, t, r[i], rdot[i], rddot[i], N);
         if (k % timing.control_every == 0) {

@@ -53,7 +53,7 @@ fn the_control_loop_does_not_allocate() {
     let (allocations, statuses) = iorac_testkit::count_allocations(|| {
         let mut worst = IoracStatus::Ok;
         for k in 1..=500usize {
-            let tk = (k - 1) as f64 * timing.sim_step_s;
+            let tk = (k - 1) as f64 / timing.sim_rate_hz;
             let mut s = [IoracStatus::Ok; 6];
             unsafe {
                 s[0] = iorac_plant_state(plant, &mut t, q.as_mut_ptr(), qdot.as_mut_ptr(), n);

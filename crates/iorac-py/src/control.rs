@@ -16,7 +16,7 @@ use pyo3::types::PyDict;
 use crate::arrays::{matrix, vector, vector_out, ArrayArg};
 use crate::error;
 use crate::model::PyModel;
-use numpy::PyUntypedArrayMethods;
+use numpy::PyArrayMethods;
 
 fn session(e: SessionError) -> PyErr {
     match e {
@@ -205,9 +205,63 @@ impl PyScenario {
 /// Everything one control step computed (paper notation), as numpy arrays.
 #[pyclass(module = "iorac", name = "ControlOutput", frozen)]
 pub struct PyControlOutput {
-    out: ControlOutput,
-    p_hat: Vec<f64>,
+    /// `u, u_b, u_b_motor, u_c, feedforward, eps, eps_dot, xi, zeta, zeta_dot, J_p
+    /// (column-major), p_hat`, one after the other (one allocation per step).
+    values: Vec<f64>,
+    motors: usize,
+    controlled: usize,
+    parameters: usize,
     t: f64,
+}
+
+/// The quantities of [`PyControlOutput`] in storage order.
+#[derive(Clone, Copy)]
+enum Field {
+    U,
+    UB,
+    UBMotor,
+    UC,
+    Feedforward,
+    Eps,
+    EpsDot,
+    Xi,
+    Zeta,
+    ZetaDot,
+    Jp,
+    PHat,
+}
+
+impl PyControlOutput {
+    fn new(out: &ControlOutput, p_hat: &[f64], t: f64) -> Self {
+        let (nu, m, np) = (out.u.len(), out.xi.len(), p_hat.len());
+        let mut values = Vec::with_capacity(2 * nu + 8 * m + np * m + np);
+        for v in [&out.u, &out.u_b, &out.u_b_motor, &out.u_c, &out.feedforward] {
+            values.extend_from_slice(v.as_slice());
+        }
+        for v in [&out.eps, &out.eps_dot, &out.xi, &out.zeta, &out.zeta_dot] {
+            values.extend_from_slice(v.as_slice());
+        }
+        values.extend_from_slice(out.jp.as_slice());
+        values.extend_from_slice(p_hat);
+        Self {
+            values,
+            motors: nu,
+            controlled: m,
+            parameters: np,
+            t,
+        }
+    }
+
+    fn field(&self, f: Field) -> &[f64] {
+        let (nu, m, np) = (self.motors, self.controlled, self.parameters);
+        let sizes = [nu, m, nu, m, m, m, m, m, m, m, np * m, np];
+        let start: usize = sizes[..f as usize].iter().sum();
+        &self.values[start..start + sizes[f as usize]]
+    }
+
+    fn array<'py>(&self, py: Python<'py>, f: Field) -> Bound<'py, numpy::PyArray1<f64>> {
+        vector_out(py, self.field(f))
+    }
 }
 
 #[pymethods]
@@ -220,69 +274,74 @@ impl PyControlOutput {
     /// Motor command ``u`` (Eq. 2), one per motor.
     #[getter]
     fn u<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vector_out(py, self.out.u.as_slice())
+        self.array(py, Field::U)
     }
     /// Feedback term ``u_b`` (generalized, one per controlled coordinate).
     #[getter]
     fn u_b<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vector_out(py, self.out.u_b.as_slice())
+        self.array(py, Field::UB)
     }
     /// Feedback part of the motor command, ``J_u (J_u^T J_u)^-1 u_b``.
     #[getter]
     fn u_b_motor<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vector_out(py, self.out.u_b_motor.as_slice())
+        self.array(py, Field::UBMotor)
     }
     /// Generalized control ``u_c = J_p^T p_hat + u_f + u_b`` (Eq. 14a).
     #[getter]
     fn u_c<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vector_out(py, self.out.u_c.as_slice())
+        self.array(py, Field::UC)
     }
     /// Feed-forward ``J_p^T p_hat + u_f`` (estimate before the update).
     #[getter]
     fn feedforward<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vector_out(py, self.out.feedforward.as_slice())
+        self.array(py, Field::Feedforward)
     }
     /// Tracking error ``eps = q - r`` (Eq. 4).
     #[getter]
     fn eps<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vector_out(py, self.out.eps.as_slice())
+        self.array(py, Field::Eps)
     }
     /// Its rate ``eps_dot = qdot - rdot``.
     #[getter]
     fn eps_dot<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vector_out(py, self.out.eps_dot.as_slice())
+        self.array(py, Field::EpsDot)
     }
     /// ``xi = eps_dot + K1 eps`` (Eq. 15a).
     #[getter]
     fn xi<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vector_out(py, self.out.xi.as_slice())
+        self.array(py, Field::Xi)
     }
     /// ``zeta = rdot - K1 eps`` (Eq. 15a).
     #[getter]
     fn zeta<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vector_out(py, self.out.zeta.as_slice())
+        self.array(py, Field::Zeta)
     }
     /// ``zeta_dot = rddot - K1 eps_dot``.
     #[getter]
     fn zeta_dot<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vector_out(py, self.out.zeta_dot.as_slice())
+        self.array(py, Field::ZetaDot)
     }
     /// Parameter Jacobian ``J_p`` (Eq. 16), ``(n_parameters, n_controlled)``.
     #[getter]
     fn jp<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
-        matrix(py, &self.out.jp)
+        let jp = nalgebra::DMatrix::from_column_slice(
+            self.parameters,
+            self.controlled,
+            self.field(Field::Jp),
+        );
+        matrix(py, &jp)
     }
     /// The parameter estimate after this step's update (the next step's).
     #[getter]
     fn p_hat<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        vector_out(py, &self.p_hat)
+        self.array(py, Field::PHat)
     }
     fn __repr__(&self) -> String {
         format!(
             "ControlOutput(t={}, u={:?}, xi={:?})",
             self.t,
-            self.out.u.as_slice(),
-            self.out.xi.as_slice()
+            self.field(Field::U),
+            self.field(Field::Xi)
         )
     }
 }
@@ -292,6 +351,8 @@ impl PyControlOutput {
 #[pyclass(module = "iorac", name = "Controller")]
 pub struct PyController {
     inner: ScenarioController,
+    /// `q, qdot` (n each) then `r, rdot, rddot` (m each): the inputs of a step.
+    inputs: Vec<f64>,
 }
 
 impl PyController {
@@ -306,7 +367,11 @@ impl PyController {
             },
         };
         let inner = ScenarioController::new(scenario, index).map_err(session)?;
-        Ok(Self { inner })
+        let d = inner.dimensions();
+        Ok(Self {
+            inner,
+            inputs: vec![0.0; 2 * d.coordinates + 3 * d.controlled],
+        })
     }
 }
 
@@ -334,28 +399,31 @@ impl PyController {
     fn step(
         &mut self,
         t: f64,
-        q: ArrayArg<'_>,
-        qdot: ArrayArg<'_>,
-        r: ArrayArg<'_>,
-        rdot: ArrayArg<'_>,
-        rddot: ArrayArg<'_>,
+        q: &Bound<'_, PyAny>,
+        qdot: &Bound<'_, PyAny>,
+        r: &Bound<'_, PyAny>,
+        rdot: &Bound<'_, PyAny>,
+        rddot: &Bound<'_, PyAny>,
     ) -> PyResult<PyControlOutput> {
         let d = self.inner.dimensions();
-        let q = slice_or_copy("q", &q, d.coordinates)?;
-        let qdot = slice_or_copy("qdot", &qdot, d.coordinates)?;
-        let r = slice_or_copy("r", &r, d.controlled)?;
-        let rdot = slice_or_copy("rdot", &rdot, d.controlled)?;
-        let rddot = slice_or_copy("rddot", &rddot, d.controlled)?;
-        let out = self
-            .inner
-            .step(t, &q, &qdot, &r, &rdot, &rddot)
-            .map_err(session)?
-            .clone();
-        Ok(PyControlOutput {
-            out,
-            p_hat: self.inner.p_hat().as_slice().to_vec(),
+        let (n, m) = (d.coordinates, d.controlled);
+        let (qs, rest) = self.inputs.split_at_mut(n);
+        let (qdots, rest) = rest.split_at_mut(n);
+        let (rs, rest) = rest.split_at_mut(m);
+        let (rdots, rddots) = rest.split_at_mut(m);
+        read_into("q", q, qs)?;
+        read_into("qdot", qdot, qdots)?;
+        read_into("r", r, rs)?;
+        read_into("rdot", rdot, rdots)?;
+        read_into("rddot", rddot, rddots)?;
+        self.inner
+            .step(t, qs, qdots, rs, rdots, rddots)
+            .map_err(session)?;
+        Ok(PyControlOutput::new(
+            self.inner.output(),
+            self.inner.p_hat().as_slice(),
             t,
-        })
+        ))
     }
 
     /// The current parameter estimate (after the last update).
@@ -386,18 +454,22 @@ impl PyController {
     }
 }
 
-/// A vector argument of length `n`: borrowed when contiguous float64, else converted.
-fn slice_or_copy<'a>(
-    name: &str,
-    a: &'a ArrayArg<'_>,
-    n: usize,
-) -> PyResult<std::borrow::Cow<'a, [f64]>> {
-    if let Ok(s) = a.as_slice() {
-        if s.len() == n && a.shape().len() == 1 {
-            return Ok(std::borrow::Cow::Borrowed(s));
+/// Copies a vector argument of length `buf.len()` into `buf`: directly from a contiguous
+/// float64 array, else through numpy's conversion (lists, other dtypes).
+fn read_into(name: &str, a: &Bound<'_, PyAny>, buf: &mut [f64]) -> PyResult<()> {
+    if let Ok(array) = a.cast::<numpy::PyArray1<f64>>() {
+        // SAFETY: the slice is copied at once while the GIL is held; no Python code runs
+        // meanwhile, so nothing can resize or write the array.
+        if let Ok(s) = unsafe { array.as_slice() } {
+            if s.len() == buf.len() {
+                buf.copy_from_slice(s);
+                return Ok(());
+            }
         }
     }
-    Ok(std::borrow::Cow::Owned(vector(name, a, n)?))
+    let converted: ArrayArg<'_> = a.extract()?;
+    buf.copy_from_slice(&vector(name, &converted, buf.len())?);
+    Ok(())
 }
 
 /// The simulated true system of a scenario (true parameters; closed chains by constrained
