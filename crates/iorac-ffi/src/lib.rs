@@ -505,6 +505,22 @@ pub unsafe extern "C" fn iorac_controller_create(
     })
 }
 
+/// The controller of variant `variant` of a scenario just made (`status`), which is then
+/// destroyed.
+unsafe fn controller_of_new_scenario(
+    status: IoracStatus,
+    scenario: *mut IoracScenario,
+    variant: usize,
+    out: *mut *mut IoracController,
+) -> IoracStatus {
+    if status != IoracStatus::Ok {
+        return status;
+    }
+    let status = unsafe { iorac_controller_create(scenario, variant, out) };
+    unsafe { iorac_scenario_destroy(scenario) };
+    status
+}
+
 /// [`iorac_scenario_load`] then [`iorac_controller_create`]: the controller of a scenario
 /// file, with `controller_model` (NULL: the scenario's) as the controller's model file.
 #[no_mangle]
@@ -516,12 +532,7 @@ pub unsafe extern "C" fn iorac_controller_create_from_files(
 ) -> IoracStatus {
     let mut scenario = std::ptr::null_mut();
     let status = unsafe { iorac_scenario_load(scenario_path, controller_model, &mut scenario) };
-    if status != IoracStatus::Ok {
-        return status;
-    }
-    let status = unsafe { iorac_controller_create(scenario, variant, out) };
-    unsafe { iorac_scenario_destroy(scenario) };
-    status
+    unsafe { controller_of_new_scenario(status, scenario, variant, out) }
 }
 
 /// [`iorac_scenario_from_toml`] then [`iorac_controller_create`].
@@ -534,12 +545,7 @@ pub unsafe extern "C" fn iorac_controller_create_from_toml(
 ) -> IoracStatus {
     let mut scenario = std::ptr::null_mut();
     let status = unsafe { iorac_scenario_from_toml(toml, base_dir, &mut scenario) };
-    if status != IoracStatus::Ok {
-        return status;
-    }
-    let status = unsafe { iorac_controller_create(scenario, variant, out) };
-    unsafe { iorac_scenario_destroy(scenario) };
-    status
+    unsafe { controller_of_new_scenario(status, scenario, variant, out) }
 }
 
 /// Frees a controller (NULL is accepted).

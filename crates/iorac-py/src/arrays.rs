@@ -76,6 +76,23 @@ pub fn batch_or(
     }
 }
 
+/// The states `(q, qdot, v, a)` of the Slotine-Li terms: `v` defaults to `qdot`, `a` to
+/// zeros; all with the same number of states.
+pub fn slotine_li_states(
+    n: usize,
+    q: &ArrayArg<'_>,
+    qdot: &ArrayArg<'_>,
+    v: Option<&ArrayArg<'_>>,
+    a: Option<&ArrayArg<'_>>,
+) -> PyResult<[Batch; 4]> {
+    let q = batch("q", q, n)?;
+    let qdot = batch("qdot", qdot, n)?;
+    same_rows(&q, &[("qdot", &qdot)])?;
+    let v = batch_or("v", v, n, &q, |k| qdot.row(k).to_vec())?;
+    let a = batch_or("a", a, n, &q, |_| vec![0.0; n])?;
+    Ok([q, qdot, v, a])
+}
+
 /// Checks that the batches have the same number of states as `first`.
 pub fn same_rows(first: &Batch, others: &[(&str, &Batch)]) -> PyResult<()> {
     for (name, b) in others {

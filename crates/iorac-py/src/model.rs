@@ -15,7 +15,9 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arrays::{batch, batch_or, matrix, same_rows, vector, vector_out, ArrayArg, Stack};
+use crate::arrays::{
+    batch, matrix, same_rows, slotine_li_states, vector, vector_out, ArrayArg, Stack,
+};
 use crate::error;
 
 /// Parses a factorisation name.
@@ -400,11 +402,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let f = self::factorisation(factorisation)?;
         let n = self.model.nq();
-        let q = batch("q", &q, n)?;
-        let qdot = batch("qdot", &qdot, n)?;
-        same_rows(&q, &[("qdot", &qdot)])?;
-        let v = batch_or("v", v.as_ref(), n, &q, |k| qdot.row(k).to_vec())?;
-        let a = batch_or("a", a.as_ref(), n, &q, |_| vec![0.0; n])?;
+        let [q, qdot, v, a] = slotine_li_states(n, &q, &qdot, v.as_ref(), a.as_ref())?;
         let mut out = Stack::new(&q, &[n]);
         for k in 0..q.rows {
             let tau = inverse_dynamics(
@@ -436,11 +434,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let f = self::factorisation(factorisation)?;
         let n = self.model.nq();
-        let q = batch("q", &q, n)?;
-        let qdot = batch("qdot", &qdot, n)?;
-        same_rows(&q, &[("qdot", &qdot)])?;
-        let v = batch_or("v", v.as_ref(), n, &q, |k| qdot.row(k).to_vec())?;
-        let a = batch_or("a", a.as_ref(), n, &q, |_| vec![0.0; n])?;
+        let [q, qdot, v, a] = slotine_li_states(n, &q, &qdot, v.as_ref(), a.as_ref())?;
         let np = self.model.parameter_names().len();
         let mut out = Stack::new(&q, &[n, np]);
         for k in 0..q.rows {
@@ -474,11 +468,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyDict>> {
         let f = self::factorisation(factorisation)?;
         let n = self.model.nq();
-        let q = batch("q", &q, n)?;
-        let qdot = batch("qdot", &qdot, n)?;
-        same_rows(&q, &[("qdot", &qdot)])?;
-        let v = batch_or("v", v.as_ref(), n, &q, |k| qdot.row(k).to_vec())?;
-        let a = batch_or("a", a.as_ref(), n, &q, |_| vec![0.0; n])?;
+        let [q, qdot, v, a] = slotine_li_states(n, &q, &qdot, v.as_ref(), a.as_ref())?;
         let np = self.model.parameter_names().len();
         let mut m_out = Stack::new(&q, &[n, n]);
         let mut c_out = Stack::new(&q, &[n, n]);
