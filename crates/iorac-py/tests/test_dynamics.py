@@ -187,3 +187,34 @@ def test_errors_carry_the_library_messages(root, tmp_path):
         model.frame_pose(np.zeros(3), "nowhere")
     with pytest.raises(iorac.IoracError, match="tree"):
         model.reduced_dynamics(np.zeros(3), np.zeros(3))
+
+
+def test_plant_view_equals_the_cli(root, iorac_bin, tmp_path):
+    path = "models/arm4d/controller_body2.toml"
+    view = iorac.PlantView.from_model_file(root / path)
+    states = random_states(view.nq, 3, 4, with_va=False)
+    rng = np.random.default_rng(5)
+    for s in states:
+        s["zeta"] = rng.uniform(-1, 1, view.nq).tolist()
+        s["zeta_dot"] = rng.uniform(-1, 1, view.nq).tolist()
+    report = cli_dynamics(iorac_bin, root, ["--model", path], states, tmp_path)
+    assert view.parameter_names == report["uncertain_parameter_names"]
+    p = rng.uniform(-1, 1, view.np)
+    for s, r in zip(states, report["states"]):
+        known = view.evaluate(s["q"], s["qdot"], s["zeta"], s["zeta_dot"])
+        assert np.array_equal(known["J_p"], r["J_p"])
+        assert np.array_equal(known["feedforward"], r["u_f"])
+        with_p = view.evaluate(s["q"], s["qdot"], s["zeta"], s["zeta_dot"], p)
+        assert np.allclose(with_p["feedforward"], r["u_f"] + np.array(r["J_p"]).T @ p,
+                           rtol=0, atol=1e-12)
+    # the scenario's controller uses the same view: its feed-forward at p_hat0
+    scenario = iorac.Scenario(root / "scenarios/fig2.toml")
+    from_scenario = iorac.PlantView.from_scenario(scenario)
+    assert from_scenario.parameter_names == scenario.parameter_names
+    controller = scenario.controller()
+    q, qd = np.array([0.5, -1.0, -0.7, 1.0]), np.array([0.1, 0.2, -0.3, 0.4])
+    r, rdot, rddot = scenario.reference(0.1)
+    out = controller.step(0.1, q, qd, r, rdot, rddot)
+    view_out = from_scenario.evaluate(q, qd, out.zeta, out.zeta_dot, scenario.p_hat0, t=0.1)
+    assert np.array_equal(view_out["feedforward"], out.feedforward)
+    assert np.array_equal(view_out["J_p"], out.jp)

@@ -6,6 +6,8 @@ The Rust library behind the ``iorac`` command, from Python, numpy arrays in and 
   ``M(q)``, ``C(q, qdot)``, ``g(q)``, inverse dynamics, the Slotine-Li torque, the
   regressor ``Y`` (``Y @ parameters = tau``, Eq. 16), frame poses and Jacobians, and the
   closed-chain reduction ``T``, ``M_r``, ``h_r`` (Eq. 23); one state or a batch.
+* :class:`PlantView` -- the plant view of Eqs. (15b)-(16): ``J_p^T p_hat + u_f`` and
+  ``J_p`` of the uncertain parameters of a model file or a scenario.
 * :class:`Scenario` -- a scenario file (``scenarios/*.toml``), a TOML text or a dict.
 * :class:`Controller` -- the controller of a feedback variant; :meth:`Controller.step`
   returns a :class:`ControlOutput` (``u``, ``u_b``, ``p_hat``, ``xi``, ...).
@@ -31,6 +33,7 @@ from ._iorac import (
     IoracError,
     Model,
     Plant,
+    PlantView,
     Scenario,
     __version__,
 )
@@ -42,6 +45,7 @@ __all__ = [
     "IoracError",
     "Model",
     "Plant",
+    "PlantView",
     "RunResult",
     "Scenario",
     "__version__",

@@ -109,6 +109,29 @@ class Model:
         self, q: ArrayLike, qdot: ArrayLike, factorisation: str = "christoffel"
     ) -> Dict[str, Array]: ...
 
+class PlantView:
+    """The plant view of a tree (Eqs. 15b-16): feed-forward and J_p."""
+
+    @staticmethod
+    def from_model_file(path: PathLike, factorisation: str = "christoffel") -> "PlantView": ...
+    @staticmethod
+    def from_scenario(scenario: "Scenario") -> "PlantView": ...
+    @property
+    def nq(self) -> int: ...
+    @property
+    def np(self) -> int: ...
+    @property
+    def parameter_names(self) -> List[str]: ...
+    def evaluate(
+        self,
+        q: ArrayLike,
+        qdot: ArrayLike,
+        zeta: ArrayLike,
+        zeta_dot: ArrayLike,
+        p_hat: Optional[ArrayLike] = None,
+        t: float = 0.0,
+    ) -> Dict[str, Array]: ...
+
 class Scenario:
     """A compiled scenario file (models, timing, blocks, gains, variants, signals)."""
 
