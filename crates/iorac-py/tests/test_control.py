@@ -90,7 +90,7 @@ def test_run_threads_and_variants(root, tmp_path):
 
 
 def test_scenario_from_text_and_from_dict_equal_the_file(root, fig2_short):
-    import tomllib
+    tomllib = pytest.importorskip("tomllib")  # Python >= 3.11
 
     text = fig2_short.read_text()
     from_file = iorac.Scenario(fig2_short)
