@@ -13,7 +13,8 @@
 //!    before step n), `[q_hat, qdot_hat]` (what the estimator gave the controller),
 //!    `p_hat` (the estimate used at t_n, before its update), `u, u_b` (the held motor
 //!    torque applied during step n and the feedback part of the controller's last command),
-//!    with a supervisor `[u_cmd, supervisor.flags, supervisor.safe_state, supervisor.fault]` (the controller's
+//!    with a supervisor `[u_cmd, supervisor.flags, supervisor.safe_state,
+//!    supervisor.fault]` (the controller's
 //!    command before the supervisor; per motor the interventions of the period as a bit
 //!    mask: 1 torque saturation, 2 torque rate, 4 position limit, 8 velocity limit,
 //!    16 non-finite measurement, 32 non-finite command; 1 in the safe state; the fault
