@@ -1,7 +1,9 @@
 //! J_p of the Arm4D controller model (paper Eq. 15b) against the reference fixture
 //! `model_points.json` (issue acceptance 1): `J_p_exact_python` is the authors' J_p with
 //! exact Jacobian rates (inertial rows with the `+J_w^T S(w) I J_w` rotational form, i.e.
-//! the body-Jacobian factorisation), and `J_p` is the authors' forward-difference version.
+//! the body-Jacobian factorisation), and `J_p` is the authors' forward-difference version;
+//! `J_p_body2_only` is the forward-difference J_p of the 7-parameter controller model of
+//! paper Fig. 2 (forearm unknown).
 
 use iorac_control::{blocks_from_entries, CoriolisMode, PlantModel, TreePlant};
 use iorac_dynamics::model_file::{load_model_file, parse_model_file};
@@ -36,14 +38,15 @@ fn matrix(v: &Value) -> DMatrix<f64> {
 }
 
 fn plant(mode: CoriolisMode) -> TreePlant {
-    let path = root().join("models/arm4d/controller_both.toml");
+    plant_of("controller_both.toml", mode)
+}
+
+/// The plant view of the controller model `models/arm4d/<file>`.
+fn plant_of(file: &str, mode: CoriolisMode) -> TreePlant {
+    let path = root().join("models/arm4d").join(file);
     let model = load_model_file(&path).unwrap();
-    let file = parse_model_file(
-        &std::fs::read_to_string(&path).unwrap(),
-        "controller_both.toml",
-    )
-    .unwrap();
-    let blocks = blocks_from_entries(&model, &file.uncertain, true).unwrap();
+    let parsed = parse_model_file(&std::fs::read_to_string(&path).unwrap(), file).unwrap();
+    let blocks = blocks_from_entries(&model, &parsed.uncertain, true).unwrap();
     TreePlant::new(model, blocks, mode, DMatrix::identity(4, 4)).unwrap()
 }
 
@@ -173,4 +176,40 @@ fn reference_mode_reproduces_the_feedforward_torque() {
     }
     println!("reference feed-forward vs u_ff_phat: {worst:.2e}");
     assert!(worst < 1e-9, "{worst}");
+}
+
+/// The 7-parameter controller model of Fig. 2 (`controller_body2.toml`, forearm unknown):
+/// the reference mode reproduces the fixture's `J_p_body2_only`, and its rows are the
+/// forearm rows of the 14-parameter J_p (the fixture's rows 5-8 and 12-14, 1-based).
+#[test]
+fn body2_only_jp_equals_the_fixture_and_the_forearm_rows() {
+    let f = fixture();
+    let mut body2 = plant_of(
+        "controller_body2.toml",
+        CoriolisMode::Reference { fd_step: 0.002 },
+    );
+    let mut both = plant(CoriolisMode::Reference { fd_step: 0.002 });
+    let (mut worst_fixture, mut worst_rows) = (0.0f64, 0.0f64);
+    for point in f["points"].as_array().unwrap() {
+        let q = vector(&point["q"]);
+        let qd = vector(&point["qdot"]);
+        let z = vector(&point["zeta"]);
+        let zd = vector(&point["zeta_dot"]);
+        let mut ff = DVector::zeros(4);
+        let mut jp = DMatrix::zeros(7, 4);
+        body2
+            .evaluate(0.0, &q, &qd, &z, &zd, &[0.0; 7], &mut ff, &mut jp)
+            .unwrap();
+        let expected = matrix(&point["J_p_body2_only"]);
+        let all: Vec<usize> = (0..7).collect();
+        worst_fixture = worst_fixture.max(rel(&jp, &expected, &all));
+        let full = jp_at(&mut both, point);
+        let forearm = DMatrix::from_fn(7, 4, |i, j| full[([4, 5, 6, 7, 11, 12, 13][i], j)]);
+        worst_rows = worst_rows.max(rel(&forearm, &expected, &all));
+    }
+    println!(
+        "J_p body 2 only: vs fixture {worst_fixture:.2e}, forearm rows of J_p {worst_rows:.2e}"
+    );
+    assert!(worst_fixture < 1e-9, "{worst_fixture}");
+    assert!(worst_rows < 1e-9, "{worst_rows}");
 }
