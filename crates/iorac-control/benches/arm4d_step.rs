@@ -14,9 +14,9 @@ use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use iorac_control::{
-    supervised_step, AdaptationConfig, AntiWindup, AxisBox, BlockLaw, Controller, CoriolisMode,
-    Feedback, Gains, JointLimits, Measurement, ParameterBlock, PhysicalSet, Reference, SafeState,
-    Supervisor, SupervisorConfig, TreePlant, Watchdog,
+    supervised_step, AdaptationConfig, AntiWindup, AnyPlant, AxisBox, BlockLaw, Controller,
+    CoriolisMode, Feedback, Gains, JointLimits, Measurement, ParameterBlock, PhysicalSet,
+    Reference, SafeState, Supervisor, SupervisorConfig, Watchdog,
 };
 use iorac_dynamics::model_file::load_model_file;
 use iorac_dynamics::{forward_dynamics, Data, Factorisation, Model};
@@ -43,7 +43,7 @@ fn blocks(m: &Model) -> Vec<ParameterBlock> {
 
 /// Projection onto mass >= 0.5 kg, the triangle inequalities and a centre-of-mass box around
 /// each body (paper Table I: d1 = (-5.6, 83, -2.7) mm, d2 = (93.6, 174.6, -3.1) mm).
-fn projected(c: Controller<TreePlant>) -> Controller<TreePlant> {
+fn projected(c: Controller<AnyPlant>) -> Controller<AnyPlant> {
     let m = model("controller_both.toml");
     let set = |lower: [f64; 3], upper: [f64; 3]| {
         BlockLaw::Projection(PhysicalSet::PaperBody {
@@ -96,10 +96,10 @@ fn supervisor() -> Supervisor {
     .expect("supervisor")
 }
 
-fn controller(mode: CoriolisMode) -> Controller<TreePlant> {
+fn controller(mode: CoriolisMode) -> Controller<AnyPlant> {
     let m = model("controller_both.toml");
-    let plant =
-        TreePlant::new(m.clone(), blocks(&m), mode, DMatrix::identity(4, 4)).expect("plant view");
+    let plant = AnyPlant::tree_view(m.clone(), blocks(&m), mode, DMatrix::identity(4, 4))
+        .expect("plant view");
     let gamma = [
         2.0, 0.2, 0.2, 0.2, 2.0, 2.0, 2.0, 2.0, 0.2, 0.2, 0.2, 2.0, 2.0, 2.0,
     ];
@@ -175,7 +175,7 @@ fn bench(c: &mut Criterion) {
         .contains(start.as_slice()));
     // the first periods ramp the torque up from zero (rate limit, adaptation paused); the
     // benchmark starts after them
-    let supervised = |controller: &mut Controller<TreePlant>, guard: &mut Supervisor, t: f64| {
+    let supervised = |controller: &mut Controller<AnyPlant>, guard: &mut Supervisor, t: f64| {
         let m = Measurement {
             t,
             measured_at: t,

@@ -36,6 +36,7 @@ pub mod polyhedral;
 pub mod projection;
 pub mod pseudo_inertia;
 pub mod reduced;
+pub mod reference_plant;
 pub mod spectrahedral;
 pub mod supervised;
 pub mod supervisor;
@@ -50,6 +51,7 @@ pub use gains::Gains;
 pub use parameter_set::{AxisBox, Ellipsoid, MassRegion, ParameterSet, PhysicalSet};
 pub use plant::{CoriolisMode, PlantModel, TreePlant};
 pub use reduced::{DampingVelocity, ReducedPlant};
+pub use reference_plant::ReferencePlant;
 pub use supervised::{supervised_step, Reference};
 pub use supervisor::{
     Fault, JointIntervention, JointLimits, Measurement, Recovery, SafeState, SoftRange, Supervisor,

@@ -4,10 +4,10 @@
 //! Jacobian `J_p` whose rows come from the uncertain-parameter blocks.
 
 use iorac_dynamics::{
-    body_origin_jacobian, generalized_gravity, inverse_dynamics, inverse_dynamics_and_regressor,
-    regressor, spatial::skew, Data, Factorisation, JointKind, Model, PARAMETERS_PER_BODY,
+    inverse_dynamics, inverse_dynamics_and_regressor, regressor, Data, Factorisation, JointKind,
+    Model, PARAMETERS_PER_BODY,
 };
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::blocks::{ParameterBlock, FULL_INERTIA_STANDARD_COLUMNS};
 use crate::error::{check_finite, check_len, ControlError, Result};
@@ -18,10 +18,9 @@ pub enum CoriolisMode {
     /// A skew-consistent factorisation of the dynamics crate; the regressor uses the same one,
     /// so Eq. (16) holds to round-off and `Mdot - 2C` is skew, as the stability proof needs.
     Exact(Factorisation),
-    /// The authors' controller, for comparison only: Jacobian rates by forward difference
-    /// with step `fd_step` at `q + fd_step qdot`, rotational term `-J_w^T S(I w) J_w` in the
-    /// compensation and `+J_w^T S(w) I J_w` in `J_p` (spec arm4d.md 4.4-4.5). `Mdot - 2C` is
-    /// NOT skew and Eq. (16) does not hold exactly: this violates the proof's assumptions.
+    /// The authors' controller, for comparison only: its own plant view,
+    /// [`crate::ReferencePlant`] (built by [`crate::AnyPlant::tree_view`]). `Mdot - 2C` is NOT
+    /// skew and Eq. (16) does not hold exactly: this violates the proof's assumptions.
     Reference {
         /// Forward-difference step (s); 0.002 in the reference.
         fd_step: f64,
@@ -68,38 +67,28 @@ pub trait PlantModel {
 /// uncertain bodies carrying their known inertia, usually zero) plus parameter blocks.
 #[derive(Clone, Debug)]
 pub struct TreePlant {
-    model: Model,
-    blocks: Vec<ParameterBlock>,
-    offsets: Vec<usize>,
+    pub(crate) model: Model,
+    pub(crate) blocks: Vec<ParameterBlock>,
+    pub(crate) offsets: Vec<usize>,
     np: usize,
-    mode: CoriolisMode,
+    factorisation: Factorisation,
     input_jacobian: DMatrix<f64>,
     /// Bodies whose regressor columns the blocks use.
     regressor_bodies: Vec<bool>,
-    ws: Workspace,
+    pub(crate) ws: Workspace,
 }
 
 #[derive(Clone, Debug)]
-struct Workspace {
-    data: Data,
+pub(crate) struct Workspace {
+    pub(crate) data: Data,
     /// Generalized weight (left-hand side) of a unit mass at each frame used as a vertex.
-    vertex_gravity: Vec<DVector<f64>>,
+    pub(crate) vertex_gravity: Vec<DVector<f64>>,
     tmp: DVector<f64>,
-    damping: DVector<f64>,
-    // reference mode
-    jac: Vec<DMatrix<f64>>,
-    jac_ahead: Vec<DMatrix<f64>>,
-    q_ahead: Vec<f64>,
+    pub(crate) damping: DVector<f64>,
     zeros: Vec<f64>,
     /// World axis and `a . (o x g)` of each joint (tetrahedron weights).
     joint_axis: Vec<Vector3<f64>>,
     joint_offset: Vec<f64>,
-    inertia_world: Vec<Matrix3<f64>>,
-    mass: Vec<f64>,
-    m_hat: DMatrix<f64>,
-    c_hat: DMatrix<f64>,
-    six: DVector<f64>,
-    six_b: DVector<f64>,
 }
 
 impl TreePlant {
@@ -130,45 +119,15 @@ impl TreePlant {
             offsets.push(np);
             np += b.len();
         }
-        if let CoriolisMode::Reference { fd_step } = mode {
-            if !(fd_step.is_finite() && fd_step > 0.0) {
+        let factorisation = match mode {
+            CoriolisMode::Exact(f) => f,
+            CoriolisMode::Reference { .. } => {
                 return Err(ControlError::Block {
                     block: "reference".into(),
-                    message: format!("forward-difference step {fd_step} must be > 0"),
-                });
+                    message: "the authors' controller form is its own plant view: build it with ReferencePlant::new (or AnyPlant::tree_view)".into(),
+                })
             }
-            for (i, b) in model.bodies().iter().enumerate() {
-                if b.inertia.first_moment.norm() > 0.0 {
-                    return Err(ControlError::Block {
-                        block: "reference".into(),
-                        message: format!(
-                            "the reference factorisation needs every body's mass at its frame origin (the authors' model); body '{}' (index {i}) has a first moment",
-                            b.name
-                        ),
-                    });
-                }
-            }
-            if let Some(b) = blocks
-                .iter()
-                .find(|b| matches!(b, ParameterBlock::RigidBody { .. }))
-            {
-                return Err(ControlError::Block {
-                    block: b.name().into(),
-                    message: "rigid-body blocks are not available with the reference factorisation"
-                        .into(),
-                });
-            }
-            if let Some(b) = blocks
-                .iter()
-                .find(|b| matches!(b, ParameterBlock::PaperBodyFullInertia { .. }))
-            {
-                return Err(ControlError::Block {
-                    block: b.name().into(),
-                    message: "full-inertia paper bodies are not available with the reference factorisation; use an exact factorisation"
-                        .into(),
-                });
-            }
-        }
+        };
         let nb = model.nbodies();
         let nf = model.frames().len();
         let ws = Workspace {
@@ -176,18 +135,9 @@ impl TreePlant {
             vertex_gravity: vec![DVector::zeros(nq); nf],
             tmp: DVector::zeros(nq),
             damping: DVector::zeros(nq),
-            jac: vec![DMatrix::zeros(6, nq); nb],
-            jac_ahead: vec![DMatrix::zeros(6, nq); nb],
-            q_ahead: vec![0.0; nq],
             zeros: vec![0.0; nq],
             joint_axis: vec![Vector3::zeros(); nq],
             joint_offset: vec![0.0; nq],
-            inertia_world: vec![Matrix3::zeros(); nb],
-            mass: vec![0.0; nb],
-            m_hat: DMatrix::zeros(nq, nq),
-            c_hat: DMatrix::zeros(nq, nq),
-            six: DVector::zeros(6),
-            six_b: DVector::zeros(6),
         };
         let mut regressor_bodies = vec![false; nb];
         for b in &blocks {
@@ -203,7 +153,7 @@ impl TreePlant {
             blocks,
             offsets,
             np,
-            mode,
+            factorisation,
             input_jacobian,
             regressor_bodies,
             ws,
@@ -240,16 +190,17 @@ impl TreePlant {
     pub fn block_offsets(&self) -> &[usize] {
         &self.offsets
     }
-    /// The Coriolis mode.
+    /// The Coriolis mode (always an exact factorisation; the authors' form is
+    /// [`crate::ReferencePlant`]).
     pub fn mode(&self) -> CoriolisMode {
-        self.mode
+        CoriolisMode::Exact(self.factorisation)
     }
 
     /// Generalized weight (left-hand side) of a unit mass at every tetrahedron vertex:
     /// `G_c = -(a_c x (x - o_c)) . g` for each revolute joint c supporting the vertex,
     /// `G_c = -a_c . g` for a prismatic one. World poses in the workspace must be current
     /// (the regressor and the body Jacobians update them).
-    fn update_vertex_gravity(&mut self) {
+    pub(crate) fn update_vertex_gravity(&mut self) {
         // Revolute: G_c(x) = -(a_c x (x - o_c)) . g = -a_c . (x x g) + a_c . (o_c x g), i.e.
         // axis a_c and offset a_c . (o_c x g); prismatic: axis 0 and offset -a_c . g.
         let g = self.model.gravity();
@@ -295,7 +246,7 @@ impl TreePlant {
 
     /// Rows of the blocks that do not depend on the Coriolis form (damping, BMFLC, load
     /// rows of paper bodies).
-    fn fill_common_rows(&self, t: f64, qdot: &[f64], jp: &mut DMatrix<f64>) {
+    pub(crate) fn fill_common_rows(&self, t: f64, qdot: &[f64], jp: &mut DMatrix<f64>) {
         for (b, &off) in self.blocks.iter().zip(&self.offsets) {
             match b {
                 ParameterBlock::JointDamping { coordinates, .. } => {
@@ -337,6 +288,26 @@ impl TreePlant {
                 ParameterBlock::RigidBody { .. } => {}
             }
         }
+    }
+
+    /// Checks the sizes of `p_hat` (n_p), `feedforward` (n_q) and `jp` (n_p x n_q).
+    pub(crate) fn check_outputs(
+        &self,
+        p_hat: &[f64],
+        feedforward: &DVector<f64>,
+        jp: &DMatrix<f64>,
+    ) -> Result<()> {
+        let nq = self.model.nq();
+        check_len("p_hat", p_hat.len(), self.np)?;
+        check_len("feed-forward output", feedforward.len(), nq)?;
+        if jp.nrows() != self.np || jp.ncols() != nq {
+            return Err(ControlError::Dimension {
+                what: "J_p output",
+                expected: format!("{}x{}", self.np, nq),
+                got: format!("{}x{}", jp.nrows(), jp.ncols()),
+            });
+        }
+        Ok(())
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -434,184 +405,6 @@ impl TreePlant {
         }
         Ok(())
     }
-
-    /// The authors' controller (spec arm4d.md 4.4-4.5).
-    #[allow(clippy::too_many_arguments)]
-    fn evaluate_reference(
-        &mut self,
-        q: &[f64],
-        qdot: &[f64],
-        zeta: &[f64],
-        zeta_dot: &[f64],
-        p_hat: &[f64],
-        h: f64,
-        feedforward: &mut DVector<f64>,
-        jp: &mut DMatrix<f64>,
-    ) -> Result<()> {
-        let nq = self.model.nq();
-        let nb = self.model.nbodies();
-        let ws = &mut self.ws;
-        for i in 0..nq {
-            ws.q_ahead[i] = q[i] + h * qdot[i];
-        }
-        // Masses and world inertias per body, with the estimates of paper bodies added.
-        for b in 0..nb {
-            let inertia = &self.model.bodies()[b].inertia;
-            ws.mass[b] = inertia.mass;
-            ws.inertia_world[b] = inertia.rotational;
-        }
-        for (blk, &off) in self.blocks.iter().zip(&self.offsets) {
-            if let ParameterBlock::PaperBody { body, .. } = blk {
-                ws.mass[*body] += p_hat[off];
-                for k in 0..3 {
-                    ws.inertia_world[*body][(k, k)] += p_hat[off + 1 + k];
-                }
-            }
-        }
-        for b in 0..nb {
-            body_origin_jacobian(&self.model, &mut ws.data, &ws.q_ahead, b)?;
-            ws.jac_ahead[b].copy_from(ws.data.jacobian());
-        }
-        for b in 0..nb {
-            body_origin_jacobian(&self.model, &mut ws.data, q, b)?;
-            ws.jac[b].copy_from(ws.data.jacobian());
-            let r = ws
-                .data
-                .body_pose(b)
-                .map(|p| p.rotation)
-                .unwrap_or_else(Matrix3::identity);
-            ws.inertia_world[b] = r * ws.inertia_world[b] * r.transpose();
-        }
-        // M_hat and C_hat = C_cor + C_cen
-        ws.m_hat.fill(0.0);
-        ws.c_hat.fill(0.0);
-        for b in 0..nb {
-            let m = ws.mass[b];
-            let iw = ws.inertia_world[b];
-            if m == 0.0 && iw.norm() == 0.0 {
-                continue;
-            }
-            let j = &ws.jac[b];
-            let ja = &ws.jac_ahead[b];
-            // angular velocity
-            let mut w = Vector3::zeros();
-            for c in 0..nq {
-                for k in 0..3 {
-                    w[k] += j[(k + 3, c)] * qdot[c];
-                }
-            }
-            let s_iw = skew(&(iw * w));
-            for r in 0..nq {
-                for c in 0..nq {
-                    let mut mm = 0.0;
-                    let mut cc = 0.0;
-                    for k in 0..3 {
-                        let jdot_v = (ja[(k, c)] - j[(k, c)]) / h;
-                        mm += m * j[(k, r)] * j[(k, c)];
-                        cc += m * j[(k, r)] * jdot_v;
-                    }
-                    for k in 0..3 {
-                        for l in 0..3 {
-                            let jdot_w = (ja[(l + 3, c)] - j[(l + 3, c)]) / h;
-                            mm += j[(k + 3, r)] * iw[(k, l)] * j[(l + 3, c)];
-                            cc += j[(k + 3, r)] * iw[(k, l)] * jdot_w;
-                            cc -= j[(k + 3, r)] * s_iw[(k, l)] * j[(l + 3, c)];
-                        }
-                    }
-                    ws.m_hat[(r, c)] += mm;
-                    ws.c_hat[(r, c)] += cc;
-                }
-            }
-        }
-        // feedforward = M_hat zeta_dot + C_hat zeta + g_known + D qdot + sum c_j G_j
-        let zd = nalgebra::DVectorView::from_slice(zeta_dot, nq);
-        let z = nalgebra::DVectorView::from_slice(zeta, nq);
-        feedforward.gemv(1.0, &ws.m_hat, &zd, 0.0);
-        feedforward.gemv(1.0, &ws.c_hat, &z, 1.0);
-        let g = generalized_gravity(&self.model, &mut ws.data, q)?;
-        *feedforward += g;
-        iorac_dynamics::damping_force(&self.model, qdot, &mut ws.damping)?;
-        *feedforward += &ws.damping;
-        jp.fill(0.0);
-        // world poses are those of the last body Jacobian, at q
-        self.update_vertex_gravity();
-        self.fill_common_rows(0.0, qdot, jp);
-        let ws = &mut self.ws;
-        for (blk, &off) in self.blocks.iter().zip(&self.offsets) {
-            if let ParameterBlock::PaperBody { body, vertices, .. } = blk {
-                let masses = ParameterBlock::vertex_masses(&p_hat[off..off + 7]);
-                for (k, &v) in vertices.iter().enumerate() {
-                    for c in 0..nq {
-                        feedforward[c] += masses[k] * ws.vertex_gravity[v][c];
-                    }
-                }
-                let j = &ws.jac[*body];
-                let ja = &ws.jac_ahead[*body];
-                // six = J zeta_dot + Jdot zeta (linear; angular), w = J_w qdot
-                let mut w = Vector3::zeros();
-                for k in 0..6 {
-                    let mut s = 0.0;
-                    for c in 0..nq {
-                        s += j[(k, c)] * zeta_dot[c] + (ja[(k, c)] - j[(k, c)]) / h * zeta[c];
-                    }
-                    ws.six[k] = s;
-                }
-                for k in 0..3 {
-                    let mut s = 0.0;
-                    let mut jz = 0.0;
-                    for c in 0..nq {
-                        s += j[(k + 3, c)] * qdot[c];
-                        jz += j[(k + 3, c)] * zeta[c];
-                    }
-                    w[k] = s;
-                    ws.six_b[k] = jz;
-                }
-                // world poses are those of the body Jacobians at q (above)
-                let r = ws
-                    .data
-                    .body_pose(*body)
-                    .map(|p| p.rotation)
-                    .unwrap_or_else(Matrix3::identity);
-                let jw_zeta = Vector3::new(ws.six_b[0], ws.six_b[1], ws.six_b[2]);
-                let alpha = Vector3::new(ws.six[3], ws.six[4], ws.six[5]);
-                let sw = skew(&w);
-                for c in 0..nq {
-                    // mass row: J_v^T (J_v zeta_dot + Jdot_v zeta)
-                    let mut s = 0.0;
-                    for k in 0..3 {
-                        s += j[(k, c)] * ws.six[k];
-                    }
-                    jp[(off, c)] += s;
-                }
-                for l in 0..3 {
-                    let e = r.column(l).into_owned();
-                    let el = e * e.transpose();
-                    let v = el * alpha + sw * (el * jw_zeta);
-                    for c in 0..nq {
-                        let mut s = 0.0;
-                        for k in 0..3 {
-                            s += j[(k + 3, c)] * v[k];
-                        }
-                        jp[(off + 1 + l, c)] += s;
-                    }
-                }
-            }
-        }
-        // damping blocks (p_hat compensates damping through J_p^T p_hat)
-        for (blk, &off) in self.blocks.iter().zip(&self.offsets) {
-            if matches!(
-                blk,
-                ParameterBlock::JointDamping { .. } | ParameterBlock::Bmflc { .. }
-            ) {
-                for i in off..off + blk.len() {
-                    for c in 0..nq {
-                        feedforward[c] += jp[(i, c)] * p_hat[i];
-                    }
-                }
-            }
-        }
-        Ok(())
-    }
 }
 
 impl PlantModel for TreePlant {
@@ -641,24 +434,9 @@ impl PlantModel for TreePlant {
         feedforward: &mut DVector<f64>,
         jp: &mut DMatrix<f64>,
     ) -> Result<()> {
-        let nq = self.model.nq();
-        check_len("p_hat", p_hat.len(), self.np)?;
-        check_len("feed-forward output", feedforward.len(), nq)?;
-        if jp.nrows() != self.np || jp.ncols() != nq {
-            return Err(ControlError::Dimension {
-                what: "J_p output",
-                expected: format!("{}x{}", self.np, nq),
-                got: format!("{}x{}", jp.nrows(), jp.ncols()),
-            });
-        }
-        match self.mode {
-            CoriolisMode::Exact(f) => {
-                self.evaluate_exact(t, q, qdot, zeta, zeta_dot, p_hat, f, feedforward, jp)
-            }
-            CoriolisMode::Reference { fd_step } => {
-                self.evaluate_reference(q, qdot, zeta, zeta_dot, p_hat, fd_step, feedforward, jp)
-            }
-        }
+        self.check_outputs(p_hat, feedforward, jp)?;
+        let f = self.factorisation;
+        self.evaluate_exact(t, q, qdot, zeta, zeta_dot, p_hat, f, feedforward, jp)
     }
     fn input_jacobian(&self) -> &DMatrix<f64> {
         &self.input_jacobian

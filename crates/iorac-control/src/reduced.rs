@@ -101,11 +101,6 @@ impl ReducedPlant {
         if n_inputs < m {
             return Err(ControlError::InputRank { nq: m });
         }
-        if let crate::plant::CoriolisMode::Reference { .. } = full.mode() {
-            return Err(bad(
-                "the reduced view needs an exact Coriolis factorisation of the full model".into(),
-            ));
-        }
         let mut damping_rows = Vec::new();
         for (b, &off) in full.blocks().iter().zip(full.block_offsets()) {
             if let ParameterBlock::JointDamping { coordinates, .. } = b {

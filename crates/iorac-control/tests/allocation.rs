@@ -82,7 +82,7 @@ fn control_step_does_not_allocate() {
     for mode in modes {
         for fb in feedbacks.clone() {
             let plant =
-                TreePlant::new(model.clone(), blocks.clone(), mode, DMatrix::identity(4, 4))
+                AnyPlant::tree_view(model.clone(), blocks.clone(), mode, DMatrix::identity(4, 4))
                     .unwrap();
             let gains = Gains {
                 k1: DMatrix::identity(4, 4) * 4.0,

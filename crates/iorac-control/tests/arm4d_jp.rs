@@ -5,7 +5,7 @@
 //! `J_p_body2_only` is the forward-difference J_p of the 7-parameter controller model of
 //! paper Fig. 2 (forearm unknown).
 
-use iorac_control::{blocks_from_entries, CoriolisMode, PlantModel, TreePlant};
+use iorac_control::{blocks_from_entries, AnyPlant, CoriolisMode, PlantModel};
 use iorac_dynamics::model_file::{load_model_file, parse_model_file};
 use iorac_dynamics::Factorisation;
 use nalgebra::{DMatrix, DVector};
@@ -37,24 +37,24 @@ fn matrix(v: &Value) -> DMatrix<f64> {
     DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
 }
 
-fn plant(mode: CoriolisMode) -> TreePlant {
+fn plant(mode: CoriolisMode) -> AnyPlant {
     plant_of("controller_both.toml", mode)
 }
 
 /// The plant view of the controller model `models/arm4d/<file>`.
-fn plant_of(file: &str, mode: CoriolisMode) -> TreePlant {
+fn plant_of(file: &str, mode: CoriolisMode) -> AnyPlant {
     let path = root().join("models/arm4d").join(file);
     let model = load_model_file(&path).unwrap();
     let parsed = parse_model_file(&std::fs::read_to_string(&path).unwrap(), file).unwrap();
     let blocks = blocks_from_entries(&model, &parsed.uncertain, true).unwrap();
-    TreePlant::new(model, blocks, mode, DMatrix::identity(4, 4)).unwrap()
+    AnyPlant::tree_view(model, blocks, mode, DMatrix::identity(4, 4)).unwrap()
 }
 
 /// Our row of each fixture parameter (fixture order m1, phi1, m2, phi2, cm1, cm2; ours is
 /// upper_arm [m, phi, c], forearm [m, phi, c]).
 const ROW_OF_FIXTURE: [usize; 14] = [0, 1, 2, 3, 7, 8, 9, 10, 4, 5, 6, 11, 12, 13];
 
-fn jp_at(plant: &mut TreePlant, point: &Value) -> DMatrix<f64> {
+fn jp_at(plant: &mut AnyPlant, point: &Value) -> DMatrix<f64> {
     let q = vector(&point["q"]);
     let qd = vector(&point["qdot"]);
     let z = vector(&point["zeta"]);

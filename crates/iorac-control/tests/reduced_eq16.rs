@@ -5,7 +5,7 @@
 //! path from the plant view's inverse dynamics).
 
 use iorac_control::{
-    CoriolisMode, DampingVelocity, ParameterBlock, PlantModel, ReducedPlant, TreePlant,
+    AnyPlant, CoriolisMode, DampingVelocity, ParameterBlock, PlantModel, ReducedPlant, TreePlant,
 };
 use iorac_dynamics::{
     coriolis_matrix, damping_force, generalized_gravity, inertia_matrix, BodySpec, Data,
@@ -380,7 +380,7 @@ fn full_inertia_body_is_refused_by_the_reference_factorisation() {
     let known = chain_with_com(SpatialInertia::zero(), [0.0; 4], [0.0; N], Vector3::zeros());
     let payload = known.body_index("payload").unwrap();
     let vertices = [0, 1, 2, 3].map(|j| known.frame_index(&format!("v{j}")).unwrap());
-    let err = TreePlant::new(
+    let err = AnyPlant::tree_view(
         known,
         vec![ParameterBlock::PaperBodyFullInertia {
             name: "hand".into(),

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use iorac_control::{controller_from_entries, CoriolisMode, PlantModel, TreePlant};
+use iorac_control::{controller_from_entries, AnyPlant, CoriolisMode, PlantModel};
 use iorac_dynamics::model_file::{load_model_file_with_warnings, parse_model_file};
 use nalgebra::{DMatrix, DVector};
 use numpy::PyArrayDyn;
@@ -19,13 +19,13 @@ use crate::model::factorisation;
 /// and its uncertain-parameter blocks, with ``J_p^T p + u_f = M zeta_dot + C zeta + h``.
 #[pyclass(module = "iorac", name = "PlantView")]
 pub struct PyPlantView {
-    plant: TreePlant,
+    plant: AnyPlant,
     feedforward: DVector<f64>,
     jp: DMatrix<f64>,
 }
 
 impl PyPlantView {
-    fn new(plant: TreePlant) -> Self {
+    fn new(plant: AnyPlant) -> Self {
         let (nq, np) = (plant.nq(), plant.np());
         Self {
             plant,
@@ -57,7 +57,7 @@ impl PyPlantView {
         let (controller, blocks) = controller_from_entries(&model, &file.uncertain, true, &source)
             .map_err(|e| error::new_err(format!("{source}: {e}")))?;
         let nq = controller.nq();
-        let plant = TreePlant::new(
+        let plant = AnyPlant::tree_view(
             controller,
             blocks,
             CoriolisMode::Exact(f),
@@ -83,7 +83,7 @@ impl PyPlantView {
                 CoriolisMode::Reference { fd_step }
             }
         };
-        let plant = TreePlant::new(
+        let plant = AnyPlant::tree_view(
             d.controller.model.clone(),
             d.controller.blocks.clone(),
             mode,

@@ -211,7 +211,7 @@ impl ControlStage {
         let q0 = &description.plant.initial_state[..n];
         let (plant, jw) = match &mut closure {
             None => {
-                let tree = TreePlant::new(
+                let tree = AnyPlant::tree_view(
                     model,
                     c.blocks.clone(),
                     mode,
@@ -221,9 +221,15 @@ impl ControlStage {
                     JwRule::Matrix(m) => m.clone(),
                     JwRule::InputJacobianTimes(s) => &description.plant.motor_jacobian * *s,
                 };
-                (AnyPlant::Tree(tree), jw)
+                (tree, jw)
             }
             Some(cl) => {
+                if let CoriolisMode::Reference { .. } = mode {
+                    return Err(ControlError::Block {
+                        block: "controller.factorisation".into(),
+                        message: "the authors' form (\"reference\") is implemented for open trees only; a closed chain needs an exact factorisation (\"christoffel\" or \"body_jacobian\")".into(),
+                    });
+                }
                 let full = TreePlant::new(model, c.blocks.clone(), mode, DMatrix::identity(n, n))?;
                 let reduced = ReducedPlant::new(full, c.controlled.clone(), nu)?
                     .with_damping_velocity(c.damping_velocity);
