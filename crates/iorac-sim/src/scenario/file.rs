@@ -173,7 +173,7 @@ pub enum AdaptSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BlockSection {
-    /// `paper_body` | `paper_body_full_inertia` | `rigid_body` | `joint_damping` | `bmflc`.
+    /// `paper_body` | `paper_body_full` | `rigid_body` | `joint_damping` | `bmflc`.
     pub kind: String,
     /// Block name (prefix of its parameter names).
     pub name: String,
