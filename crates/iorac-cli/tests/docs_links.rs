@@ -331,3 +331,47 @@ fn slugs_follow_github() {
     assert!(a.contains("a") && a.contains("a-1") && a.contains("x-1"));
     assert!(!a.contains("not-a-heading"));
 }
+
+/// Nothing may cite the working notes that are not part of the repository (the project's
+/// shared specification and fixtures outside it): such a citation cannot be followed from a
+/// clone. The patterns are assembled from pieces so that this file does not match itself.
+#[test]
+fn nothing_cites_files_outside_the_repository() {
+    let root = root();
+    let mut files = Vec::new();
+    walk(&root, &mut files);
+    let shared = ["shared", "/"].concat();
+    let patterns: Vec<String> = vec![
+        format!("{shared}spec"),
+        format!("{shared}fixtures"),
+        format!("../{shared}"),
+        ["spec", " arm4d.md"].concat(),
+        ["spec", " tawe.md"].concat(),
+        ["spec", " experiments.md"].concat(),
+        ["spec", " estimation.md"].concat(),
+    ];
+    let mut problems = Vec::new();
+    for file in &files {
+        let Ok(text) = std::fs::read_to_string(file) else {
+            continue;
+        };
+        let rel = file
+            .strip_prefix(&root)
+            .unwrap_or(file)
+            .display()
+            .to_string();
+        for (n, line) in text.lines().enumerate() {
+            for p in &patterns {
+                if line.contains(p.as_str()) {
+                    problems.push(format!("{rel}:{}: cites `{p}...`", n + 1));
+                }
+            }
+        }
+    }
+    assert!(
+        problems.is_empty(),
+        "{} citation(s) of files outside the repository:\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+}

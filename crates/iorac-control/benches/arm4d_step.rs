@@ -1,5 +1,5 @@
-//! Criterion benchmark of one Arm4D IO-RAC control update (paper Eqs. 14-15, spec arm4d.md
-//! §5): the controller_both model (both uncertain bodies, 14 parameters), evaluation of the
+//! Criterion benchmark of one Arm4D IO-RAC control update (paper Eqs. 14-15,
+//! docs/experiments.md#controller): the controller_both model (both uncertain bodies, 14 parameters), evaluation of the
 //! feed-forward `J_p^T p_hat + u_f`, the regressor `J_p`, the feedback `u_b`, the motor
 //! command and the Euler adaptation step, for the skew-consistent (Christoffel) controller
 //! and the authors' forward-difference form. The same Christoffel step behind the safety

@@ -31,7 +31,7 @@ pub enum ParameterBlock {
         /// Frame indices of the four tetrahedron vertices.
         vertices: [usize; 4],
     },
-    /// The TAWE form of the paper's body (spec tawe.md 10.3, Eqs. 20-21 with a full
+    /// The TAWE form of the paper's body (docs/models/tawe.md#hand-block, Eqs. 20-21 with a full
     /// tensor): mass at the body frame origin and the full symmetric inertia tensor about
     /// that origin in body axes (inertia only), weight through four gravity-only point
     /// masses at the vertices of a load tetrahedron, the 4th being `m - (c1 + c2 + c3)`.
@@ -70,7 +70,7 @@ pub enum ParameterBlock {
 /// Names of the paper-body parameters, in block order.
 pub const PAPER_BODY_SUFFIXES: [&str; 7] = ["m", "phi_xx", "phi_yy", "phi_zz", "c1", "c2", "c3"];
 
-/// Names of the full-inertia paper-body parameters, in block order (spec tawe.md 10.3).
+/// Names of the full-inertia paper-body parameters, in block order (docs/models/tawe.md#hand-block).
 pub const PAPER_BODY_FULL_SUFFIXES: [&str; 10] = [
     "m", "I_xx", "I_xy", "I_xz", "I_yy", "I_yz", "I_zz", "c1", "c2", "c3",
 ];

@@ -20,7 +20,7 @@ pub enum CoriolisMode {
     Exact(Factorisation),
     /// The authors' controller, for comparison only: Jacobian rates by forward difference
     /// with step `fd_step` at `q + fd_step qdot`, rotational term `-J_w^T S(I w) J_w` in the
-    /// compensation and `+J_w^T S(w) I J_w` in `J_p` (spec arm4d.md 4.4-4.5). `Mdot - 2C` is
+    /// compensation and `+J_w^T S(w) I J_w` in `J_p` (docs/departures.md#arm-d3, #arm-d4). `Mdot - 2C` is
     /// NOT skew and Eq. (16) does not hold exactly: this violates the proof's assumptions.
     Reference {
         /// Forward-difference step (s); 0.002 in the reference.
@@ -435,7 +435,7 @@ impl TreePlant {
         Ok(())
     }
 
-    /// The authors' controller (spec arm4d.md 4.4-4.5).
+    /// The authors' controller (docs/departures.md#arm-d3 and #arm-d4).
     #[allow(clippy::too_many_arguments)]
     fn evaluate_reference(
         &mut self,

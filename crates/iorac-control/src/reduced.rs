@@ -1,6 +1,6 @@
 //! Paper Eq. (23), supplemental Eqs. 23-24, and Eq. (16) on independent coordinates: the
 //! controller's view of a closed-chain model reduced to `m` independent coordinates
-//! `q_r` by the constraint map `qdot = T q_r_dot` (`T = [I; -J_rho^-1 J_q]`, spec tawe.md 9).
+//! `q_r` by the constraint map `qdot = T q_r_dot` (`T = [I; -J_rho^-1 J_q]`, docs/models/tawe.md#reduction).
 //!
 //! With the full-coordinate plant view (a [`TreePlant`] of the `n`-coordinate tree) and the
 //! reduced reference velocity `zeta_r`, its rate `zeta_dot_r`:
@@ -34,11 +34,11 @@ pub const CONFIGURATION_TOLERANCE: f64 = 1e-9;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum DampingVelocity {
     /// The full velocity of the reduced model, `qdot = T q_r_dot` (the controller's own state;
-    /// the paper's intent, est. D4 fixed).
+    /// the paper's intent; docs/departures.md#est-d4).
     #[default]
     Reduced,
     /// A velocity given with [`ReducedPlant::set_damping_velocity`] (e.g. the simulation's
-    /// true velocities, reproducing reference defect D4).
+    /// true velocities, reproducing the authors' departure EST-D4).
     External,
 }
 

@@ -55,7 +55,7 @@ pub enum CovarianceKind {
 }
 
 impl CovarianceKind {
-    /// Name as used in the spec.
+    /// Name as used in docs/estimators.md.
     pub fn name(self) -> &'static str {
         match self {
             CovarianceKind::P0 => "P0",
