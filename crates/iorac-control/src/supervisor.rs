@@ -8,8 +8,6 @@
 //!    this very period (the controller is not run).
 //! 2. [`Supervisor::actuate`] turns the controller's command (or its absence, when the
 //!    controller failed) into the applied torque. In normal operation, per channel, in order:
-//!    * torque-rate limit `|u - u_prev| <= rate T` over the control period `T` (from zero
-//!      torque in the first period);
 //!    * soft joint range and velocity limit, in the form of the URDF `<safety_controller>`
 //!      (ROS wiki, "pr2_controller_manager/safety_limits"): the velocity is bounded by
 //!      `v_max` and, near the soft range, by `k_position (upper - q)` and
@@ -20,12 +18,18 @@
 //!      pushing it, a joint entering with `qdot <= k_position (upper - q)` approaches the limit
 //!      without crossing it; a constant outside torque `f` towards the limit moves the rest
 //!      point beyond it by `f / (k_velocity k_position)`;
-//!    * torque saturation `|u| <= u_max` (last, so it always holds).
+//!    * torque-rate limit `|u - u_prev| <= rate T` over the control period `T` (from zero
+//!      torque in the first period), so that the braking above is rate limited too;
+//!    * torque saturation `|u| <= u_max` (last: it always holds, and since `u_prev` was
+//!      within it the rate bound still holds after clamping).
 //!
-//!    In the safe state the torque is zero, a damping brake `-d qdot`, or a hold
-//!    `-k (q - q_hold) - d qdot` about the position at entry, saturated (not rate limited: the
-//!    safe state applies at once). The safe state is latched, or left after a number of
-//!    valid periods.
+//!    In the safe state the torque is zero (at once: removing the torque is never rate
+//!    limited), a damping brake `-d qdot`, or a hold `-k (q - q_hold) - d qdot` about the
+//!    position at entry; the brake and the hold are rate limited and saturated like a
+//!    command, so the torque and its rate stay within their limits in every period. The
+//!    soft range is not enforced in the safe state (a damping brake does not hold a joint
+//!    against gravity; use `Hold` where the device must not sag). The safe state is latched,
+//!    or left after a number of valid periods.
 //!
 //! Every intervention is counted per kind and channel ([`InterventionCounts`]); the last
 //! period's flags ([`SupervisorStatus`]) can be recorded as a time series, and the
@@ -698,15 +702,6 @@ impl Supervisor {
             };
             let flags = &mut self.status.flags[c];
             if !safe {
-                if let Some(rate) = j.torque_rate_limit {
-                    let step = rate * period;
-                    let prev = self.u_previous[c];
-                    let clipped = u.clamp(prev - step, prev + step);
-                    if clipped != u {
-                        flags[JointIntervention::TorqueRate.index()] = true;
-                        u = clipped;
-                    }
-                }
                 if (j.soft_range.is_some() || j.velocity_limit.is_some()) && q.is_finite() {
                     let v_max = j.velocity_limit.unwrap_or(f64::INFINITY);
                     let (mut v_hi, mut v_lo) = (v_max, -v_max);
@@ -739,6 +734,20 @@ impl Supervisor {
                         u = u_lo;
                         flags[kind(lo_from_range).index()] = true;
                     }
+                }
+            }
+            // The rate limit acts on everything before it (the command, the range and
+            // velocity braking, the brake and hold safe states); only the zero-torque safe
+            // state removes the torque at once. The torque limit comes last: the previous
+            // torque was within it, so clamping keeps the rate bound too.
+            let rate_limited = !(safe && self.config.safe_state == SafeState::ZeroTorque);
+            if let (Some(rate), true) = (j.torque_rate_limit, rate_limited) {
+                let step = rate * period;
+                let prev = self.u_previous[c];
+                let clipped = u.clamp(prev - step, prev + step);
+                if clipped != u {
+                    flags[JointIntervention::TorqueRate.index()] = true;
+                    u = clipped;
                 }
             }
             if let Some(limit) = j.torque_limit {

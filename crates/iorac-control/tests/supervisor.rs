@@ -571,3 +571,69 @@ fn urdf_limits_map_to_torque_velocity_and_soft_range() {
     assert_eq!(open.soft_range, None);
     let _ = PhysicalSet::Unconstrained;
 }
+
+/// With every limit at once (soft range, velocity limit, torque rate, torque) and faults
+/// that bring the hold and brake safe states and leave them, the applied torque respects
+/// the torque limit and the rate limit in every period: the range and velocity braking and
+/// the safe states are rate limited like the command.
+#[test]
+fn torque_and_rate_limits_hold_in_every_period_with_braking_and_safe_states() {
+    let (limit, rate) = (4.0, 400.0);
+    for safe_state in [SafeState::Hold, SafeState::DampingBrake] {
+        let mut template = limited(limit, Some(rate));
+        template.soft_range = Some(SoftRange {
+            lower: -0.4,
+            upper: 0.4,
+        });
+        template.velocity_limit = Some(0.5);
+        template.position_gain = 5.0;
+        template.velocity_gain = 20.0;
+        template.hold_stiffness = 200.0;
+        template.brake_damping = 20.0;
+        let config = SupervisorConfig {
+            joints: channels(template),
+            safe_state,
+            recovery: Recovery::AfterValidPeriods(20),
+            ..SupervisorConfig::default()
+        };
+        let mut rig = arm_rig(config, AdaptationConfig::default());
+        let mut previous = [0.0; 4];
+        let mut braked = 0;
+        for k in 0..2500 {
+            if k % 500 == 250 {
+                rig.period(arm_reference, |q, _, _, _, _, _| q[1] = f64::NAN);
+            } else {
+                rig.period(arm_reference, |_, _, _, _, _, _| {});
+            }
+            let s = rig.supervisor.status();
+            for c in 0..4 {
+                let u = rig.torque[c];
+                assert!(
+                    u.abs() <= limit,
+                    "{safe_state:?} period {k} channel {c}: {u}"
+                );
+                assert!(
+                    (u - previous[c]).abs() <= rate * PERIOD + 4.0 * f64::EPSILON * limit,
+                    "{safe_state:?} period {k} channel {c}: {} -> {u}",
+                    previous[c]
+                );
+                previous[c] = u;
+                if s.active(c, JointIntervention::PositionLimit)
+                    || s.active(c, JointIntervention::VelocityLimit)
+                {
+                    braked += 1;
+                }
+            }
+        }
+        let counts = rig.supervisor.counts();
+        println!(
+            "{safe_state:?}: {} safe-state entries, {} safe periods, braking in {braked} channel-periods, rate limit in {}",
+            counts.safe_state_entries,
+            counts.safe_state_periods,
+            counts.total(JointIntervention::TorqueRate)
+        );
+        assert_eq!(counts.safe_state_entries, 5);
+        assert!(braked > 0, "the range or velocity braking should act");
+        assert!(counts.total(JointIntervention::TorqueRate) > 0);
+    }
+}
