@@ -701,39 +701,37 @@ impl Supervisor {
                 self.status.commanded[c]
             };
             let flags = &mut self.status.flags[c];
-            if !safe {
-                if (j.soft_range.is_some() || j.velocity_limit.is_some()) && q.is_finite() {
-                    let v_max = j.velocity_limit.unwrap_or(f64::INFINITY);
-                    let (mut v_hi, mut v_lo) = (v_max, -v_max);
-                    let (mut hi_from_range, mut lo_from_range) = (false, false);
-                    if let Some(r) = j.soft_range {
-                        let hi = j.position_gain * (r.upper - q);
-                        let lo = j.position_gain * (r.lower - q);
-                        if hi < v_hi {
-                            v_hi = hi.max(-v_max);
-                            hi_from_range = true;
-                        }
-                        if lo > v_lo {
-                            v_lo = lo.min(v_max);
-                            lo_from_range = true;
-                        }
+            if !safe && (j.soft_range.is_some() || j.velocity_limit.is_some()) && q.is_finite() {
+                let v_max = j.velocity_limit.unwrap_or(f64::INFINITY);
+                let (mut v_hi, mut v_lo) = (v_max, -v_max);
+                let (mut hi_from_range, mut lo_from_range) = (false, false);
+                if let Some(r) = j.soft_range {
+                    let hi = j.position_gain * (r.upper - q);
+                    let lo = j.position_gain * (r.lower - q);
+                    if hi < v_hi {
+                        v_hi = hi.max(-v_max);
+                        hi_from_range = true;
                     }
-                    let u_hi = -j.velocity_gain * (qdot - v_hi);
-                    let u_lo = -j.velocity_gain * (qdot - v_lo);
-                    let kind = |from_range: bool| {
-                        if from_range {
-                            JointIntervention::PositionLimit
-                        } else {
-                            JointIntervention::VelocityLimit
-                        }
-                    };
-                    if u > u_hi {
-                        u = u_hi;
-                        flags[kind(hi_from_range).index()] = true;
-                    } else if u < u_lo {
-                        u = u_lo;
-                        flags[kind(lo_from_range).index()] = true;
+                    if lo > v_lo {
+                        v_lo = lo.min(v_max);
+                        lo_from_range = true;
                     }
+                }
+                let u_hi = -j.velocity_gain * (qdot - v_hi);
+                let u_lo = -j.velocity_gain * (qdot - v_lo);
+                let kind = |from_range: bool| {
+                    if from_range {
+                        JointIntervention::PositionLimit
+                    } else {
+                        JointIntervention::VelocityLimit
+                    }
+                };
+                if u > u_hi {
+                    u = u_hi;
+                    flags[kind(hi_from_range).index()] = true;
+                } else if u < u_lo {
+                    u = u_lo;
+                    flags[kind(lo_from_range).index()] = true;
                 }
             }
             // The rate limit acts on everything before it (the command, the range and
