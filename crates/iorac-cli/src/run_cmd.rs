@@ -19,9 +19,14 @@ and every scenario of scenarios/ is an example) and write its outputs into --out
                    rdot.<joint>.., [w.<motor>..], [u_user.<name>..], then per feedback variant
                    <variant>.q.<joint>.., <variant>.qdot.<joint>.., [<variant>.q_hat..],
                    <variant>.p_hat.<block>.<parameter>.., <variant>.u.<motor>..,
-                   <variant>.u_b.<motor>.., [<variant>.residual], [<variant>.est.<quantity>..]
+                   <variant>.u_b.<motor>.., with a [supervisor] <variant>.u_cmd.<motor>..
+                   (the command before it), <variant>.supervisor.flags.<motor>..,
+                   <variant>.supervisor.safe_state and <variant>.supervisor.fault (codes in
+                   summary.json; docs/safety.md), [<variant>.residual],
+                   [<variant>.est.<quantity>..]
   summary.json     settings, seeds, generic figures of merit, the case study's figures of
-                   merit and claims with verdicts
+                   merit and claims with verdicts, safety counters (supervisor, adaptation)
+  replay.html      with --view: the 3D replay (see 'iorac view --help')
   <name>.png/.svg  the case study's figure (if the scenario has an [analysis]) and
                    <name>_overview: every variant overlaid (errors, parameters, commands)
 
@@ -29,7 +34,9 @@ The plant is integrated by RK4 at timing.sim_rate_hz with its inputs held over e
 controller runs at timing.control_rate_hz (on the 1-based samples n = k, 2k, ...) with a
 zero-order hold; the disturbance is added to the motor command at every step. Closed chains
 ([[closures]] models) are simulated by constrained dynamics and controlled on their independent
-coordinates. Every check of the scenario happens before the simulation starts. A progress bar
+coordinates. Every check of the scenario happens before the simulation starts. While DIR is
+written it holds a file INCOMPLETE (an earlier run's summary.json and the files it lists are
+removed first); a complete result has summary.json and no INCOMPLETE. A progress bar
 is shown when stderr is a terminal. Errors are one line 'error: ...' on stderr (exit code 1).";
 
 /// Arguments of `iorac run`.
