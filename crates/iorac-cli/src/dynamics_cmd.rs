@@ -297,6 +297,17 @@ pub fn run(args: &DynamicsArgs, out: &mut impl Write) -> Result<(), CliError> {
                 plant.as_mut(),
                 closed.as_mut(),
             )
+            .and_then(|report| match first_non_finite(&report) {
+                None => Ok(report),
+                Some(bad) => Err(format!(
+                    "{bad}: the state's values are too large for f64 arithmetic (largest |q| \
+                     = {}, |qdot| = {}, |v| = {}, |a| = {}); give smaller values",
+                    largest(&report.q),
+                    largest(&report.qdot),
+                    largest(&report.v),
+                    largest(&report.a)
+                )),
+            })
             .map_err(|e| CliError::input(format!("{source}: state {i}"), e))
         })
         .collect::<Result<Vec<StateReport>, CliError>>()?;
@@ -399,6 +410,58 @@ fn evaluate(
         u_f,
         reduced,
     })
+}
+
+/// One result of a state: a vector or a matrix (list of rows).
+enum Values<'a> {
+    Vector(&'a [f64]),
+    Matrix(&'a [Vec<f64>]),
+}
+
+/// The first entry of a state's results that is not finite, as `name[i]` or `name[i][j]`
+/// (the output's key) with its value, in the order of the output; `None` if all are finite.
+fn first_non_finite(r: &StateReport) -> Option<String> {
+    use Values::{Matrix, Vector};
+    let mut results = vec![
+        ("M", Matrix(&r.inertia_matrix)),
+        ("C", Matrix(&r.coriolis_matrix)),
+        ("C_qdot", Vector(&r.coriolis_times_qdot)),
+        ("gravity", Vector(&r.gravity)),
+        ("tau", Vector(&r.tau)),
+        ("regressor", Matrix(&r.regressor)),
+    ];
+    if let Some(y) = &r.link_regressor {
+        results.push(("link_regressor", Matrix(y)));
+    }
+    if let Some(jp) = &r.parameter_jacobian {
+        results.push(("J_p", Matrix(jp)));
+    }
+    if let Some(uf) = &r.u_f {
+        results.push(("u_f", Vector(uf)));
+    }
+    if let Some(x) = &r.reduced {
+        results.extend([
+            ("constraint_residual", Vector(&x.constraint_residual)),
+            ("constraint_jacobian", Matrix(&x.constraint_jacobian)),
+            ("T", Matrix(&x.tangent_basis)),
+            ("Tdot", Matrix(&x.tangent_basis_derivative)),
+            ("M_r", Matrix(&x.reduced_inertia)),
+            ("C_r_qdot_r", Vector(&x.reduced_coriolis_qdot)),
+            ("h_r", Vector(&x.h_r)),
+        ]);
+    }
+    let bad = |v: &[f64]| v.iter().position(|x| !x.is_finite());
+    results.iter().find_map(|(name, values)| match values {
+        Vector(v) => bad(v).map(|i| format!("{name}[{i}] is not finite ({})", v[i])),
+        Matrix(m) => m.iter().enumerate().find_map(|(i, row)| {
+            bad(row).map(|j| format!("{name}[{i}][{j}] is not finite ({})", row[j]))
+        }),
+    })
+}
+
+/// The largest magnitude of a vector, as messages show it.
+fn largest(v: &[f64]) -> String {
+    iorac_dynamics::input::number(v.iter().fold(0.0, |m: f64, x| m.max(x.abs())))
 }
 
 /// Residual, Jacobian, T, Tdot, M_r, C_r qdot_r, h_r and T^T at one state.
@@ -534,8 +597,9 @@ fn load_model_with_uncertain(
         eprintln!("warning: {w}");
     }
     let source = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::input(&source, format!("cannot read the file: {e}")))?;
+    let text =
+        iorac_dynamics::input::read_text_file(path, iorac_dynamics::input::MAX_MODEL_FILE_BYTES)
+            .map_err(|e| CliError::input(&source, e))?;
     let file = iorac_dynamics::model_file::parse_model_file(&text, &source)?;
     Ok((model, file.uncertain))
 }

@@ -57,11 +57,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let line = e
-                .to_string()
-                .split_whitespace()
-                .collect::<Vec<_>>()
-                .join(" ");
+            let line = iorac_dynamics::input::one_line(&e.to_string());
             let _ = writeln!(std::io::stderr(), "error: {line}");
             ExitCode::from(1)
         }

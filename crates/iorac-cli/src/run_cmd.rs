@@ -29,8 +29,10 @@ The plant is integrated by RK4 at timing.sim_rate_hz with its inputs held over e
 controller runs at timing.control_rate_hz (on the 1-based samples n = k, 2k, ...) with a
 zero-order hold; the disturbance is added to the motor command at every step. Closed chains
 ([[closures]] models) are simulated by constrained dynamics and controlled on their independent
-coordinates. Every check of the scenario happens before the simulation starts. A progress bar
-is shown when stderr is a terminal. Errors are one line 'error: ...' on stderr (exit code 1).";
+coordinates. Every check of the scenario happens before the simulation starts; --check does
+those checks only (the scenario, its models and its analysis) and simulates nothing. A progress
+bar is shown when stderr is a terminal. Errors are one line 'error: ...' on stderr (exit code
+1).";
 
 /// Arguments of `iorac run`.
 #[derive(Debug, Args)]
@@ -39,8 +41,12 @@ pub struct RunArgs {
     #[arg(value_name = "SCENARIO.toml")]
     pub scenario: PathBuf,
     /// Output directory (created if missing; files in it are overwritten).
-    #[arg(long, value_name = "DIR")]
-    pub out: PathBuf,
+    #[arg(long, value_name = "DIR", required_unless_present = "check")]
+    pub out: Option<PathBuf>,
+    /// Only load and check the scenario (its models, gains and analysis): print one line
+    /// and simulate nothing.
+    #[arg(long, conflicts_with = "out")]
+    pub check: bool,
     /// Replace the scenario's base seed (each seeded signal draws from seed + its seed_offset).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -55,8 +61,22 @@ pub struct RunArgs {
 /// Runs `iorac run`, printing what was written and the claims' verdicts to `stdout`.
 pub fn run(args: &RunArgs, stdout: &mut impl Write) -> Result<(), CliError> {
     let start = std::time::Instant::now();
-    let prepared = prepare(&args.scenario, args.seed, args.out.clone(), ".".into())?;
-    check_output_dir(&args.out)?;
+    let out = args.out.clone().unwrap_or_default();
+    let prepared = prepare(&args.scenario, args.seed, out.clone(), ".".into())?;
+    if args.check {
+        let d = &prepared.description;
+        return writeln!(
+            stdout,
+            "{}: valid ({} run(s), {} s at {} Hz, {} plant steps each)",
+            args.scenario.display(),
+            d.controller.variants.len(),
+            d.timing.duration_s,
+            d.timing.sim_rate_hz,
+            d.timing.samples - 1
+        )
+        .map_err(CliError::Output);
+    }
+    check_output_dir(&out)?;
     let mut runs = run_all(std::slice::from_ref(&prepared), args.jobs, args.quiet)?;
     let (runs, _) = runs.remove(0);
     let finished = finish(&prepared, &runs, None)?;
@@ -72,7 +92,7 @@ pub fn run(args: &RunArgs, stdout: &mut impl Write) -> Result<(), CliError> {
         d.controller.variants.len(),
         d.timing.duration_s,
         start.elapsed().as_secs_f64(),
-        args.out.display()
+        out.display()
     )
     .map_err(w)?;
     for c in &finished.claims {

@@ -3,9 +3,9 @@
 //! `{"q": [...], "qdot": [...], "v": [...]?, "a": [...]?}` (Slotine-Li `v`, `a` of paper
 //! Eq. 16, defaulting to `v = qdot`, `a = 0`).
 
-use std::io::Read;
 use std::path::Path;
 
+use iorac_dynamics::input::{check_nesting, read_text, Syntax, MAX_NESTING_DEPTH};
 use serde_json::Value;
 
 use crate::error::CliError;
@@ -45,23 +45,30 @@ pub struct State {
     pub zeta: Option<(Vec<f64>, Vec<f64>)>,
 }
 
-/// Reads the states of file `path` (`-` reads standard input).
+/// Largest STATES.json document read (bytes): 64 MiB, about a million states of a 7-joint
+/// arm.
+pub const MAX_STATES_BYTES: u64 = 64 * 1024 * 1024;
+
+/// Reads the states of file `path` (`-` reads standard input), at most
+/// [`MAX_STATES_BYTES`].
 pub fn read_states(path: &Path) -> Result<Vec<StateInput>, CliError> {
     if path == Path::new("-") {
-        let mut text = String::new();
-        std::io::stdin()
-            .read_to_string(&mut text)
-            .map_err(|e| CliError::input("<stdin>", format!("cannot read the states: {e}")))?;
+        let text = read_text(std::io::stdin().lock(), MAX_STATES_BYTES)
+            .map_err(|e| CliError::input("<stdin>", format!("states: {e}")))?;
         return parse_states(&text, "<stdin>");
     }
     let source = path.display().to_string();
-    let text = std::fs::read_to_string(path)
+    let file = std::fs::File::open(path)
         .map_err(|e| CliError::input(&source, format!("cannot read the states file: {e}")))?;
+    let text = read_text(file, MAX_STATES_BYTES).map_err(|e| CliError::input(&source, e))?;
     parse_states(&text, &source)
 }
 
-/// Parses a STATES.json document; `source` names it in errors.
+/// Parses a STATES.json document (nested at most [`MAX_NESTING_DEPTH`] levels); `source`
+/// names it in errors.
 pub fn parse_states(text: &str, source: &str) -> Result<Vec<StateInput>, CliError> {
+    check_nesting(text, Syntax::Json, MAX_NESTING_DEPTH)
+        .map_err(|e| CliError::input(format!("{source}, line {}", e.line), e.to_string()))?;
     let document: Value = serde_json::from_str(text)
         .map_err(|e| CliError::input(source, format!("not valid JSON: {e}")))?;
     let list = match &document {
@@ -290,6 +297,10 @@ mod tests {
                 "state 0: 'q' must be an array of numbers",
             ),
             (r#"[{"q": [0], "qdot": [0]"#, "s.json: not valid JSON: "),
+            (
+                &format!("[\n{}{}]", "[".repeat(40), "]".repeat(40)),
+                "s.json, line 2: arrays and tables are nested more than 32 levels deep",
+            ),
         ];
         for (text, expected) in cases {
             let m = message(parse_states(text, "s.json"));

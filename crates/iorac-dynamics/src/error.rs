@@ -58,7 +58,7 @@ pub enum DynamicsError {
         reason: String,
     },
     /// A scalar model setting is out of range.
-    #[error("{what} = {value} is invalid: {allowed}")]
+    #[error("{what} = {} is invalid: {allowed}", crate::input::number(*.value))]
     InvalidValue {
         /// Which setting.
         what: String,
@@ -68,7 +68,7 @@ pub enum DynamicsError {
         allowed: &'static str,
     },
     /// The inertia matrix is not positive definite at this configuration.
-    #[error("inertia matrix is not positive definite (pivot {pivot} = {value}); forward dynamics needs M > 0")]
+    #[error("inertia matrix is not positive definite (pivot {pivot} = {}); forward dynamics needs M > 0", crate::input::number(*.value))]
     SingularInertia {
         /// Pivot index of the Cholesky factorisation that failed.
         pivot: usize,
@@ -76,7 +76,7 @@ pub enum DynamicsError {
         value: f64,
     },
     /// A URDF document could not be read or uses an unsupported feature.
-    #[error("URDF {location}: {message}")]
+    #[error("URDF {location}: {}", crate::input::shorten_numbers(.message))]
     Urdf {
         /// File or element the problem is in.
         location: String,
@@ -84,7 +84,7 @@ pub enum DynamicsError {
         message: String,
     },
     /// A TOML model description could not be read or is inconsistent.
-    #[error("model file {location}: {message}")]
+    #[error("model file {location}: {}", crate::input::shorten_numbers(.message))]
     ModelFile {
         /// File, and the key or entry the problem is in.
         location: String,

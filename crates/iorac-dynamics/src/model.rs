@@ -5,6 +5,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{DynamicsError, Result};
+use crate::input::number;
 use crate::spatial::{Pose, SpatialInertia};
 
 /// The kind of joint between a body and its parent.
@@ -545,24 +546,96 @@ impl Model {
                 expected: n,
                 got: body,
             })?;
+        check_inertia_magnitudes(&b.name, &inertia)?;
         b.inertia = inertia;
         Ok(m)
     }
 }
 
-/// Checks that a placement is finite with a proper rotation.
-fn check_placement(placement: &Pose, what: &'static str) -> Result<()> {
+/// Largest mass of a body or a point weight (kg): far above any robot, wearer or load (a
+/// heavy industrial robot has a few tonnes); a larger value is a typing error, and its
+/// products with lengths and rates overflow.
+pub const MAX_MASS_KG: f64 = 1e6;
+
+/// Largest distance in a model (m): joint and frame placements from their parent frame,
+/// centres of mass from their body frame.
+pub const MAX_LENGTH_M: f64 = 1e3;
+
+/// Largest entry of a body's rotational inertia about its frame origin (kg m^2): a body of
+/// [`MAX_MASS_KG`] at [`MAX_LENGTH_M`] from the origin.
+pub const MAX_INERTIA_KGM2: f64 = MAX_MASS_KG * MAX_LENGTH_M * MAX_LENGTH_M;
+
+/// Checks that a placement is finite with a proper rotation and coordinates at most
+/// [`MAX_LENGTH_M`] in magnitude.
+fn check_placement(placement: &Pose, what: &str) -> Result<()> {
     let r = &placement.rotation;
     let finite = r
         .iter()
         .chain(placement.translation.iter())
         .all(|x| x.is_finite());
-    if !finite || (r.transpose() * r - Matrix3::identity()).norm() > 1e-9 || r.determinant() < 0.0 {
+    if !finite {
         return Err(DynamicsError::InvalidValue {
             what: what.to_string(),
-            value: r.determinant(),
-            allowed: "finite numbers and a proper rotation matrix (orthonormal, determinant +1)",
+            value: f64::NAN,
+            allowed: "finite numbers",
         });
+    }
+    if (r.transpose() * r - Matrix3::identity()).norm() > 1e-9 || r.determinant() < 0.0 {
+        return Err(DynamicsError::InvalidValue {
+            what: format!("rotation of the {what}"),
+            value: r.determinant(),
+            allowed: "a proper rotation matrix (orthonormal, determinant +1)",
+        });
+    }
+    let coordinate = placement.translation.amax();
+    if coordinate > MAX_LENGTH_M {
+        return Err(DynamicsError::InvalidValue {
+            what: format!("largest coordinate of the {what} in its parent frame (m)"),
+            value: coordinate,
+            allowed: "at most 1e3 m in magnitude (lengths of a model are at most 1 km)",
+        });
+    }
+    Ok(())
+}
+
+/// Checks that a spatial inertia has plausible magnitudes: finite values, |mass| at most
+/// [`MAX_MASS_KG`], first-moment entries at most `MAX_MASS_KG * MAX_LENGTH_M` and
+/// rotational-inertia entries at most [`MAX_INERTIA_KGM2`]. Applies to partial inertias too
+/// (the known part of an uncertain body, whose mass may be small with a large first moment).
+/// `body` names the body in the error.
+pub fn check_inertia_magnitudes(body: &str, inertia: &SpatialInertia) -> Result<()> {
+    let bad = |reason: String| DynamicsError::InvalidInertia {
+        body: body.to_string(),
+        reason,
+    };
+    if inertia.parameters().iter().any(|x| !x.is_finite()) {
+        return Err(bad("inertial values must be finite".into()));
+    }
+    let mass = inertia.mass;
+    if mass.abs() > MAX_MASS_KG {
+        return Err(bad(format!(
+            "mass {} kg is implausible; masses up to 1e6 kg are accepted",
+            number(mass)
+        )));
+    }
+    let moment = inertia.first_moment.amax();
+    if moment > MAX_MASS_KG * MAX_LENGTH_M {
+        return Err(bad(format!(
+            "first moment (mass times centre of mass) entry {} kg m is implausible; entries \
+             up to 1e9 kg m (1e6 kg at 1e3 m) are accepted",
+            number(moment)
+        )));
+    }
+    if let Some(x) = inertia
+        .rotational
+        .iter()
+        .find(|x| x.abs() > MAX_INERTIA_KGM2)
+    {
+        return Err(bad(format!(
+            "inertia entry {} kg m^2 is implausible; entries up to 1e12 kg m^2 (1e6 kg at \
+             1e3 m) are accepted",
+            number(*x)
+        )));
     }
     Ok(())
 }
@@ -798,23 +871,10 @@ impl ModelBuilder {
                 }
             })?),
         };
-        let check3 = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
-        let check33 = |v: &Matrix3<f64>| v.iter().all(|x| x.is_finite());
-        if !check3(&spec.placement.translation) || !check33(&spec.placement.rotation) {
-            return Err(DynamicsError::InvalidValue {
-                what: format!("placement of joint '{}'", spec.joint_name),
-                value: f64::NAN,
-                allowed: "finite numbers",
-            });
-        }
-        let r = &spec.placement.rotation;
-        if (r.transpose() * r - Matrix3::identity()).norm() > 1e-9 || r.determinant() < 0.0 {
-            return Err(DynamicsError::InvalidValue {
-                what: format!("rotation of the placement of joint '{}'", spec.joint_name),
-                value: r.determinant(),
-                allowed: "a proper rotation matrix (orthonormal, determinant +1)",
-            });
-        }
+        check_placement(
+            &spec.placement,
+            &format!("placement of joint '{}'", spec.joint_name),
+        )?;
         if !spec.damping.is_finite() || spec.damping < 0.0 {
             return Err(DynamicsError::InvalidValue {
                 what: format!("damping of joint '{}'", spec.joint_name),
@@ -822,13 +882,7 @@ impl ModelBuilder {
                 allowed: "a finite number >= 0",
             });
         }
-        let p = spec.inertia.parameters();
-        if p.iter().any(|x| !x.is_finite()) {
-            return Err(DynamicsError::InvalidInertia {
-                body: spec.name,
-                reason: "inertial values must be finite".into(),
-            });
-        }
+        check_inertia_magnitudes(&spec.name, &spec.inertia)?;
         if self.validate_inertia && spec.inertia != SpatialInertia::zero() {
             check_physical_inertia(&spec.name, &spec.inertia)?;
         }
@@ -918,11 +972,11 @@ impl ModelBuilder {
 
     /// Adds a gravity-only point weight of `mass` kg at the origin of frame `frame`.
     pub fn add_point_weight(&mut self, frame: &str, mass: f64) -> Result<usize> {
-        if !mass.is_finite() {
+        if !(mass.is_finite() && mass.abs() <= MAX_MASS_KG) {
             return Err(DynamicsError::InvalidValue {
-                what: format!("point weight at frame '{frame}'"),
+                what: format!("point weight at frame '{frame}' (kg)"),
                 value: mass,
-                allowed: "a finite mass (kg)",
+                allowed: "a finite mass of at most 1e6 kg in magnitude",
             });
         }
         let f = self.model.frame_index(frame)?;

@@ -60,7 +60,11 @@
 //! `[[bodies]]` and point weights may refer to a merged link by name: they move with it.
 //! Every problem is a [`DynamicsError::ModelFile`] whose `location` names the file and the
 //! entry (problems inside the URDF are [`DynamicsError::Urdf`] errors naming the URDF
-//! file). A file over [`crate::input::MAX_MODEL_FILE_BYTES`] is refused.
+//! file). A file over [`crate::input::MAX_MODEL_FILE_BYTES`] or nested deeper than
+//! [`crate::input::MAX_NESTING_DEPTH`] is refused. Values are bounded: masses (bodies, point
+//! weights) at most [`MAX_MASS_KG`] in magnitude, lengths (`xyz`, `com`, frame placements)
+//! at most [`MAX_LENGTH_M`], inertia entries at most [`MAX_INERTIA_KGM2`], `|gravity|` at
+//! most [`MAX_GRAVITY`].
 //!
 //! # Closed chains
 //!
@@ -103,8 +107,12 @@ use crate::constraints::{
     LinearCoupling,
 };
 use crate::error::{DynamicsError, Result};
-use crate::input::{read_text_file, MAX_MODEL_FILE_BYTES};
+use crate::input::{
+    check_nesting, number, one_line, read_text_file, Syntax, MAX_MODEL_FILE_BYTES,
+    MAX_NESTING_DEPTH,
+};
 use crate::model::{BodySpec, JointKind, JointLimits, Model, ModelBuilder};
+use crate::model::{MAX_INERTIA_KGM2, MAX_LENGTH_M, MAX_MASS_KG};
 use crate::reduction::Reduction;
 use crate::spatial::{Pose, SpatialInertia};
 use crate::urdf::{load_urdf_file, rotation_from_rpy, UrdfOptions};
@@ -389,7 +397,12 @@ pub fn controller_model(model: &Model, entries: &[UncertainEntry], source: &str)
             ),
         })?;
         let inertia = nominal.inertia(&out.bodies()[b].inertia);
-        out = out.with_body_inertia(b, inertia)?;
+        out = out
+            .with_body_inertia(b, inertia)
+            .map_err(|e| DynamicsError::ModelFile {
+                location: format!("{at} nominal"),
+                message: e.to_string(),
+            })?;
     }
     Ok(out)
 }
@@ -540,6 +553,9 @@ pub fn load_model_file_with_warnings(path: &Path) -> Result<(Model, Vec<String>)
     build_model_with_warnings(&file, &source, base_dir)
 }
 
+/// Largest magnitude of the `gravity` vector (m/s^2): about 100 times the Earth's.
+pub const MAX_GRAVITY: f64 = 1e3;
+
 /// The text of a model file, at most [`MAX_MODEL_FILE_BYTES`].
 fn read_model_text(path: &Path) -> Result<String> {
     read_text_file(path, MAX_MODEL_FILE_BYTES).map_err(|message| DynamicsError::ModelFile {
@@ -557,6 +573,10 @@ pub fn model_from_toml_str(text: &str, source: &str, base_dir: &Path) -> Result<
 
 /// Parses (without building) a TOML model description; errors give the file and line.
 pub fn parse_model_file(text: &str, source: &str) -> Result<ModelFile> {
+    check_nesting(text, Syntax::Toml, MAX_NESTING_DEPTH).map_err(|e| DynamicsError::ModelFile {
+        location: format!("{source}, line {}", e.line),
+        message: e.to_string(),
+    })?;
     toml::from_str::<ModelFile>(text).map_err(|e| {
         let location = match e.span() {
             Some(span) => {
@@ -595,6 +615,17 @@ pub fn build_model_with_warnings(
                 return Err(err(
                     "gravity".into(),
                     format!("{g:?} is not finite; give three finite numbers (m/s^2)"),
+                ));
+            }
+            let magnitude = Vector3::from(g).norm();
+            if magnitude > MAX_GRAVITY {
+                return Err(err(
+                    "gravity".into(),
+                    format!(
+                        "|g| = {} m/s^2 is implausible; at most 1e3 m/s^2 (about 100 g) is \
+                         accepted",
+                        number(magnitude)
+                    ),
                 ));
             }
             Some(Vector3::from(g))
@@ -706,6 +737,9 @@ pub fn build_model_with_warnings(
                  joint does not move"
                     .into(),
             ));
+        }
+        if let Some(message) = implausible(b) {
+            return Err(err(at, message));
         }
         let spec = BodySpec {
             name: b.name.clone(),
@@ -853,6 +887,37 @@ fn pose(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
 }
 
 /// The spatial inertia of a body entry (about the body frame origin, body axes).
+/// What is not finite or implausibly large in a `[[bodies]]` entry, if anything: a mass over
+/// [`MAX_MASS_KG`], a coordinate of `xyz` or `com` over [`MAX_LENGTH_M`], an inertia entry
+/// over [`MAX_INERTIA_KGM2`].
+fn implausible(b: &BodyEntry) -> Option<String> {
+    let bad = |v: &[f64], limit: f64| {
+        v.iter()
+            .copied()
+            .find(|x| !(x.is_finite() && x.abs() <= limit))
+    };
+    if let Some(m) = bad(&[b.mass], MAX_MASS_KG) {
+        return Some(format!(
+            "mass = {} kg is not accepted; masses are finite and at most 1e6 kg",
+            number(m)
+        ));
+    }
+    for (key, v) in [("xyz", &b.xyz), ("com", &b.com)] {
+        if let Some(x) = bad(v, MAX_LENGTH_M) {
+            return Some(format!(
+                "{key} holds {} m; lengths are finite and at most 1e3 m",
+                number(x)
+            ));
+        }
+    }
+    bad(&b.inertia, MAX_INERTIA_KGM2).map(|x| {
+        format!(
+            "inertia holds {} kg m^2; entries are finite and at most 1e12 kg m^2",
+            number(x)
+        )
+    })
+}
+
 fn body_inertia(b: &BodyEntry) -> SpatialInertia {
     let [ixx, ixy, ixz, iyy, iyz, izz] = b.inertia;
     let tensor = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
@@ -865,11 +930,6 @@ fn body_inertia(b: &BodyEntry) -> SpatialInertia {
             rotational: tensor,
         },
     }
-}
-
-/// Collapses whitespace runs (including line breaks) into single spaces.
-fn one_line(text: &str) -> String {
-    text.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 /// Reads a TOML model description with its `[[closures]]`, `[[joint_constraints]]` and

@@ -42,9 +42,11 @@
 //! * **Gravity** is (0, 0, -9.81) m/s^2 in the root (world) frame; URDF has no gravity.
 //!
 //! Input is bounded: a file over [`MAX_URDF_BYTES`] or elements nested deeper than
-//! [`MAX_XML_DEPTH`] are refused before parsing. Every problem is a [`DynamicsError::Urdf`]
-//! whose `location` names the source and the element (with its line) and whose one-line
-//! `message` says what is wrong and what is supported.
+//! [`MAX_XML_DEPTH`] are refused before parsing, and so is a document whose root element
+//! is not `<robot>`. Masses, lengths and inertias are bounded as in the model builder
+//! ([`MAX_MASS_KG`], [`MAX_LENGTH_M`], [`MAX_INERTIA_KGM2`]). Every problem is a
+//! [`DynamicsError::Urdf`] whose `location` names the source and the element (with its
+//! line) and whose one-line `message` says what is wrong and what is supported.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -52,8 +54,12 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{DynamicsError, Result};
+use crate::input::{number, one_line};
 pub use crate::input::{MAX_URDF_BYTES, MAX_XML_DEPTH};
-use crate::model::{check_physical_inertia, BodySpec, JointKind, JointLimits, Model, ModelBuilder};
+use crate::model::{
+    check_physical_inertia, BodySpec, JointKind, JointLimits, Model, ModelBuilder,
+    MAX_INERTIA_KGM2, MAX_LENGTH_M, MAX_MASS_KG,
+};
 use crate::spatial::{Pose, SpatialInertia};
 
 /// The joint types the importer accepts, for error messages.
@@ -140,6 +146,15 @@ pub fn load_urdf_str(xml: &str, source: &str, options: &UrdfOptions) -> Result<U
             ),
         });
     }
+    if let Some((root, line)) = outline.root.as_ref().filter(|(name, _)| name != "robot") {
+        return Err(DynamicsError::Urdf {
+            location: source.to_string(),
+            message: format!(
+                "the root element is <{root}> (line {line}); a URDF document's root element \
+                 is <robot>"
+            ),
+        });
+    }
     let robot = match urdf_rs::read_from_string(xml) {
         Ok(robot) => robot,
         Err(e) => return Err(parse_error(&outline, source, &e.to_string())),
@@ -189,11 +204,6 @@ fn parse_error(outline: &Outline, source: &str, parser_message: &str) -> Dynamic
     }
 }
 
-/// Collapses whitespace runs (including line breaks) into single spaces.
-fn one_line(text: &str) -> String {
-    text.split_whitespace().collect::<Vec<_>>().join(" ")
-}
-
 /// Rotation of fixed-axis roll-pitch-yaw angles: `Rz(yaw) Ry(pitch) Rx(roll)`.
 pub fn rotation_from_rpy(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
     let (sr, cr) = roll.sin_cos();
@@ -216,6 +226,8 @@ struct Outline {
     nesting_error: Option<String>,
     /// Depth and line of the first element nested deeper than [`MAX_XML_DEPTH`].
     too_deep: Option<(usize, usize)>,
+    /// Name and line of the document's root element.
+    root: Option<(String, usize)>,
 }
 
 #[derive(Debug)]
@@ -309,6 +321,9 @@ impl Outline {
             let tag = tag.trim_end_matches('/');
             let name_end = tag.find(|c: char| c.is_whitespace()).unwrap_or(tag.len());
             let (name, attributes) = tag.split_at(name_end);
+            if stack.is_empty() && out.root.is_none() {
+                out.root = Some((name.to_string(), line));
+            }
             let outer = stack.first().map(|e| e.0);
             let inner = stack.get(1).map(|e| e.0);
             match (stack.len(), outer, inner, name) {
@@ -719,6 +734,26 @@ impl Importer<'_> {
             return Err(at_inertial(
                 "mass and inertia values must be finite numbers".into(),
             ));
+        }
+        if inertial.mass.value.abs() > MAX_MASS_KG {
+            return Err(at_inertial(format!(
+                "<mass value=\"{}\"> is implausible; masses up to 1e6 kg are accepted",
+                number(inertial.mass.value)
+            )));
+        }
+        let coordinate = com_frame.translation.amax();
+        if coordinate > MAX_LENGTH_M {
+            return Err(at_inertial(format!(
+                "<origin xyz> has a coordinate of {} m; lengths up to 1e3 m are accepted",
+                number(coordinate)
+            )));
+        }
+        if let Some(x) = values[1..].iter().find(|x| x.abs() > MAX_INERTIA_KGM2) {
+            return Err(at_inertial(format!(
+                "<inertia> entry {} kg m^2 is implausible; entries up to 1e12 kg m^2 are \
+                 accepted",
+                number(*x)
+            )));
         }
         let tensor = Matrix3::new(
             i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,

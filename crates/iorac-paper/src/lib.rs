@@ -22,7 +22,9 @@ pub mod tawe;
 use iorac_sim::plot::FigureOut;
 
 use crate::report::{Claim, Table};
+use iorac_dynamics::input::number;
 use iorac_sim::runner::RunOutput;
+use iorac_sim::scenario::validate::{MAX_LIST_ENTRIES, MAX_MAGNITUDE};
 use iorac_sim::scenario::{RunDescription, ScenarioError};
 use serde::Deserialize;
 use serde_json::Value;
@@ -67,7 +69,12 @@ fn check_window(
         Err(invalid(
             d,
             key,
-            format!("[{a}, {b}] must satisfy 0 <= start < end <= {end} s (the run)"),
+            format!(
+                "[{}, {}] must satisfy 0 <= start < end <= {} s (the run)",
+                number(a),
+                number(b),
+                number(end)
+            ),
         ))
     }
 }
@@ -77,14 +84,58 @@ fn check_range(
     key: &str,
     r: Option<[f64; 2]>,
 ) -> std::result::Result<(), ScenarioError> {
+    let within = |x: f64| x.is_finite() && x.abs() <= MAX_MAGNITUDE;
     match r {
-        Some([a, b]) if !(a.is_finite() && b.is_finite() && a < b) => Err(invalid(
+        Some([a, b]) if !(within(a) && within(b) && a < b) => Err(invalid(
             d,
             key,
-            format!("[{a}, {b}] must be finite with low < high"),
+            format!(
+                "[{}, {}] must be finite, at most 1e12 in magnitude, with low < high",
+                number(a),
+                number(b)
+            ),
         )),
         _ => Ok(()),
     }
+}
+
+/// A list that sizes work has at most [`MAX_LIST_ENTRIES`] entries.
+fn check_count(
+    d: &RunDescription,
+    key: &str,
+    count: usize,
+) -> std::result::Result<(), ScenarioError> {
+    if count > MAX_LIST_ENTRIES {
+        return Err(invalid(
+            d,
+            key,
+            format!("has {count} entries; at most {MAX_LIST_ENTRIES} are accepted"),
+        ));
+    }
+    Ok(())
+}
+
+/// A span `v` (s) that must fit in `limit` s of the run (`what` says which part).
+fn check_span(
+    d: &RunDescription,
+    key: &str,
+    v: f64,
+    limit: f64,
+    what: &str,
+) -> std::result::Result<(), ScenarioError> {
+    check_positive(d, key, v)?;
+    if v > limit + 1e-9 {
+        return Err(invalid(
+            d,
+            key,
+            format!(
+                "{} s is longer than {what} ({} s)",
+                number(v),
+                number(limit)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn check_fraction(
@@ -97,15 +148,23 @@ fn check_fraction(
     if v.is_finite() && v > low && v < high {
         Ok(())
     } else {
-        Err(invalid(d, key, format!("{v} must lie in ({low}, {high})")))
+        Err(invalid(
+            d,
+            key,
+            format!("{} must lie in ({low}, {high})", number(v)),
+        ))
     }
 }
 
 fn check_positive(d: &RunDescription, key: &str, v: f64) -> std::result::Result<(), ScenarioError> {
-    if v.is_finite() && v > 0.0 {
+    if v.is_finite() && v > 0.0 && v <= MAX_MAGNITUDE {
         Ok(())
     } else {
-        Err(invalid(d, key, format!("{v} must be finite and > 0")))
+        Err(invalid(
+            d,
+            key,
+            format!("{} must be finite, > 0 and at most 1e12", number(v)),
+        ))
     }
 }
 
@@ -130,8 +189,14 @@ fn validate(d: &RunDescription, a: &Analysis) -> std::result::Result<(), Scenari
             )?;
             check_window(d, "analysis.settle_after_s", [s.settle_after_s, end])?;
             check_window(d, "analysis.mass_deadline_s", [0.0, s.mass_deadline_s])?;
-            check_positive(d, "analysis.late_window_s", s.late_window_s)?;
-            check_positive(d, "analysis.plot_window_s", s.plot_window_s)?;
+            check_span(
+                d,
+                "analysis.late_window_s",
+                s.late_window_s,
+                end / 2.0,
+                "the second half of the run",
+            )?;
+            check_span(d, "analysis.plot_window_s", s.plot_window_s, end, "the run")?;
             let y = &s.y_ranges;
             check_range(d, "analysis.y_ranges.tracking", y.tracking)?;
             check_range(d, "analysis.y_ranges.mass", y.mass)?;
@@ -166,6 +231,21 @@ fn validate(d: &RunDescription, a: &Analysis) -> std::result::Result<(), Scenari
                     "the Fig. 3 identifiability analysis needs J_p snapshots: set regressor_every_s > 0",
                 ));
             }
+            let t = &d.timing;
+            let snapshots = t.samples / t.control_every / d.output.snapshot_every;
+            if snapshots < 2 {
+                return Err(invalid(
+                    d,
+                    "output.regressor_every_s",
+                    format!(
+                        "{} s keeps {snapshots} J_p snapshot(s) over the run; the Fig. 3 \
+                         identifiability analysis needs at least two: give at most half the \
+                         run ({} s)",
+                        number(d.file.output.regressor_every_s),
+                        number(end / 2.0)
+                    ),
+                ));
+            }
             let y = &s.y_ranges;
             check_range(d, "analysis.y_ranges.mass", y.mass)?;
             check_range(d, "analysis.y_ranges.inertia", y.inertia)?;
@@ -180,6 +260,7 @@ fn validate(d: &RunDescription, a: &Analysis) -> std::result::Result<(), Scenari
                     "needs at least one window",
                 ));
             }
+            check_count(d, "analysis.comparison_windows", s.comparison_windows.len())?;
             for (k, w) in s.comparison_windows.iter().enumerate() {
                 check_window(d, &format!("analysis.comparison_windows[{k}]"), *w)?;
             }
@@ -192,12 +273,27 @@ fn validate(d: &RunDescription, a: &Analysis) -> std::result::Result<(), Scenari
             }
             check_positive(d, "analysis.chatter_ratio", s.chatter_ratio)?;
             check_positive(d, "analysis.error_spread", s.error_spread)?;
+            if s.error_spread < 1.0 {
+                return Err(invalid(
+                    d,
+                    "analysis.error_spread",
+                    format!(
+                        "{} is below 1; max / min of the RMS errors is at least 1, so the \
+                         claim could never hold",
+                        number(s.error_spread)
+                    ),
+                ));
+            }
             let [lo, hi] = s.error_ratio_range;
-            if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo < hi) {
+            if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo < hi && hi <= MAX_MAGNITUDE) {
                 return Err(invalid(
                     d,
                     "analysis.error_ratio_range",
-                    format!("[{lo}, {hi}] must satisfy 0 < low < high"),
+                    format!(
+                        "[{}, {}] must satisfy 0 < low < high <= 1e12",
+                        number(lo),
+                        number(hi)
+                    ),
                 ));
             }
             let m = d.controller.n_controlled();
@@ -217,6 +313,13 @@ fn validate(d: &RunDescription, a: &Analysis) -> std::result::Result<(), Scenari
                 ("analysis.feedback_y_ranges", &s.feedback_y_ranges),
             ] {
                 if let Some(r) = ranges {
+                    if r.len() != m {
+                        return Err(invalid(
+                            d,
+                            key,
+                            format!("has {} ranges; expected {m} (one per joint)", r.len()),
+                        ));
+                    }
                     for (k, x) in r.iter().enumerate() {
                         check_range(d, &format!("{key}[{k}]"), Some(*x))?;
                     }
@@ -224,24 +327,29 @@ fn validate(d: &RunDescription, a: &Analysis) -> std::result::Result<(), Scenari
             }
         }
         Analysis::TaweFig6(s) => {
-            check_positive(d, "analysis.tremor_window_s", s.tremor_window_s)?;
-            if s.tremor_window_s > end {
-                return Err(invalid(
-                    d,
-                    "analysis.tremor_window_s",
-                    format!("{} s is longer than the run ({end} s)", s.tremor_window_s),
-                ));
-            }
+            check_span(
+                d,
+                "analysis.tremor_window_s",
+                s.tremor_window_s,
+                end,
+                "the run",
+            )?;
             let [lo, hi] = s.tremor_band_hz;
             let nyquist = d.timing.sim_rate_hz / 2.0;
             if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo < hi && hi < nyquist) {
                 return Err(invalid(
                     d,
                     "analysis.tremor_band_hz",
-                    format!("[{lo}, {hi}] must satisfy 0 <= low < high < {nyquist} Hz"),
+                    format!(
+                        "[{}, {}] must satisfy 0 <= low < high < {} Hz (half the sim rate)",
+                        number(lo),
+                        number(hi),
+                        number(nyquist)
+                    ),
                 ));
             }
             if let Some(f) = &s.fft_lines_hz {
+                check_count(d, "analysis.fft_lines_hz", f.len())?;
                 if let Some(x) = f
                     .iter()
                     .find(|x| !(x.is_finite() && **x > 0.0 && **x < nyquist))
@@ -249,7 +357,11 @@ fn validate(d: &RunDescription, a: &Analysis) -> std::result::Result<(), Scenari
                     return Err(invalid(
                         d,
                         "analysis.fft_lines_hz",
-                        format!("{x} Hz must lie in (0, {nyquist}) Hz"),
+                        format!(
+                            "{} Hz must lie in (0, {}) Hz (half the sim rate)",
+                            number(*x),
+                            number(nyquist)
+                        ),
                     ));
                 }
             }
@@ -282,7 +394,7 @@ pub fn compile(d: &RunDescription) -> std::result::Result<Option<Analysis>, Scen
         ));
     }
     let analysis = Analysis::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
-        let message = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+        let message = iorac_dynamics::input::one_line(e.message());
         // serde names the offending field in backquotes: locate it in the file.
         let key = message
             .split('`')

@@ -17,6 +17,12 @@
 //! multiplies the value and both derivatives; the offset is added to the value only.
 //!
 //! The expected mean square of a drawn row is `a_base² m / 12` (RMS ≈ `a_base √(m/12)`).
+//!
+//! # Limits
+//! At most [`MAX_FREQUENCIES`] frequencies and [`MAX_SIGNAL_ROWS`] dimensions per signal
+//! (so an amplitude matrix has at most 10^6 entries), at most [`MAX_SKIPPED_DRAWS`] skipped
+//! draws of the MATLAB stream; larger counts are errors, checked before anything is
+//! allocated.
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -52,7 +58,35 @@ pub struct MultiSine {
     offset: Vec<f64>,
 }
 
+/// Most frequencies of one signal: the paper's signals have 7 to 20, a BMFLC bank tens;
+/// evaluating a signal costs one sine and cosine per frequency at every step.
+pub const MAX_FREQUENCIES: usize = 1000;
+
+/// Most dimensions (rows) of one signal: one per joint, motor or noise channel.
+pub const MAX_SIGNAL_ROWS: usize = 1000;
+
+/// Most draws of the MATLAB stream skipped before a signal's amplitudes (about a second).
+pub const MAX_SKIPPED_DRAWS: u64 = 100_000_000;
+
 const CONTEXT_NEW: &str = "MultiSine::new";
+
+fn check_count(
+    context: &'static str,
+    name: &'static str,
+    count: usize,
+    limit: usize,
+    allowed: &'static str,
+) -> SimResult<()> {
+    if count > limit {
+        return Err(SimError::InvalidParameter {
+            context,
+            name,
+            value: count.to_string(),
+            allowed,
+        });
+    }
+    Ok(())
+}
 
 fn check_finite(context: &'static str, name: &'static str, values: &[f64]) -> SimResult<()> {
     match values.iter().find(|v| !v.is_finite()) {
@@ -67,6 +101,13 @@ fn check_finite(context: &'static str, name: &'static str, values: &[f64]) -> Si
 }
 
 fn check_frequencies(context: &'static str, frequencies_hz: &[f64]) -> SimResult<()> {
+    check_count(
+        context,
+        "number of frequencies",
+        frequencies_hz.len(),
+        MAX_FREQUENCIES,
+        "at most 1000",
+    )?;
     if frequencies_hz.is_empty() {
         return Err(SimError::InvalidParameter {
             context,
@@ -164,6 +205,13 @@ impl MultiSine {
             });
         }
         check_frequencies("MultiSine::from_uniform_source", &frequencies_hz)?;
+        check_count(
+            "MultiSine::from_uniform_source",
+            "number of dimensions",
+            dims,
+            MAX_SIGNAL_ROWS,
+            "at most 1000",
+        )?;
         let m = frequencies_hz.len();
         let mut sine = DMatrix::zeros(dims, m);
         let mut cosine = DMatrix::zeros(dims, m);
@@ -227,17 +275,41 @@ impl MultiSine {
 
     /// Build the signal a [`SignalConfig`] describes.
     pub fn from_config(config: &SignalConfig) -> SimResult<Self> {
+        check_count(
+            "SignalConfig",
+            "number of frequencies",
+            config.frequencies.count(),
+            MAX_FREQUENCIES,
+            "at most 1000",
+        )?;
         let frequencies_hz = config.frequencies.values();
         let signal = match &config.amplitudes {
             AmplitudeConfig::Seeded { dims, base, seed } => {
                 Self::seeded(*dims, frequencies_hz, *base, *seed)?
             }
             AmplitudeConfig::MatlabStream { dims, base, skip } => {
+                if *skip > MAX_SKIPPED_DRAWS {
+                    return Err(SimError::InvalidParameter {
+                        context: "SignalConfig",
+                        name: "skipped draws",
+                        value: skip.to_string(),
+                        allowed: "at most 1e8",
+                    });
+                }
                 let mut stream = MatlabDefaultStream::new();
                 stream.skip_draws(*skip);
                 Self::from_uniform_source(*dims, frequencies_hz, *base, &mut stream)?
             }
             AmplitudeConfig::Explicit { sine, cosine } => {
+                for rows in [sine, cosine] {
+                    check_count(
+                        "SignalConfig explicit amplitudes",
+                        "number of rows",
+                        rows.len(),
+                        MAX_SIGNAL_ROWS,
+                        "at most 1000",
+                    )?;
+                }
                 let sine = rows_to_matrix("sine", sine, frequencies_hz.len())?;
                 let cosine = rows_to_matrix("cosine", cosine, frequencies_hz.len())?;
                 Self::new(frequencies_hz, sine, cosine)?
@@ -411,7 +483,16 @@ pub enum FrequencyConfig {
 }
 
 impl FrequencyConfig {
-    /// The frequencies (Hz) this entry describes.
+    /// The number of frequencies this entry describes (without making the list).
+    pub fn count(&self) -> usize {
+        match self {
+            FrequencyConfig::List { hz } => hz.len(),
+            FrequencyConfig::Linspace { n, .. } => *n,
+        }
+    }
+
+    /// The frequencies (Hz) this entry describes; a list of [`count`](Self::count)
+    /// values, so check that first for an entry read from a file.
     pub fn values(&self) -> Vec<f64> {
         match self {
             FrequencyConfig::List { hz } => hz.clone(),
@@ -665,6 +746,46 @@ mod tests {
             Err(SimError::DimensionMismatch { .. })
         ));
         assert!(s.eval_value(0.0, &mut short).is_err());
+    }
+
+    #[test]
+    fn counts_beyond_the_limits_are_errors_before_any_allocation() {
+        let config = |frequencies, amplitudes| SignalConfig {
+            frequencies,
+            amplitudes,
+            scale: None,
+            offset: None,
+        };
+        let seeded = |dims| AmplitudeConfig::Seeded {
+            dims,
+            base: 0.4,
+            seed: 1,
+        };
+        let linspace = |n| FrequencyConfig::Linspace {
+            lo_hz: 1.0,
+            hi_hz: 2.0,
+            n,
+        };
+        for (frequencies, amplitudes) in [
+            (linspace(1 << 62), seeded(1)),
+            (linspace(MAX_FREQUENCIES + 1), seeded(1)),
+            (linspace(3), seeded(1 << 62)),
+            (linspace(3), seeded(MAX_SIGNAL_ROWS + 1)),
+            (
+                linspace(3),
+                AmplitudeConfig::MatlabStream {
+                    dims: 1,
+                    base: 0.4,
+                    skip: u64::MAX,
+                },
+            ),
+        ] {
+            let e = config(frequencies, amplitudes).build().unwrap_err();
+            assert!(e.to_string().contains("at most"), "{e}");
+        }
+        assert_eq!(linspace(1 << 62).count(), 1 << 62);
+        let full = config(linspace(MAX_FREQUENCIES), seeded(MAX_SIGNAL_ROWS)).build();
+        assert_eq!(full.expect("at the limits").dims(), MAX_SIGNAL_ROWS);
     }
 
     #[test]

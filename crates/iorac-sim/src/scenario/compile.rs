@@ -40,8 +40,7 @@ use super::location::SourceText;
 use super::matrix::MatrixSpec;
 use crate::signals::{AmplitudeConfig, MultiSine, SignalConfig};
 
-/// Largest number of plant steps of a run (or of a warm-up).
-pub const MAX_STEPS: f64 = 1e9;
+pub use super::validate::MAX_STEPS;
 
 /// Compile context: the file's name and text for locations.
 struct Ctx<'a> {
@@ -160,7 +159,8 @@ fn load_model(
     if !path.is_file() {
         return Err(err(DynamicsError::ModelFile {
             location: path.display().to_string(),
-            message: "the model file does not exist (paths are relative to the scenario file)"
+            message: "the model file does not exist or is not a regular file (paths are \
+                      relative to the scenario file)"
                 .into(),
         }));
     }
@@ -262,7 +262,7 @@ fn timing(ctx: &Ctx, file: &ScenarioFile) -> Result<Timing, ScenarioError> {
     if !(1.0..=MAX_STEPS).contains(&steps) {
         return Err(ctx.invalid(
             "timing.duration_s",
-            format!("{duration} s at {sim} Hz gives {steps} steps; allowed 1 ..= 1e9"),
+            format!("{duration} s at {sim} Hz gives {steps} steps; allowed 1 ..= {MAX_STEPS:e}"),
         ));
     }
     Ok(Timing {
@@ -982,6 +982,7 @@ pub fn compile(
     }
     let base_seed = file.seed.unwrap_or(1);
     check_name(&ctx, "name", &file.name)?;
+    super::validate::validate(&file, &source)?;
     let timing = timing(&ctx, &file)?;
     // models: the scenario's uncertain bodies stay bodies; the controller's model defaults
     // to the plant's file, with each block's nominal inertia applied.
@@ -1189,7 +1190,7 @@ pub fn compile(
             if steps > MAX_STEPS {
                 return Err(ctx.invalid(
                     "warmup.duration_s",
-                    format!("{d} s gives {steps} steps; allowed at most 1e9"),
+                    format!("{d} s gives {steps} steps; allowed at most {MAX_STEPS:e}"),
                 ));
             }
             Some(WarmupDescription {
@@ -1212,7 +1213,7 @@ pub fn compile(
     } else {
         0
     };
-    let metrics = metric_settings(&ctx, &file, &timing)?;
+    let metrics = metric_settings(&file, &timing);
     let parameter_names: Vec<String> = compiled
         .blocks
         .iter()
@@ -1266,6 +1267,7 @@ pub fn compile(
         warnings,
         file,
     };
+    super::validate::tetrahedra(&description)?;
     // Every variant's controller is built once now, so that gains, blocks and the model
     // are checked before the run.
     for (k, _) in description.controller.variants.iter().enumerate() {
@@ -1287,58 +1289,14 @@ fn file_has_feedback(file: &ScenarioFile) -> bool {
     !file.feedback.is_empty()
 }
 
-fn metric_settings(
-    ctx: &Ctx,
-    file: &ScenarioFile,
-    timing: &Timing,
-) -> Result<MetricSettings, ScenarioError> {
+/// The generic figures of merit's settings (checked in [`super::validate`]: windows and
+/// sample times inside the run, the cutoff below half the control rate).
+fn metric_settings(file: &ScenarioFile, timing: &Timing) -> MetricSettings {
     let end = timing.time_of(timing.samples);
     let m = &file.metrics;
-    let windows = match &m.windows {
-        Some(w) => {
-            for (k, [a, b]) in w.iter().enumerate() {
-                let key = format!("metrics.windows[{k}]");
-                if !(a.is_finite() && b.is_finite() && *a >= 0.0 && a < b && *b <= end + 1e-9) {
-                    return Err(ctx.invalid(
-                        &key,
-                        format!("[{a}, {b}] must satisfy 0 <= start < end <= {end} s (the run)"),
-                    ));
-                }
-            }
-            w.clone()
-        }
-        None => vec![[0.0, end]],
-    };
-    let sample_times_s = match &m.sample_times_s {
-        Some(times) => {
-            for (k, t) in times.iter().enumerate() {
-                if !(t.is_finite() && *t >= 0.0 && *t <= end + 1e-9) {
-                    return Err(ctx.invalid(
-                        &format!("metrics.sample_times_s[{k}]"),
-                        format!("{t} s must lie in the run [0, {end}] s"),
-                    ));
-                }
-            }
-            times.clone()
-        }
-        None => vec![end],
-    };
-    let chatter_cutoff_hz = match m.chatter_cutoff_hz {
-        Some(f) => {
-            let nyquist = timing.control_rate_hz / 2.0;
-            if !(f.is_finite() && f > 0.0 && f < nyquist) {
-                return Err(ctx.invalid(
-                    "metrics.chatter_cutoff_hz",
-                    format!("{f} Hz must lie in (0, {nyquist}) Hz (half the control rate)"),
-                ));
-            }
-            Some(f)
-        }
-        None => None,
-    };
-    Ok(MetricSettings {
-        windows,
-        sample_times_s,
-        chatter_cutoff_hz,
-    })
+    MetricSettings {
+        windows: m.windows.clone().unwrap_or_else(|| vec![[0.0, end]]),
+        sample_times_s: m.sample_times_s.clone().unwrap_or_else(|| vec![end]),
+        chatter_cutoff_hz: m.chatter_cutoff_hz,
+    }
 }

@@ -1,9 +1,10 @@
 //! What can be wrong with a scenario: every error names the file, the line and the key, and
-//! says what is allowed.
+//! says what is allowed (numbers shown short: `1e300`, not 300 digits).
 
 use std::path::PathBuf;
 
 use iorac_control::ControlError;
+use iorac_dynamics::input::shorten_numbers;
 use iorac_dynamics::DynamicsError;
 
 /// An error of reading, parsing or compiling a scenario.
@@ -19,7 +20,7 @@ pub enum ScenarioError {
         source: std::io::Error,
     },
     /// The TOML text is malformed, has an unknown key or a value of the wrong type.
-    #[error("{location}: {message}")]
+    #[error("{location}: {}", shorten_numbers(.message))]
     Parse {
         /// File and line.
         location: String,
@@ -27,7 +28,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// A value is out of range or inconsistent with another value or with the models.
-    #[error("{location}: {key}: {message}")]
+    #[error("{location}: {key}: {}", shorten_numbers(.message))]
     Invalid {
         /// File and line (`path, line N`).
         location: String,
@@ -37,7 +38,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// A model file is missing or invalid.
-    #[error("{location}: {key}: {source}")]
+    #[error("{location}: {key}: {}", shorten_numbers(&.source.to_string()))]
     Model {
         /// File and line of the key.
         location: String,
@@ -48,7 +49,7 @@ pub enum ScenarioError {
         source: DynamicsError,
     },
     /// The controller rejected the gains, blocks or model.
-    #[error("{location}: {key}: {source}")]
+    #[error("{location}: {key}: {}", shorten_numbers(&.source.to_string()))]
     Control {
         /// File and line of the key.
         location: String,

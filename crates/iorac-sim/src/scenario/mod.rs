@@ -4,6 +4,20 @@
 //! [`RunDescription`] the runner executes. Every error names the file, the line and the key.
 //! Paths are relative to the scenario file's directory.
 //!
+//! # Limits
+//! A scenario file has at most [`MAX_SCENARIO_BYTES`] and nests arrays and tables at most
+//! [`MAX_NESTING_DEPTH`] levels. Every number is checked at load time ([`mod@validate`]):
+//! finite, of the right sign, inside its range and consistent with the other keys (windows
+//! and sample times inside the run). The limits that bound work and memory: at most
+//! [`validate::MAX_STEPS`] plant steps in the run and in the warm-up, `sim_rate_hz` at most
+//! [`validate::MAX_RATE_HZ`], times at most [`validate::MAX_TIME_S`], at most
+//! [`crate::signals::MAX_FREQUENCIES`] frequencies and
+//! [`crate::signals::MAX_SIGNAL_ROWS`] rows per signal, frequencies below half the sim
+//! rate (BMFLC: half the control rate), at most [`validate::MAX_LIST_ENTRIES`] windows,
+//! sample times or lines in a list, at most [`validate::MAX_SNAPSHOTS`] `J_p` snapshots, and
+//! every other number at most [`validate::MAX_MAGNITUDE`] in magnitude. Load tetrahedra must
+//! span a volume ([`validate::DEGENERATE_TETRAHEDRON`]).
+//!
 //! # Schema
 //!
 //! ```toml
@@ -121,8 +135,11 @@ pub mod error;
 pub mod file;
 pub mod location;
 pub mod matrix;
+pub mod validate;
 
 use std::path::Path;
+
+use iorac_dynamics::input::{check_nesting, one_line, read_text, Syntax, MAX_NESTING_DEPTH};
 
 pub use compile::compile;
 pub use description::RunDescription;
@@ -130,9 +147,17 @@ pub use error::ScenarioError;
 pub use file::ScenarioFile;
 pub use matrix::MatrixSpec;
 
+/// Largest scenario file read (bytes): 8 MiB, like a model description (the paper's
+/// scenarios have a few KiB).
+pub const MAX_SCENARIO_BYTES: u64 = 8 * 1024 * 1024;
+
 /// Parses a scenario's TOML text (`name` is the file name shown in errors).
 #[allow(clippy::result_large_err)]
 pub fn parse(text: &str, name: &str) -> Result<ScenarioFile, ScenarioError> {
+    check_nesting(text, Syntax::Toml, MAX_NESTING_DEPTH).map_err(|e| ScenarioError::Parse {
+        location: format!("{name}, line {}", e.line),
+        message: e.to_string(),
+    })?;
     toml::from_str(text).map_err(|e| {
         let location = match e.span() {
             Some(span) => {
@@ -143,17 +168,22 @@ pub fn parse(text: &str, name: &str) -> Result<ScenarioFile, ScenarioError> {
         };
         ScenarioError::Parse {
             location,
-            message: e.message().split_whitespace().collect::<Vec<_>>().join(" "),
+            message: one_line(e.message()),
         }
     })
 }
 
-/// Reads, parses and compiles the scenario at `path`; `seed` (if given) replaces its seed.
+/// Reads, parses and compiles the scenario at `path` (at most [`MAX_SCENARIO_BYTES`]);
+/// `seed` (if given) replaces its seed.
 #[allow(clippy::result_large_err)]
 pub fn load(path: &Path, seed: Option<u64>) -> Result<RunDescription, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+    let file = std::fs::File::open(path).map_err(|source| ScenarioError::Read {
         path: path.to_path_buf(),
         source,
+    })?;
+    let text = read_text(file, MAX_SCENARIO_BYTES).map_err(|message| ScenarioError::Parse {
+        location: path.display().to_string(),
+        message,
     })?;
     let name = path.display().to_string();
     let file = parse(&text, &name)?;
