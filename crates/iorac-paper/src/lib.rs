@@ -5,7 +5,8 @@
 //! Fig. 6 overview across scenarios. A scenario selects its analysis with
 //! `[analysis] kind = "..."`; [`compile`] checks its keys before the run.
 //!
-//! * [`arm4d`]: Figs. 2, 3 (with numerical identifiability, paper Eq. 22) and 4;
+//! * [`arm4d`]: Figs. 2, 3 (with numerical identifiability, paper Eq. 22) and 4, and a long
+//!   run of the Fig. 4 setting comparing update laws;
 //! * [`tawe`]: Fig. 6 per scenario and the overview;
 //! * [`common`]: the paper body's centre of mass (paper Eq. 21) and shared helpers;
 //! * [`report`]: claims, tables and the Markdown of `REPORT.md`.
@@ -41,12 +42,20 @@ pub enum Analysis {
     Arm4dFig3(arm4d::fig3::Settings),
     /// Paper Fig. 4.
     Arm4dFig4(arm4d::fig4::Settings),
+    /// The Fig. 4 setting over a long run, update laws side by side.
+    Arm4dLongRun(arm4d::long_run::Settings),
     /// Paper Fig. 6.
     TaweFig6(tawe::fig6::Settings),
 }
 
 /// The kinds of [`Analysis`], as written in scenario files.
-pub const KINDS: [&str; 4] = ["arm4d_fig2", "arm4d_fig3", "arm4d_fig4", "tawe_fig6"];
+pub const KINDS: [&str; 5] = [
+    "arm4d_fig2",
+    "arm4d_fig3",
+    "arm4d_fig4",
+    "arm4d_long_run",
+    "tawe_fig6",
+];
 
 fn invalid(d: &RunDescription, key: &str, message: impl Into<String>) -> ScenarioError {
     ScenarioError::Invalid {
@@ -326,6 +335,58 @@ fn validate(d: &RunDescription, a: &Analysis) -> std::result::Result<(), Scenari
                 }
             }
         }
+        Analysis::Arm4dLongRun(s) => {
+            check_span(d, "analysis.window_s", s.window_s, end, "the run")?;
+            let windows = (end / s.window_s).ceil();
+            if windows > MAX_LIST_ENTRIES as f64 {
+                return Err(invalid(
+                    d,
+                    "analysis.window_s",
+                    format!(
+                        "{} s cuts the run ({} s) into {} windows; at most {MAX_LIST_ENTRIES} \
+                         are accepted: give at least {} s",
+                        number(s.window_s),
+                        number(end),
+                        number(windows),
+                        number(end / MAX_LIST_ENTRIES as f64)
+                    ),
+                ));
+            }
+            check_window(d, "analysis.reference_window", s.reference_window)?;
+            let limit = s.rms_growth_limit;
+            if !(limit.is_finite() && (1.0..=MAX_MAGNITUDE).contains(&limit)) {
+                return Err(invalid(
+                    d,
+                    "analysis.rms_growth_limit",
+                    format!(
+                        "{} must be finite, >= 1 and at most 1e12 (a ratio of RMS errors)",
+                        number(limit)
+                    ),
+                ));
+            }
+            for (key, name) in [
+                ("analysis.plain", &s.plain),
+                ("analysis.projection", &s.projection),
+                ("analysis.robust", &s.robust),
+            ] {
+                if !d.controller.variants.iter().any(|v| &v.name == name) {
+                    let names: Vec<&str> = d
+                        .controller
+                        .variants
+                        .iter()
+                        .map(|v| v.name.as_str())
+                        .collect();
+                    return Err(invalid(
+                        d,
+                        key,
+                        format!(
+                            "'{name}' is not a [[feedback]] of this scenario; they are: {}",
+                            names.join(", ")
+                        ),
+                    ));
+                }
+            }
+        }
         Analysis::TaweFig6(s) => {
             check_span(
                 d,
@@ -465,6 +526,16 @@ pub fn analyse(d: &RunDescription, runs: &[RunOutput], a: &Analysis) -> Result<O
                 claims: fig4::claims(&m, s),
                 tables: fig4::tables(&m),
                 figures: vec![fig4::figure(d, runs, s)?],
+                overview: None,
+            }
+        }
+        Analysis::Arm4dLongRun(s) => {
+            let m = arm4d::long_run::measure(d, runs, s)?;
+            Outcome {
+                merit: json("long run", &m)?,
+                claims: arm4d::long_run::claims(&m, s),
+                tables: arm4d::long_run::tables(&m, &d.controlled_names()),
+                figures: vec![arm4d::long_run::figure(d, &m)?],
                 overview: None,
             }
         }

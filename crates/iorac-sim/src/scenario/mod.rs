@@ -135,6 +135,7 @@ pub mod error;
 pub mod file;
 pub mod location;
 pub mod matrix;
+pub mod safety;
 pub mod validate;
 
 use std::path::Path;

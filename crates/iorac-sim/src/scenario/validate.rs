@@ -17,7 +17,10 @@ use nalgebra::Vector3;
 
 use super::description::RunDescription;
 use super::error::ScenarioError;
-use super::file::{AmplitudeSpec, JwSpec, ScenarioFile, SignalSection};
+use super::file::{
+    AdaptationSection, AmplitudeSpec, BlockSetSection, BoxSpec, JwSpec, LeakageSpec,
+    MassRegionSpec, PerMotor, PriorSpec, ScenarioFile, SignalSection, SupervisorSection,
+};
 use super::location::SourceText;
 use super::matrix::MatrixSpec;
 use crate::signals::{FrequencyConfig, MAX_FREQUENCIES, MAX_SIGNAL_ROWS, MAX_SKIPPED_DRAWS};
@@ -249,7 +252,214 @@ pub fn validate(file: &ScenarioFile, source: &SourceText) -> Result<(), Scenario
         }
     }
     output(&c, file, &run)?;
-    metrics(&c, file, &run)
+    metrics(&c, file, &run)?;
+    adaptation(&c, file)?;
+    if let Some(s) = &file.supervisor {
+        supervisor(&c, s)?;
+    }
+    sensor_faults(&c, file, &run)
+}
+
+/// A box's bounds: finite numbers (their count and order are checked when the set is
+/// built).
+fn box_bounds(c: &Check, key: &str, b: &BoxSpec) -> Result<(), ScenarioError> {
+    for (name, v) in [("lower", &b.lower), ("upper", &b.upper)] {
+        c.finite_list(&format!("{key}.{name}"), v)?;
+    }
+    Ok(())
+}
+
+/// `[blocks.set]`: bounds finite, masses and semi-axes of the right sign.
+fn block_set(c: &Check, key: &str, set: &BlockSetSection) -> Result<(), ScenarioError> {
+    if let Some(m) = set.minimum_mass {
+        c.non_negative(&format!("{key}.minimum_mass"), m)?;
+    }
+    if let Some(b) = &set.centre_of_mass {
+        box_bounds(c, &format!("{key}.centre_of_mass"), b)?;
+    }
+    match &set.mass_region {
+        Some(MassRegionSpec::Box(b)) => box_bounds(c, &format!("{key}.mass_region.box"), b)?,
+        Some(MassRegionSpec::Ellipsoid(e)) => {
+            let k = format!("{key}.mass_region.ellipsoid");
+            c.finite_list(&format!("{k}.centre"), &e.centre)?;
+            for (i, a) in e.semi_axes.iter().enumerate() {
+                c.positive(&format!("{k}.semi_axes[{i}]"), *a)?;
+            }
+        }
+        None => {}
+    }
+    for (name, v) in [
+        ("maximum", &set.maximum),
+        ("lower", &set.lower),
+        ("upper", &set.upper),
+    ] {
+        if let Some(v) = v {
+            c.finite_list(&format!("{key}.{name}"), v)?;
+        }
+    }
+    if let Some(v) = &set.maximum {
+        for (i, d) in v.iter().enumerate() {
+            c.non_negative(&format!("{key}.maximum[{i}]"), *d)?;
+        }
+    }
+    Ok(())
+}
+
+/// `[controller.adaptation]` or a variant's `adaptation`: rates and widths > 0, a prior of
+/// finite values.
+fn adaptation_section(c: &Check, key: &str, a: &AdaptationSection) -> Result<(), ScenarioError> {
+    match a.leakage {
+        Some(LeakageSpec::Sigma { sigma }) => c.positive(&format!("{key}.leakage.sigma"), sigma)?,
+        Some(LeakageSpec::E { nu }) => c.positive(&format!("{key}.leakage.nu"), nu)?,
+        Some(LeakageSpec::None) | None => {}
+    }
+    if let Some(PriorSpec::Values(v)) = &a.prior {
+        c.finite_list(&format!("{key}.prior"), v)?;
+    }
+    if let Some(d) = a.dead_zone {
+        c.positive(&format!("{key}.dead_zone"), d)?;
+    }
+    Ok(())
+}
+
+/// The adaptation options of the blocks, the controller and the variants.
+fn adaptation(c: &Check, file: &ScenarioFile) -> Result<(), ScenarioError> {
+    for (k, b) in file.blocks.iter().enumerate() {
+        if let Some(g) = b.natural_gain {
+            c.positive(&format!("blocks[{k}].natural_gain"), g)?;
+        }
+        if let Some(set) = &b.set {
+            block_set(c, &format!("blocks[{k}].set"), set)?;
+        }
+    }
+    if let Some(a) = &file.controller.adaptation {
+        adaptation_section(c, "controller.adaptation", a)?;
+    }
+    for (k, f) in file.feedback.iter().enumerate() {
+        if let Some(a) = &f.adaptation {
+            adaptation_section(c, &format!("feedback[{k}].adaptation"), a)?;
+        }
+    }
+    Ok(())
+}
+
+/// A per-motor value: one number or a list, each > 0 (`positive`) or >= 0, at most
+/// [`MAX_MAGNITUDE`].
+fn per_motor(
+    c: &Check,
+    key: &str,
+    value: &Option<PerMotor>,
+    positive: bool,
+) -> Result<(), ScenarioError> {
+    let check = |key: &str, x: f64| {
+        if positive {
+            c.positive(key, x)
+        } else {
+            c.non_negative(key, x)
+        }
+    };
+    match value {
+        None => Ok(()),
+        Some(PerMotor::All(x)) => check(key, *x),
+        Some(PerMotor::Each(v)) => {
+            c.count(key, v.len(), MAX_LIST_ENTRIES)?;
+            for (i, x) in v.iter().enumerate() {
+                check(&format!("{key}[{i}]"), *x)?;
+            }
+            Ok(())
+        }
+    }
+}
+
+/// `[supervisor]`: limits and gains > 0, damping, stiffness and margins >= 0, joint ranges
+/// finite with lower < upper, the watchdog's age inside [`MAX_TIME_S`].
+fn supervisor(c: &Check, s: &SupervisorSection) -> Result<(), ScenarioError> {
+    if let Some(m) = s.soft_margin {
+        c.non_negative("supervisor.soft_margin", m)?;
+    }
+    for (name, value, positive) in [
+        ("torque_limit", &s.torque_limit, true),
+        ("torque_rate_limit", &s.torque_rate_limit, true),
+        ("velocity_limit", &s.velocity_limit, true),
+        ("position_gain", &s.position_gain, true),
+        ("velocity_gain", &s.velocity_gain, true),
+        ("brake_damping", &s.brake_damping, false),
+        ("hold_stiffness", &s.hold_stiffness, false),
+    ] {
+        per_motor(c, &format!("supervisor.{name}"), value, positive)?;
+    }
+    if let Some(a) = s.max_measurement_age_s {
+        c.within(
+            "supervisor.max_measurement_age_s",
+            a,
+            0.0,
+            true,
+            MAX_TIME_S,
+            " s",
+        )?;
+    }
+    if let Some(r) = s.max_constraint_residual {
+        c.positive("supervisor.max_constraint_residual", r)?;
+    }
+    c.count("supervisor.joints", s.joints.len(), MAX_LIST_ENTRIES)?;
+    for (k, j) in s.joints.iter().enumerate() {
+        let key = format!("supervisor.joints[{k}]");
+        for (name, v) in [
+            ("torque_limit", j.torque_limit),
+            ("torque_rate_limit", j.torque_rate_limit),
+            ("velocity_limit", j.velocity_limit),
+        ] {
+            if let Some(v) = v {
+                c.positive(&format!("{key}.{name}"), v)?;
+            }
+        }
+        for (name, v) in [("lower", j.lower), ("upper", j.upper)] {
+            if let Some(v) = v {
+                c.finite(&format!("{key}.{name}"), v)?;
+            }
+        }
+        if let (Some(l), Some(u)) = (j.lower, j.upper) {
+            if l >= u {
+                return Err(c.invalid(
+                    &format!("{key}.upper"),
+                    format!(
+                        "{} must be above lower = {} (the joint range is [lower, upper])",
+                        number(u),
+                        number(l)
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `[[sensor_faults]]`: each window `0 <= start_s < end_s <= ` the end of the run.
+fn sensor_faults(c: &Check, file: &ScenarioFile, run: &Run) -> Result<(), ScenarioError> {
+    c.count("sensor_faults", file.sensor_faults.len(), MAX_LIST_ENTRIES)?;
+    let end = run.end_s();
+    for (k, f) in file.sensor_faults.iter().enumerate() {
+        let key = format!("sensor_faults[{k}]");
+        let (a, b) = (f.start_s, f.end_s);
+        if !(a.is_finite() && a >= 0.0 && a < end) {
+            return Err(c.invalid(
+                &format!("{key}.start_s"),
+                format!("{} s must lie in the run [0, {}) s", number(a), number(end)),
+            ));
+        }
+        if !(b.is_finite() && b > a && b <= end + 1e-9) {
+            return Err(c.invalid(
+                &format!("{key}.end_s"),
+                format!(
+                    "{} s must lie in ({}, {}] s: after start_s and inside the run",
+                    number(b),
+                    number(a),
+                    number(end)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The generic figures of merit: windows and sample times inside the run, the chattering
