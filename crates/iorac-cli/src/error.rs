@@ -38,8 +38,8 @@ pub enum CliError {
         #[source]
         source: iorac_paper::AnalysisError,
     },
-    /// A scenario's outputs could not be written.
-    #[error("{scenario}: {source}")]
+    /// A scenario's outputs could not be written (or its figures of merit computed).
+    #[error("{scenario}: {}", .source.user_message())]
     Write {
         /// The scenario file.
         scenario: String,

@@ -5,7 +5,8 @@
 //! 1e-300 or 2^62, keys removed, renamed and retyped, arrays shortened, strings changed,
 //! texts truncated and nested deeply. Every case goes through the library's parsers
 //! (scenario `parse` + `compile` + the analysis' `compile`, the URDF and model loaders) and a
-//! sample of them through the binary (`iorac run --check`, `iorac dynamics`), asserting:
+//! sample of them through the binary (`iorac run --check`, `iorac dynamics`, and `iorac run`
+//! of some accepted scenarios cut to 0.1 s), asserting:
 //!
 //! * no panic, no crash (a signal), no hang;
 //! * success, or an error of one line that names no internal function (no `::`, no
@@ -447,18 +448,48 @@ fn thresholds(kind: &str) -> &'static [&'static str] {
             "spectrum_max_hz",
             "fft_lines_hz",
         ],
+        "arm4d_long_run" => &["window_s", "reference_window", "rms_growth_limit"],
         _ => &[],
     }
 }
 
 /// Whether a scenario value at `path` must be rejected when negative, NaN or infinite:
-/// every analysis key but plot ranges, and the timing, output, warm-up and metrics keys.
+/// every analysis key but plot ranges; the timing, output, warm-up, metrics and sensor-fault
+/// keys; the supervisor's limits, gains and margins (not its joint ranges); the adaptation's
+/// rates, widths, gains and minimum masses.
 fn must_be_non_negative(path: &str) -> bool {
     let analysis = path.starts_with("analysis.") && !path.contains("y_ranges");
+    let supervisor =
+        path.starts_with("supervisor.") && !path.ends_with(".lower") && !path.ends_with(".upper");
+    let adaptation = [".leakage.", ".dead_zone", ".natural_gain", ".minimum_mass"]
+        .iter()
+        .any(|k| path.contains(k));
     analysis
-        || ["timing.", "output.", "warmup.", "metrics."]
+        || supervisor
+        || adaptation
+        || ["timing.", "output.", "warmup.", "metrics.", "sensor_faults"]
             .iter()
             .any(|p| path.starts_with(p))
+}
+
+/// A mutated scenario cut to a run of 0.1 s (warm-up 0.05 s) without the keys that refer
+/// to the full run (analysis, metrics, sensor faults, J_p snapshots); `None` if the
+/// mutation left no `[timing]` table.
+fn short_run(doc: &Toml) -> Option<String> {
+    let mut doc = doc.clone();
+    let table = doc.as_table_mut()?;
+    for key in ["analysis", "metrics", "sensor_faults"] {
+        table.remove(key);
+    }
+    let timing = table.get_mut("timing")?.as_table_mut()?;
+    timing.insert("duration_s".into(), Toml::Float(0.1));
+    if let Some(w) = table.get_mut("warmup").and_then(Toml::as_table_mut) {
+        w.insert("duration_s".into(), Toml::Float(0.05));
+    }
+    if let Some(o) = table.get_mut("output").and_then(Toml::as_table_mut) {
+        o.insert("regressor_every_s".into(), Toml::Float(0.0));
+    }
+    toml::to_string(&doc).ok()
 }
 
 /// What the checks found.
@@ -467,6 +498,8 @@ struct Tally {
     cases: usize,
     accepted: usize,
     binary_runs: usize,
+    /// Binary runs that simulated (the others check or evaluate dynamics).
+    simulated: usize,
     failures: Vec<String>,
 }
 
@@ -655,10 +688,28 @@ fn scenario_cases(rng: &mut Rng, tally: &mut Tally, dir: &Path) {
                 );
             }
             if k % 3 == 0 {
-                let file = out_dir.join(format!("case{k}.toml"));
+                let stem = original.file_stem().expect("stem").to_string_lossy();
+                let file = out_dir.join(format!("{stem}_case{k}.toml"));
                 std::fs::write(&file, &mutated).expect("write");
                 let out = iorac(&["run", "--check", &file.display().to_string()]);
                 tally.binary(&case, &out, accepted);
+            }
+            // an accepted case in four is simulated for a tenth of a second
+            if accepted == Some(true) && k % 4 == 0 {
+                if let Some(short) = short_run(&doc) {
+                    let stem = original.file_stem().expect("stem").to_string_lossy();
+                    let file = out_dir.join(format!("{stem}_short{k}.toml"));
+                    std::fs::write(&file, short).expect("write");
+                    let out = iorac(&[
+                        "run",
+                        &file.display().to_string(),
+                        "--out",
+                        &out_dir.join(format!("{stem}_out{k}")).display().to_string(),
+                        "--quiet",
+                    ]);
+                    tally.simulated += 1;
+                    tally.binary(&format!("{case}, simulated 0.1 s"), &out, None);
+                }
             }
         }
     }
@@ -919,11 +970,12 @@ fn mutated_project_files_are_accepted_or_rejected_in_one_line_never_crash() {
     }
     std::panic::set_hook(hook);
     println!(
-        "{} cases ({} accepted, {} rejected), {} through the binary, {:.1} s",
+        "{} cases ({} accepted, {} rejected), {} through the binary ({} simulated), {:.1} s",
         tally.cases,
         tally.accepted,
         tally.cases - tally.accepted,
         tally.binary_runs,
+        tally.simulated,
         start.elapsed().as_secs_f64()
     );
     assert!(tally.cases >= 500, "only {} cases", tally.cases);

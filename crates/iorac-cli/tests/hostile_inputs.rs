@@ -716,3 +716,108 @@ fn messages_use_the_users_terms() {
         ],
     );
 }
+
+/// The safety keys: supervisor limits, adaptation rates and sensor-fault windows are
+/// checked at load time like every other number.
+#[test]
+fn supervisor_adaptation_and_sensor_fault_values_are_checked() {
+    let torque = "torque_limit = [160.0, 60.0, 20.0, 25.0]";
+    let rate = "torque_rate_limit = 4000.0";
+    for (name, from, to, needles) in [
+        (
+            "torque_limit_nan",
+            torque,
+            "torque_limit = [160.0, nan, 20.0, 25.0]",
+            &["supervisor.torque_limit[1]", "NaN must lie in (0, 1e12]"][..],
+        ),
+        (
+            "torque_limit_zero",
+            torque,
+            "torque_limit = [160.0, 60.0, 0.0, 25.0]",
+            &["line 71", "supervisor.torque_limit[2]", "(0, 1e12]"],
+        ),
+        (
+            "rate_limit_huge",
+            rate,
+            "torque_rate_limit = 1e300",
+            &[
+                "supervisor.torque_rate_limit",
+                "1e300 must lie in (0, 1e12]",
+            ],
+        ),
+        (
+            "velocity_limit_negative",
+            rate,
+            "torque_rate_limit = 4000.0\nvelocity_limit = -1.0",
+            &["supervisor.velocity_limit", "-1 must lie in (0, 1e12]"],
+        ),
+        (
+            "soft_margin_negative",
+            rate,
+            "torque_rate_limit = 4000.0\nsoft_margin = -0.1",
+            &["supervisor.soft_margin", "-0.1 must lie in [0, 1e12]"],
+        ),
+        (
+            "measurement_age",
+            rate,
+            "torque_rate_limit = 4000.0\nmax_measurement_age_s = inf",
+            &[
+                "supervisor.max_measurement_age_s",
+                "inf s must lie in (0, 1e7] s",
+            ],
+        ),
+        (
+            "joint_range",
+            "[output]",
+            "[[supervisor.joints]]\nmotor = \"q1\"\nlower = 1.0\nupper = -1.0\n\n[output]",
+            &["supervisor.joints[0].upper", "must be above lower = 1"],
+        ),
+        (
+            "sigma_negative",
+            "sigma = 1e-3 }",
+            "sigma = -1e-3 }",
+            &[
+                "feedback[2].adaptation.leakage.sigma",
+                "-0.001 must lie in (0, 1e12]",
+            ],
+        ),
+        (
+            "minimum_mass_nan",
+            "set = { minimum_mass = 0.01 }",
+            "set = { minimum_mass = nan }",
+            &["blocks[0].set.minimum_mass", "NaN must lie in [0, 1e12]"],
+        ),
+        (
+            "fault_beyond_the_run",
+            "[output]",
+            "[[sensor_faults]]\nkind = \"frozen\"\nstart_s = 3500.0\nend_s = 3700.0\n\n[output]",
+            &[
+                "sensor_faults[0].end_s",
+                "3700 s must lie in (3500, 3600] s",
+            ],
+        ),
+        (
+            "fault_start_nan",
+            "[output]",
+            "[[sensor_faults]]\nkind = \"frozen\"\nstart_s = nan\nend_s = 3.0\n\n[output]",
+            &[
+                "sensor_faults[0].start_s",
+                "NaN s must lie in the run [0, 3600) s",
+            ],
+        ),
+        (
+            "long_run_window",
+            "window_s = 600.0",
+            "window_s = 1e-3",
+            &["analysis.window_s", "into 3.6e6 windows; at most 1000"],
+        ),
+        (
+            "growth_limit",
+            "rms_growth_limit = 1.05",
+            "rms_growth_limit = nan",
+            &["analysis.rms_growth_limit", "NaN must be finite, >= 1"],
+        ),
+    ] {
+        expect_scenario_error(name, &scenario("long_run", &[(from, to)]), needles);
+    }
+}

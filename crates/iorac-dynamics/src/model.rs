@@ -565,18 +565,25 @@ pub const MAX_LENGTH_M: f64 = 1e3;
 /// [`MAX_MASS_KG`] at [`MAX_LENGTH_M`] from the origin.
 pub const MAX_INERTIA_KGM2: f64 = MAX_MASS_KG * MAX_LENGTH_M * MAX_LENGTH_M;
 
+/// The translation's coordinates, then the rotation's entries.
+fn translation_then_rotation(placement: &Pose) -> impl Iterator<Item = f64> + '_ {
+    placement
+        .translation
+        .iter()
+        .chain(placement.rotation.iter())
+        .copied()
+}
+
 /// Checks that a placement is finite with a proper rotation and coordinates at most
 /// [`MAX_LENGTH_M`] in magnitude.
 fn check_placement(placement: &Pose, what: &str) -> Result<()> {
     let r = &placement.rotation;
-    let finite = r
-        .iter()
-        .chain(placement.translation.iter())
-        .all(|x| x.is_finite());
-    if !finite {
+    // the first value that is not finite is shown as it is (inf stays inf)
+    let not_finite = translation_then_rotation(placement).find(|x| !x.is_finite());
+    if let Some(value) = not_finite {
         return Err(DynamicsError::InvalidValue {
             what: what.to_string(),
-            value: f64::NAN,
+            value,
             allowed: "finite numbers",
         });
     }

@@ -12,7 +12,7 @@ use nalgebra::Vector3;
 #[derive(Debug, thiserror::Error)]
 pub enum AnalysisError {
     /// A building block of the engine failed (a missing column, an empty window, ...).
-    #[error("{analysis}: {source}")]
+    #[error("{analysis}: {}", .source.user_message())]
     Sim {
         /// The analysis.
         analysis: &'static str,

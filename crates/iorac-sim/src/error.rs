@@ -117,5 +117,92 @@ pub enum SimError {
     },
 }
 
+impl SimError {
+    /// The message without the operation that detected the problem (`context`), for a
+    /// user of a data file who knows the key but not the library's functions: `scale has
+    /// length 4, expected 3` rather than `MultiSine::with_scale: scale has ...`; numbers
+    /// shown short (`1e300`, `inf`).
+    pub fn user_message(&self) -> String {
+        use iorac_dynamics::input::{number, shorten_numbers};
+        match self {
+            SimError::DimensionMismatch {
+                what,
+                expected,
+                actual,
+                ..
+            } => format!("{what} has length {actual}, expected {expected}"),
+            SimError::InvalidParameter {
+                name,
+                value,
+                allowed,
+                ..
+            } => shorten_numbers(&format!("invalid {name} = {value}; allowed: {allowed}")),
+            SimError::WindowTooShort {
+                start,
+                end,
+                found,
+                needed,
+                signal_start,
+                signal_end,
+                ..
+            } => format!(
+                "time window [{}, {}] s holds {found} samples, at least {needed} needed \
+                 (the signal spans [{}, {}] s)",
+                number(*start),
+                number(*end),
+                number(*signal_start),
+                number(*signal_end)
+            ),
+            SimError::BadTimeVector {
+                problem,
+                index,
+                allowed,
+                ..
+            } => format!("time vector {problem} at sample {index}; {allowed}"),
+            other => shorten_numbers(&other.to_string()),
+        }
+    }
+}
+
 /// Result type of this crate.
 pub type SimResult<T> = Result<T, SimError>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn user_messages_name_no_internal_function() {
+        let e = SimError::DimensionMismatch {
+            context: "MultiSine::with_scale",
+            what: "scale",
+            expected: 3,
+            actual: 4,
+        };
+        assert_eq!(e.user_message(), "scale has length 4, expected 3");
+        let e = SimError::InvalidParameter {
+            context: "SampledSignal::window",
+            name: "window",
+            value: format!("[{}, 1]", f64::INFINITY),
+            allowed: "finite start < end",
+        };
+        assert_eq!(
+            e.user_message(),
+            "invalid window = [inf, 1]; allowed: finite start < end"
+        );
+        let e = SimError::WindowTooShort {
+            context: "metrics::rms",
+            start: 1e300,
+            end: f64::INFINITY,
+            found: 0,
+            needed: 1,
+            signal_start: 0.0,
+            signal_end: 2.5,
+        };
+        assert_eq!(
+            e.user_message(),
+            "time window [1e300, inf] s holds 0 samples, at least 1 needed (the signal spans \
+             [0, 2.5] s)"
+        );
+    }
+}

@@ -514,7 +514,7 @@ fn signal(
     };
     let built = config
         .build()
-        .map_err(|e| ctx.invalid(key, e.to_string()))?;
+        .map_err(|e| ctx.invalid(key, e.user_message()))?;
     Ok((built, seed))
 }
 

@@ -16,7 +16,11 @@
 //! rate (BMFLC: half the control rate), at most [`validate::MAX_LIST_ENTRIES`] windows,
 //! sample times or lines in a list, at most [`validate::MAX_SNAPSHOTS`] `J_p` snapshots, and
 //! every other number at most [`validate::MAX_MAGNITUDE`] in magnitude. Load tetrahedra must
-//! span a volume ([`validate::DEGENERATE_TETRAHEDRON`]).
+//! span a volume ([`validate::DEGENERATE_TETRAHEDRON`]). The safety keys: `[supervisor]`
+//! limits and gains > 0, damping, stiffness and `soft_margin` >= 0, joint ranges with
+//! `lower < upper`, `max_measurement_age_s` in (0, [`validate::MAX_TIME_S`]];
+//! `[[sensor_faults]]` windows `0 <= start_s < end_s <=` the end of the run; leakage rates,
+//! dead zones and natural gains > 0, `minimum_mass` >= 0, prior values finite.
 //!
 //! # Schema
 //!
