@@ -34,7 +34,7 @@ fn scenario(name: &str) -> RunDescription {
     let mut file = parse(&text, name).expect("parses");
     if let Some(e) = &mut file.estimator {
         // worst case: the controller's model follows the filter at every step
-        e.geometry_tolerance = Some(0.0);
+        e.geometry_tolerance = Some(f64::MIN_POSITIVE);
     }
     compile(file, &path, &text, None).expect("compiles")
 }

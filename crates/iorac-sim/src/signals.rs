@@ -19,10 +19,11 @@
 //! The expected mean square of a drawn row is `a_base² m / 12` (RMS ≈ `a_base √(m/12)`).
 //!
 //! # Limits
-//! At most [`MAX_FREQUENCIES`] frequencies and [`MAX_SIGNAL_ROWS`] dimensions per signal
-//! (so an amplitude matrix has at most 10^6 entries), at most [`MAX_SKIPPED_DRAWS`] skipped
-//! draws of the MATLAB stream; larger counts are errors, checked before anything is
-//! allocated.
+//! At most [`MAX_FREQUENCIES`] frequencies per signal and at most [`MAX_AMPLITUDES`]
+//! entries (dimensions times frequencies, computed with checked arithmetic) per amplitude
+//! matrix, at most [`MAX_SKIPPED_DRAWS`] skipped draws of the MATLAB stream; larger counts
+//! are errors, checked before anything is allocated. Scenarios also bound the rows of a
+//! signal ([`MAX_SIGNAL_ROWS`]).
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -62,8 +63,25 @@ pub struct MultiSine {
 /// evaluating a signal costs one sine and cosine per frequency at every step.
 pub const MAX_FREQUENCIES: usize = 1000;
 
-/// Most dimensions (rows) of one signal: one per joint, motor or noise channel.
+/// Most dimensions (rows) of one signal in a scenario: one per joint, motor or noise
+/// channel.
 pub const MAX_SIGNAL_ROWS: usize = 1000;
+
+/// Most entries of one amplitude matrix (dimensions times frequencies): 8 MB each.
+pub const MAX_AMPLITUDES: usize = MAX_SIGNAL_ROWS * MAX_FREQUENCIES;
+
+/// `rows x frequencies` amplitudes fit in [`MAX_AMPLITUDES`] (checked multiplication).
+fn check_amplitude_count(context: &'static str, rows: usize, frequencies: usize) -> SimResult<()> {
+    match rows.checked_mul(frequencies) {
+        Some(n) if n <= MAX_AMPLITUDES => Ok(()),
+        _ => Err(SimError::InvalidParameter {
+            context,
+            name: "number of amplitudes (dimensions x frequencies)",
+            value: format!("{rows} x {frequencies}"),
+            allowed: "at most 1e6 entries",
+        }),
+    }
+}
 
 /// Most draws of the MATLAB stream skipped before a signal's amplitudes (about a second).
 pub const MAX_SKIPPED_DRAWS: u64 = 100_000_000;
@@ -205,14 +223,8 @@ impl MultiSine {
             });
         }
         check_frequencies("MultiSine::from_uniform_source", &frequencies_hz)?;
-        check_count(
-            "MultiSine::from_uniform_source",
-            "number of dimensions",
-            dims,
-            MAX_SIGNAL_ROWS,
-            "at most 1000",
-        )?;
         let m = frequencies_hz.len();
+        check_amplitude_count("MultiSine::from_uniform_source", dims, m)?;
         let mut sine = DMatrix::zeros(dims, m);
         let mut cosine = DMatrix::zeros(dims, m);
         for j in 0..dims {
@@ -302,12 +314,10 @@ impl MultiSine {
             }
             AmplitudeConfig::Explicit { sine, cosine } => {
                 for rows in [sine, cosine] {
-                    check_count(
+                    check_amplitude_count(
                         "SignalConfig explicit amplitudes",
-                        "number of rows",
                         rows.len(),
-                        MAX_SIGNAL_ROWS,
-                        "at most 1000",
+                        frequencies_hz.len(),
                     )?;
                 }
                 let sine = rows_to_matrix("sine", sine, frequencies_hz.len())?;
@@ -770,7 +780,8 @@ mod tests {
             (linspace(1 << 62), seeded(1)),
             (linspace(MAX_FREQUENCIES + 1), seeded(1)),
             (linspace(3), seeded(1 << 62)),
-            (linspace(3), seeded(MAX_SIGNAL_ROWS + 1)),
+            (linspace(4), seeded(usize::MAX / 2)),
+            (linspace(3), seeded(MAX_AMPLITUDES / 3 + 1)),
             (
                 linspace(3),
                 AmplitudeConfig::MatlabStream {

@@ -31,8 +31,9 @@ fn scenario(name: &str) -> RunDescription {
         w.duration_s = 1.0;
     }
     if let Some(e) = &mut file.estimator {
-        // worst case: the controller's model follows the filter at every instant
-        e.geometry_tolerance = Some(0.0);
+        // worst case: the controller's model follows the filter at every instant (any change
+        // beyond the smallest positive tolerance; a tolerance of 0 is refused)
+        e.geometry_tolerance = Some(f64::MIN_POSITIVE);
     }
     compile(file, &path, &text, None).unwrap()
 }
