@@ -681,6 +681,17 @@ fn messages_use_the_users_terms() {
         ),
         &["feedback[0].switching_gain[0]", "-1 must lie in [0, 1e12]"],
     );
+    // a value of the wrong type is named by its key, not only its line
+    expect_scenario_error(
+        "seed_negative",
+        &scenario("fig2", &[("seed = 1", "seed = -1")]),
+        &["line 5: seed: invalid value: integer `-1`"],
+    );
+    expect_scenario_error(
+        "q_string",
+        &scenario("fig2", &[("q = [", "q = [\"a\", ")]),
+        &["initial.q[0]: invalid type: string \"a\", expected f64"],
+    );
     // infinity is `inf`, not NaN
     expect_scenario_error(
         "k1_inf",

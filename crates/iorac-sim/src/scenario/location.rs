@@ -69,6 +69,21 @@ impl SourceText {
         )
     }
 
+    /// The dotted key (`timing.duration_s`, `blocks[1].p_true[2]`) of the innermost value
+    /// whose text contains byte `offset`; `None` if the text does not parse or no value
+    /// contains it.
+    pub fn key_at(&self, offset: usize) -> Option<String> {
+        let root = DeTable::parse(&self.text).ok()?;
+        let mut found = None;
+        let entries = root
+            .get_ref()
+            .iter()
+            .map(|(k, v)| (k.get_ref().to_string(), v))
+            .collect();
+        innermost(entries, offset, 0, &mut found);
+        found.map(|(_, key)| key)
+    }
+
     /// `name, line N` of `key`.
     pub fn location(&self, key: &str) -> String {
         match self.line_of(key) {
@@ -104,5 +119,53 @@ mod tests {
         let s = source();
         assert_eq!(s.line_of("controller.k2"), s.line_of("controller"));
         assert_eq!(s.line_of("blocks[1].gamma_inv"), s.line_of("blocks[1]"));
+    }
+
+    #[test]
+    fn the_key_of_a_byte_is_its_innermost_value() {
+        let s = source();
+        let at = |needle: &str| s.key_at(s.text.find(needle).expect("in the text"));
+        assert_eq!(at("4.0").as_deref(), Some("controller.k1"));
+        assert_eq!(at("2.0,").as_deref(), Some("blocks[1].p_true[1]"));
+        assert_eq!(at("\"b\"").as_deref(), Some("blocks[1].name"));
+        // a key's own text is inside no value
+        assert_eq!(at("name = \"x\""), None);
+    }
+}
+
+/// Walks `entries` (key, value) and their children, keeping in `found` the deepest key
+/// whose value's span contains `offset` (a table given by a `[header]` has no span around
+/// its keys, so children are searched whatever their parent's span). The depth is bounded
+/// by the nesting limit checked before parsing.
+fn innermost(
+    entries: Vec<(String, &Spanned<DeValue<'_>>)>,
+    offset: usize,
+    depth: usize,
+    found: &mut Option<(usize, String)>,
+) {
+    for (key, value) in entries {
+        if value.span().contains(&offset) && found.as_ref().is_none_or(|(d, _)| depth >= *d) {
+            *found = Some((depth, key.clone()));
+        }
+        match value.get_ref() {
+            DeValue::Table(t) => innermost(
+                t.iter()
+                    .map(|(k, v)| (format!("{key}.{}", k.get_ref()), v))
+                    .collect(),
+                offset,
+                depth + 1,
+                found,
+            ),
+            DeValue::Array(a) => innermost(
+                a.iter()
+                    .enumerate()
+                    .map(|(i, v)| (format!("{key}[{i}]"), v))
+                    .collect(),
+                offset,
+                depth + 1,
+                found,
+            ),
+            _ => {}
+        }
     }
 }

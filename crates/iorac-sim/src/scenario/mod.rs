@@ -164,17 +164,26 @@ pub fn parse(text: &str, name: &str) -> Result<ScenarioFile, ScenarioError> {
         message: e.to_string(),
     })?;
     toml::from_str(text).map_err(|e| {
-        let location = match e.span() {
+        let (location, key) = match e.span() {
             Some(span) => {
                 let start = span.start.min(text.len());
-                format!("{name}, line {}", text[..start].matches('\n').count() + 1)
+                let source = location::SourceText {
+                    name: name.to_string(),
+                    text: text.to_string(),
+                };
+                (
+                    format!("{name}, line {}", text[..start].matches('\n').count() + 1),
+                    source.key_at(start),
+                )
             }
-            None => name.to_string(),
+            None => (name.to_string(), None),
         };
-        ScenarioError::Parse {
-            location,
-            message: one_line(e.message()),
-        }
+        // serde's message names the value's type, not its key: the key comes first
+        let message = match key {
+            Some(key) => format!("{key}: {}", one_line(e.message())),
+            None => one_line(e.message()),
+        };
+        ScenarioError::Parse { location, message }
     })
 }
 
