@@ -93,6 +93,43 @@ impl SourceText {
     }
 }
 
+/// Walks `entries` (key, value) and their children, keeping in `found` the deepest key
+/// whose value's span contains `offset` (a table given by a `[header]` has no span around
+/// its keys, so children are searched whatever their parent's span). The depth is bounded
+/// by the nesting limit checked before parsing.
+fn innermost(
+    entries: Vec<(String, &Spanned<DeValue<'_>>)>,
+    offset: usize,
+    depth: usize,
+    found: &mut Option<(usize, String)>,
+) {
+    for (key, value) in entries {
+        if value.span().contains(&offset) && found.as_ref().is_none_or(|(d, _)| depth >= *d) {
+            *found = Some((depth, key.clone()));
+        }
+        match value.get_ref() {
+            DeValue::Table(t) => innermost(
+                t.iter()
+                    .map(|(k, v)| (format!("{key}.{}", k.get_ref()), v))
+                    .collect(),
+                offset,
+                depth + 1,
+                found,
+            ),
+            DeValue::Array(a) => innermost(
+                a.iter()
+                    .enumerate()
+                    .map(|(i, v)| (format!("{key}[{i}]"), v))
+                    .collect(),
+                offset,
+                depth + 1,
+                found,
+            ),
+            _ => {}
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -130,42 +167,5 @@ mod tests {
         assert_eq!(at("\"b\"").as_deref(), Some("blocks[1].name"));
         // a key's own text is inside no value
         assert_eq!(at("name = \"x\""), None);
-    }
-}
-
-/// Walks `entries` (key, value) and their children, keeping in `found` the deepest key
-/// whose value's span contains `offset` (a table given by a `[header]` has no span around
-/// its keys, so children are searched whatever their parent's span). The depth is bounded
-/// by the nesting limit checked before parsing.
-fn innermost(
-    entries: Vec<(String, &Spanned<DeValue<'_>>)>,
-    offset: usize,
-    depth: usize,
-    found: &mut Option<(usize, String)>,
-) {
-    for (key, value) in entries {
-        if value.span().contains(&offset) && found.as_ref().is_none_or(|(d, _)| depth >= *d) {
-            *found = Some((depth, key.clone()));
-        }
-        match value.get_ref() {
-            DeValue::Table(t) => innermost(
-                t.iter()
-                    .map(|(k, v)| (format!("{key}.{}", k.get_ref()), v))
-                    .collect(),
-                offset,
-                depth + 1,
-                found,
-            ),
-            DeValue::Array(a) => innermost(
-                a.iter()
-                    .enumerate()
-                    .map(|(i, v)| (format!("{key}[{i}]"), v))
-                    .collect(),
-                offset,
-                depth + 1,
-                found,
-            ),
-            _ => {}
-        }
     }
 }
