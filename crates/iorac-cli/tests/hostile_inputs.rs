@@ -692,6 +692,25 @@ fn messages_use_the_users_terms() {
         &scenario("fig2", &[("q = [", "q = [\"a\", ")]),
         &["initial.q[0]: invalid type: string \"a\", expected f64"],
     );
+    let dir = scratch("model_type");
+    let plant = std::fs::read_to_string(repo().join("models/arm4d/plant.toml")).expect("plant");
+    let path = dir.join("typed.toml");
+    std::fs::write(&path, plant.replacen("mass = 19.64325", "mass = \"x\"", 1)).expect("write");
+    let out = iorac(&[
+        "dynamics",
+        "--model",
+        &path.display().to_string(),
+        "--states",
+        "-",
+    ]);
+    expect_error(
+        "model type",
+        &out,
+        &[
+            "typed.toml, line",
+            "bodies[0].mass: invalid type: string \"x\"",
+        ],
+    );
     // infinity is `inf`, not NaN
     expect_scenario_error(
         "k1_inf",

@@ -6,6 +6,9 @@
 use std::io::Read;
 use std::path::Path;
 
+use toml::de::{DeTable, DeValue};
+use toml::Spanned;
+
 /// Largest URDF document read (bytes): 32 MiB, far above any robot description (the largest
 /// published ones, with many links and inline geometry, are a few MiB).
 pub const MAX_URDF_BYTES: u64 = 32 * 1024 * 1024;
@@ -179,6 +182,59 @@ pub fn check_nesting(text: &str, syntax: Syntax, limit: usize) -> std::result::R
         i += 1;
     }
     Ok(())
+}
+
+/// The dotted key (`timing.duration_s`, `blocks[1].p_true[2]`) of the innermost value of
+/// the TOML `text` whose text contains byte `offset` (where a parser's error points);
+/// `None` if the text does not parse or no value contains it. Call it on a text whose
+/// nesting [`check_nesting`] has bounded.
+pub fn toml_key_at(text: &str, offset: usize) -> Option<String> {
+    let root = DeTable::parse(text).ok()?;
+    let mut found = None;
+    let entries = root
+        .get_ref()
+        .iter()
+        .map(|(k, v)| (k.get_ref().to_string(), v))
+        .collect();
+    innermost(entries, offset, 0, &mut found);
+    found.map(|(_, key)| key)
+}
+
+/// Walks `entries` (key, value) and their children, keeping in `found` the deepest key
+/// whose value's span contains `offset` (a table given by a `[header]` has no span around
+/// its keys, so children are searched whatever their parent's span). The depth is bounded
+/// by the nesting limit checked before parsing.
+fn innermost(
+    entries: Vec<(String, &Spanned<DeValue<'_>>)>,
+    offset: usize,
+    depth: usize,
+    found: &mut Option<(usize, String)>,
+) {
+    for (key, value) in entries {
+        if value.span().contains(&offset) && found.as_ref().is_none_or(|(d, _)| depth >= *d) {
+            *found = Some((depth, key.clone()));
+        }
+        match value.get_ref() {
+            DeValue::Table(t) => innermost(
+                t.iter()
+                    .map(|(k, v)| (format!("{key}.{}", k.get_ref()), v))
+                    .collect(),
+                offset,
+                depth + 1,
+                found,
+            ),
+            DeValue::Array(a) => innermost(
+                a.iter()
+                    .enumerate()
+                    .map(|(i, v)| (format!("{key}[{i}]"), v))
+                    .collect(),
+                offset,
+                depth + 1,
+                found,
+            ),
+            _ => {}
+        }
+    }
 }
 
 #[cfg(test)]

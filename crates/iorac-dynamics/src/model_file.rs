@@ -108,7 +108,7 @@ use crate::constraints::{
 };
 use crate::error::{DynamicsError, Result};
 use crate::input::{
-    check_nesting, number, one_line, read_text_file, Syntax, MAX_MODEL_FILE_BYTES,
+    check_nesting, number, one_line, read_text_file, toml_key_at, Syntax, MAX_MODEL_FILE_BYTES,
     MAX_NESTING_DEPTH,
 };
 use crate::model::{BodySpec, JointKind, JointLimits, Model, ModelBuilder};
@@ -578,18 +578,20 @@ pub fn parse_model_file(text: &str, source: &str) -> Result<ModelFile> {
         message: e.to_string(),
     })?;
     toml::from_str::<ModelFile>(text).map_err(|e| {
-        let location = match e.span() {
+        let (location, key) = match e.span() {
             Some(span) => {
                 let start = span.start.min(text.len());
                 let line = text[..start].matches('\n').count() + 1;
-                format!("{source}, line {line}")
+                (format!("{source}, line {line}"), toml_key_at(text, start))
             }
-            None => source.to_string(),
+            None => (source.to_string(), None),
         };
-        DynamicsError::ModelFile {
-            location,
-            message: one_line(e.message()),
-        }
+        // the parser names the value's type, not its key: the key comes first
+        let message = match key {
+            Some(key) => format!("{key}: {}", one_line(e.message())),
+            None => one_line(e.message()),
+        };
+        DynamicsError::ModelFile { location, message }
     })
 }
 

@@ -73,15 +73,7 @@ impl SourceText {
     /// whose text contains byte `offset`; `None` if the text does not parse or no value
     /// contains it.
     pub fn key_at(&self, offset: usize) -> Option<String> {
-        let root = DeTable::parse(&self.text).ok()?;
-        let mut found = None;
-        let entries = root
-            .get_ref()
-            .iter()
-            .map(|(k, v)| (k.get_ref().to_string(), v))
-            .collect();
-        innermost(entries, offset, 0, &mut found);
-        found.map(|(_, key)| key)
+        iorac_dynamics::input::toml_key_at(&self.text, offset)
     }
 
     /// `name, line N` of `key`.
@@ -89,43 +81,6 @@ impl SourceText {
         match self.line_of(key) {
             Some(line) => format!("{}, line {line}", self.name),
             None => self.name.clone(),
-        }
-    }
-}
-
-/// Walks `entries` (key, value) and their children, keeping in `found` the deepest key
-/// whose value's span contains `offset` (a table given by a `[header]` has no span around
-/// its keys, so children are searched whatever their parent's span). The depth is bounded
-/// by the nesting limit checked before parsing.
-fn innermost(
-    entries: Vec<(String, &Spanned<DeValue<'_>>)>,
-    offset: usize,
-    depth: usize,
-    found: &mut Option<(usize, String)>,
-) {
-    for (key, value) in entries {
-        if value.span().contains(&offset) && found.as_ref().is_none_or(|(d, _)| depth >= *d) {
-            *found = Some((depth, key.clone()));
-        }
-        match value.get_ref() {
-            DeValue::Table(t) => innermost(
-                t.iter()
-                    .map(|(k, v)| (format!("{key}.{}", k.get_ref()), v))
-                    .collect(),
-                offset,
-                depth + 1,
-                found,
-            ),
-            DeValue::Array(a) => innermost(
-                a.iter()
-                    .enumerate()
-                    .map(|(i, v)| (format!("{key}[{i}]"), v))
-                    .collect(),
-                offset,
-                depth + 1,
-                found,
-            ),
-            _ => {}
         }
     }
 }
