@@ -277,6 +277,7 @@ pub fn run(args: &DynamicsArgs, out: &mut impl Write) -> Result<(), CliError> {
     } else {
         args.states.display().to_string()
     };
+    check_result_size(inputs.len(), &model, &source)?;
     let joint_names = model.coordinate_names();
     let states = inputs
         .into_iter()
@@ -410,6 +411,33 @@ fn evaluate(
         u_f,
         reduced,
     })
+}
+
+/// Most result values of one `iorac dynamics` call (all states together): 2e7 numbers,
+/// 160 MB in memory and about 400 MB of JSON.
+pub const MAX_RESULT_VALUES: usize = 20_000_000;
+
+/// Checks that `states` states of `model` stay within [`MAX_RESULT_VALUES`] (an upper bound
+/// per state: M and C, three vectors, the body and link regressors; checked arithmetic).
+fn check_result_size(states: usize, model: &Model, source: &str) -> Result<(), CliError> {
+    let n = model.nq();
+    let links = model.bodies().len() + model.merged_links().len();
+    let per_state = links
+        .checked_mul(20)
+        .and_then(|columns| columns.checked_add(2 * n + 3))
+        .and_then(|columns| columns.checked_mul(n));
+    match per_state.and_then(|v| v.checked_mul(states)) {
+        Some(total) if total <= MAX_RESULT_VALUES => Ok(()),
+        _ => Err(CliError::input(
+            source,
+            format!(
+                "{states} states of a robot with {n} joints give too many results (at most \
+                 {MAX_RESULT_VALUES} numbers per call, about {} states of this robot); split \
+                 the states into several files",
+                MAX_RESULT_VALUES / per_state.unwrap_or(usize::MAX).max(1)
+            ),
+        )),
+    }
 }
 
 /// One result of a state: a vector or a matrix (list of rows).

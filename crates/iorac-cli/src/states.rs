@@ -46,7 +46,7 @@ pub struct State {
 }
 
 /// Largest STATES.json document read (bytes): 64 MiB, about a million states of a 7-joint
-/// arm.
+/// arm (their results are bounded separately: `dynamics_cmd::MAX_RESULT_VALUES`).
 pub const MAX_STATES_BYTES: u64 = 64 * 1024 * 1024;
 
 /// Reads the states of file `path` (`-` reads standard input), at most

@@ -651,6 +651,25 @@ fn overflowing_dynamics_are_errors_naming_the_state_not_null() {
             "|qdot| = 1e200",
         ],
     );
+    // the number of states is bounded by the size of their results
+    let many = vec![r#"{"q": [0, 0, 0], "qdot": [0, 0, 0]}"#; 100_000].join(",");
+    std::fs::write(&path, format!("[{many}]")).expect("write");
+    let out = iorac(&[
+        "dynamics",
+        "--urdf",
+        &arm3(),
+        "--states",
+        &path.display().to_string(),
+    ]);
+    expect_error(
+        "100000 states",
+        &out,
+        &[
+            "fast.json: 100000 states",
+            "at most 20000000 numbers",
+            "split",
+        ],
+    );
     // a huge but harmless state stays a result
     std::fs::write(&path, r#"[{"q": [1e10, 0, 0], "qdot": [1, 0, 0]}]"#).expect("write");
     let out = iorac(&[
