@@ -870,3 +870,56 @@ fn supervisor_adaptation_and_sensor_fault_values_are_checked() {
         expect_scenario_error(name, &scenario("long_run", &[(from, to)]), needles);
     }
 }
+
+/// A robot of more than 1000 bodies is refused before its kernels are sized (its M(q) has
+/// a million entries; a 100,000-link chain used to be imported body by body).
+#[test]
+fn robots_of_more_than_1000_bodies_are_errors() {
+    let dir = scratch("many_bodies");
+    let mut urdf =
+        String::from("<?xml version=\"1.0\"?>\n<robot name=\"long\">\n<link name=\"l0\"/>\n");
+    let mut model = String::new();
+    for i in 1..=1001 {
+        urdf.push_str(&format!(
+            "<link name=\"l{i}\"/>\n<joint name=\"j{i}\" type=\"revolute\"><parent link=\"l{}\"/><child link=\"l{i}\"/></joint>\n",
+            i - 1
+        ));
+        let parent = if i == 1 {
+            String::new()
+        } else {
+            format!("parent = \"b{}\"\n", i - 1)
+        };
+        model.push_str(&format!(
+            "[[bodies]]\nname = \"b{i}\"\n{parent}type = \"revolute\"\naxis = [0.0, 0.0, 1.0]\nxyz = [0.0, 0.0, 0.1]\nmass = 1.0\ncom = [0.0, 0.0, 0.0]\ninertia = [0.01, 0.0, 0.0, 0.01, 0.0, 0.01]\n\n"
+        ));
+    }
+    urdf.push_str("</robot>\n");
+    let path = dir.join("long.urdf");
+    std::fs::write(&path, urdf).expect("write");
+    let out = iorac(&[
+        "dynamics",
+        "--urdf",
+        &path.display().to_string(),
+        "--states",
+        &states(),
+    ]);
+    expect_error(
+        "1001 links",
+        &out,
+        &[
+            "long.urdf",
+            "1002 links (link 'l1001'",
+            "at most 1000 links",
+        ],
+    );
+    let path = dir.join("long.toml");
+    std::fs::write(&path, model).expect("write");
+    let out = iorac(&[
+        "dynamics",
+        "--model",
+        &path.display().to_string(),
+        "--states",
+        "-",
+    ]);
+    expect_error("1001 bodies", &out, &["long.toml", "b1001", "at most 1000"]);
+}

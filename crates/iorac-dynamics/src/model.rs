@@ -557,6 +557,11 @@ impl Model {
 /// products with lengths and rates overflow.
 pub const MAX_MASS_KG: f64 = 1e6;
 
+/// Most bodies of a model (links with a joint, fixed ones included before they are
+/// merged): far above any robot or human model (a whole-body human has about 50); the
+/// kernels' matrices grow with its square.
+pub const MAX_BODIES: usize = 1000;
+
 /// Largest distance in a model (m): joint and frame placements from their parent frame,
 /// centres of mass from their body frame.
 pub const MAX_LENGTH_M: f64 = 1e3;
@@ -857,6 +862,16 @@ impl ModelBuilder {
     /// Adds a body; returns its index.
     pub fn add_body(&mut self, spec: BodySpec) -> Result<usize> {
         let m = &mut self.model;
+        if m.bodies.len() >= MAX_BODIES {
+            return Err(DynamicsError::InvalidValue {
+                what: format!(
+                    "number of bodies (links with a joint, fixed ones included) at '{}'",
+                    spec.name
+                ),
+                value: (m.bodies.len() + 1) as f64,
+                allowed: "at most 1000 (M(q) alone has a million entries then)",
+            });
+        }
         if m.bodies.iter().any(|b| b.name == spec.name) {
             return Err(DynamicsError::DuplicateName {
                 kind: "body",

@@ -61,7 +61,8 @@
 //! Every problem is a [`DynamicsError::ModelFile`] whose `location` names the file and the
 //! entry (problems inside the URDF are [`DynamicsError::Urdf`] errors naming the URDF
 //! file). A file over [`crate::input::MAX_MODEL_FILE_BYTES`] or nested deeper than
-//! [`crate::input::MAX_NESTING_DEPTH`] is refused. Values are bounded: masses (bodies, point
+//! [`crate::input::MAX_NESTING_DEPTH`] is refused, and so is a model of more than
+//! [`crate::model::MAX_BODIES`] bodies. Values are bounded: masses (bodies, point
 //! weights) at most [`MAX_MASS_KG`] in magnitude, lengths (`xyz`, `com`, frame placements)
 //! at most [`MAX_LENGTH_M`], inertia entries at most [`MAX_INERTIA_KGM2`], `|gravity|` at
 //! most [`MAX_GRAVITY`].

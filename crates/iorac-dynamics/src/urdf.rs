@@ -42,8 +42,8 @@
 //! * **Gravity** is (0, 0, -9.81) m/s^2 in the root (world) frame; URDF has no gravity.
 //!
 //! Input is bounded: a file over [`MAX_URDF_BYTES`] or elements nested deeper than
-//! [`MAX_XML_DEPTH`] are refused before parsing, and so is a document whose root element
-//! is not `<robot>`. Masses, lengths and inertias are bounded as in the model builder
+//! [`MAX_XML_DEPTH`] are refused before parsing, and so are a document whose root element
+//! is not `<robot>` and a robot of more than [`MAX_BODIES`] links besides the root. Masses, lengths and inertias are bounded as in the model builder
 //! ([`MAX_MASS_KG`], [`MAX_LENGTH_M`], [`MAX_INERTIA_KGM2`]). Every problem is a
 //! [`DynamicsError::Urdf`] whose `location` names the source and the element (with its
 //! line) and whose one-line `message` says what is wrong and what is supported.
@@ -57,7 +57,7 @@ use crate::error::{DynamicsError, Result};
 use crate::input::{number, one_line};
 pub use crate::input::{MAX_URDF_BYTES, MAX_XML_DEPTH};
 use crate::model::{
-    check_physical_inertia, BodySpec, JointKind, JointLimits, Model, ModelBuilder,
+    check_physical_inertia, BodySpec, JointKind, JointLimits, Model, ModelBuilder, MAX_BODIES,
     MAX_INERTIA_KGM2, MAX_LENGTH_M, MAX_MASS_KG,
 };
 use crate::spatial::{Pose, SpatialInertia};
@@ -143,6 +143,21 @@ pub fn load_urdf_str(xml: &str, source: &str, options: &UrdfOptions) -> Result<U
                 "elements are nested more than {MAX_XML_DEPTH} levels deep (level {depth} at \
                  line {line}); a robot description nests a few levels, at most {MAX_XML_DEPTH} \
                  are accepted"
+            ),
+        });
+    }
+    // every link but the root becomes a body (fixed ones until they are merged): refuse a
+    // robot over the builder's limit before the document is parsed and imported
+    if let Some(link) = outline.links.get(MAX_BODIES + 1) {
+        return Err(DynamicsError::Urdf {
+            location: source.to_string(),
+            message: format!(
+                "the robot has {} links (link '{}', line {}, is one too many); at most {} \
+                 links besides the root are accepted",
+                outline.links.len(),
+                link.name,
+                link.line,
+                MAX_BODIES
             ),
         });
     }
