@@ -34,10 +34,11 @@ The plant is integrated by RK4 at timing.sim_rate_hz with its inputs held over e
 controller runs at timing.control_rate_hz (on the 1-based samples n = k, 2k, ...) with a
 zero-order hold; the disturbance is added to the motor command at every step. Closed chains
 ([[closures]] models) are simulated by constrained dynamics and controlled on their independent
-coordinates. Every check of the scenario happens before the simulation starts. While DIR is
-written it holds a file INCOMPLETE (an earlier run's summary.json and the files it lists are
-removed first); a complete result has summary.json and no INCOMPLETE. A progress bar
-is shown when stderr is a terminal. Errors are one line 'error: ...' on stderr (exit code 1).";
+coordinates. Every check of the scenario happens before the simulation starts; --check does
+those checks only (the scenario, its models and its analysis) and simulates nothing. While DIR
+is written it holds a file INCOMPLETE (an earlier run's summary.json and the files it lists
+are removed first); a complete result has summary.json and no INCOMPLETE. A progress bar is
+shown when stderr is a terminal. Errors are one line 'error: ...' on stderr (exit code 1).";
 
 /// Arguments of `iorac run`.
 #[derive(Debug, Args)]
@@ -46,8 +47,12 @@ pub struct RunArgs {
     #[arg(value_name = "SCENARIO.toml")]
     pub scenario: PathBuf,
     /// Output directory (created if missing; files in it are overwritten).
-    #[arg(long, value_name = "DIR")]
-    pub out: PathBuf,
+    #[arg(long, value_name = "DIR", required_unless_present = "check")]
+    pub out: Option<PathBuf>,
+    /// Only load and check the scenario (its models, gains and analysis): print one line
+    /// and simulate nothing.
+    #[arg(long, conflicts_with = "out")]
+    pub check: bool,
     /// Replace the scenario's base seed (each seeded signal draws from seed + its seed_offset).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -65,9 +70,23 @@ pub struct RunArgs {
 /// Runs `iorac run`, printing what was written and the claims' verdicts to `stdout`.
 pub fn run(args: &RunArgs, stdout: &mut impl Write) -> Result<(), CliError> {
     let start = std::time::Instant::now();
-    let mut prepared = prepare(&args.scenario, args.seed, args.out.clone(), ".".into())?;
+    let out = args.out.clone().unwrap_or_default();
+    let mut prepared = prepare(&args.scenario, args.seed, out.clone(), ".".into())?;
     prepared.replay = args.view.then(iorac_view::ReplayOptions::default);
-    check_output_dir(&args.out)?;
+    if args.check {
+        let d = &prepared.description;
+        return writeln!(
+            stdout,
+            "{}: valid ({} run(s), {} s at {} Hz, {} plant steps each)",
+            args.scenario.display(),
+            d.controller.variants.len(),
+            d.timing.duration_s,
+            d.timing.sim_rate_hz,
+            d.timing.samples - 1
+        )
+        .map_err(CliError::Output);
+    }
+    check_output_dir(&out)?;
     let prepared = [prepared];
     begin(&prepared)?;
     let finished = run_and_finish(&prepared, args.jobs, args.quiet)?
@@ -87,7 +106,7 @@ pub fn run(args: &RunArgs, stdout: &mut impl Write) -> Result<(), CliError> {
         d.controller.variants.len(),
         d.timing.duration_s,
         start.elapsed().as_secs_f64(),
-        args.out.display()
+        out.display()
     )
     .map_err(w)?;
     for c in &finished.claims {
@@ -101,7 +120,7 @@ pub fn run(args: &RunArgs, stdout: &mut impl Write) -> Result<(), CliError> {
         .map_err(w)?;
     }
     if let Some(name) = &finished.section.replay {
-        crate::view_cmd::report(&args.out.join(name), stdout)?;
+        crate::view_cmd::report(&out.join(name), stdout)?;
     }
     Ok(())
 }

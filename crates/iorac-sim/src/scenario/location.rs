@@ -69,6 +69,13 @@ impl SourceText {
         )
     }
 
+    /// The dotted key (`timing.duration_s`, `blocks[1].p_true[2]`) of the innermost value
+    /// whose text contains byte `offset`; `None` if the text does not parse or no value
+    /// contains it.
+    pub fn key_at(&self, offset: usize) -> Option<String> {
+        iorac_dynamics::input::toml_key_at(&self.text, offset)
+    }
+
     /// `name, line N` of `key`.
     pub fn location(&self, key: &str) -> String {
         match self.line_of(key) {
@@ -104,5 +111,16 @@ mod tests {
         let s = source();
         assert_eq!(s.line_of("controller.k2"), s.line_of("controller"));
         assert_eq!(s.line_of("blocks[1].gamma_inv"), s.line_of("blocks[1]"));
+    }
+
+    #[test]
+    fn the_key_of_a_byte_is_its_innermost_value() {
+        let s = source();
+        let at = |needle: &str| s.key_at(s.text.find(needle).expect("in the text"));
+        assert_eq!(at("4.0").as_deref(), Some("controller.k1"));
+        assert_eq!(at("2.0,").as_deref(), Some("blocks[1].p_true[1]"));
+        assert_eq!(at("\"b\"").as_deref(), Some("blocks[1].name"));
+        // a key's own text is inside no value
+        assert_eq!(at("name = \"x\""), None);
     }
 }

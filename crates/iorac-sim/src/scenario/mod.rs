@@ -4,6 +4,24 @@
 //! [`RunDescription`] the runner executes. Every error names the file, the line and the key.
 //! Paths are relative to the scenario file's directory.
 //!
+//! # Limits
+//! A scenario file has at most [`MAX_SCENARIO_BYTES`] and nests arrays and tables at most
+//! [`MAX_NESTING_DEPTH`] levels. Every number is checked at load time ([`mod@validate`]):
+//! finite, of the right sign, inside its range and consistent with the other keys (windows
+//! and sample times inside the run). The limits that bound work and memory: at most
+//! [`validate::MAX_STEPS`] plant steps in the run and in the warm-up, `sim_rate_hz` at most
+//! [`validate::MAX_RATE_HZ`], times at most [`validate::MAX_TIME_S`], at most
+//! [`crate::signals::MAX_FREQUENCIES`] frequencies and
+//! [`crate::signals::MAX_SIGNAL_ROWS`] rows per signal, frequencies below half the sim
+//! rate (BMFLC: half the control rate), at most [`validate::MAX_LIST_ENTRIES`] windows,
+//! sample times or lines in a list, at most [`validate::MAX_SNAPSHOTS`] `J_p` snapshots, and
+//! every other number at most [`validate::MAX_MAGNITUDE`] in magnitude. Load tetrahedra must
+//! span a volume ([`validate::DEGENERATE_TETRAHEDRON`]). The safety keys: `[supervisor]`
+//! limits and gains > 0, damping, stiffness and `soft_margin` >= 0, joint ranges with
+//! `lower < upper`, `max_measurement_age_s` in (0, [`validate::MAX_TIME_S`]];
+//! `[[sensor_faults]]` windows `0 <= start_s < end_s <=` the end of the run; leakage rates,
+//! dead zones and natural gains > 0, `minimum_mass` >= 0, prior values finite.
+//!
 //! # Schema
 //!
 //! ```toml
@@ -122,8 +140,11 @@ pub mod file;
 pub mod location;
 pub mod matrix;
 pub mod safety;
+pub mod validate;
 
 use std::path::Path;
+
+use iorac_dynamics::input::{check_nesting, one_line, read_text, Syntax, MAX_NESTING_DEPTH};
 
 pub use compile::compile;
 pub use description::RunDescription;
@@ -131,30 +152,52 @@ pub use error::ScenarioError;
 pub use file::ScenarioFile;
 pub use matrix::MatrixSpec;
 
+/// Largest scenario file read (bytes): 8 MiB, like a model description (the paper's
+/// scenarios have a few KiB).
+pub const MAX_SCENARIO_BYTES: u64 = 8 * 1024 * 1024;
+
 /// Parses a scenario's TOML text (`name` is the file name shown in errors).
 #[allow(clippy::result_large_err)]
 pub fn parse(text: &str, name: &str) -> Result<ScenarioFile, ScenarioError> {
+    check_nesting(text, Syntax::Toml, MAX_NESTING_DEPTH).map_err(|e| ScenarioError::Parse {
+        location: format!("{name}, line {}", e.line),
+        message: e.to_string(),
+    })?;
     toml::from_str(text).map_err(|e| {
-        let location = match e.span() {
+        let (location, key) = match e.span() {
             Some(span) => {
                 let start = span.start.min(text.len());
-                format!("{name}, line {}", text[..start].matches('\n').count() + 1)
+                let source = location::SourceText {
+                    name: name.to_string(),
+                    text: text.to_string(),
+                };
+                (
+                    format!("{name}, line {}", text[..start].matches('\n').count() + 1),
+                    source.key_at(start),
+                )
             }
-            None => name.to_string(),
+            None => (name.to_string(), None),
         };
-        ScenarioError::Parse {
-            location,
-            message: e.message().split_whitespace().collect::<Vec<_>>().join(" "),
-        }
+        // serde's message names the value's type, not its key: the key comes first
+        let message = match key {
+            Some(key) => format!("{key}: {}", one_line(e.message())),
+            None => one_line(e.message()),
+        };
+        ScenarioError::Parse { location, message }
     })
 }
 
-/// Reads, parses and compiles the scenario at `path`; `seed` (if given) replaces its seed.
+/// Reads, parses and compiles the scenario at `path` (at most [`MAX_SCENARIO_BYTES`]);
+/// `seed` (if given) replaces its seed.
 #[allow(clippy::result_large_err)]
 pub fn load(path: &Path, seed: Option<u64>) -> Result<RunDescription, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+    let file = std::fs::File::open(path).map_err(|source| ScenarioError::Read {
         path: path.to_path_buf(),
         source,
+    })?;
+    let text = read_text(file, MAX_SCENARIO_BYTES).map_err(|message| ScenarioError::Parse {
+        location: path.display().to_string(),
+        message,
     })?;
     let name = path.display().to_string();
     let file = parse(&text, &name)?;
