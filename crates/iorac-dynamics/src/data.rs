@@ -1,7 +1,7 @@
 //! The per-call workspace (`Data`) of a [`Model`]: every buffer the algorithms need,
 //! allocated once so that the algorithms themselves never touch the heap.
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use crate::model::Model;
 use crate::spatial::{Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY};
@@ -14,6 +14,19 @@ pub struct Data {
     pub(crate) body_in_parent: Vec<Pose>,
     /// Pose of each body frame in the world.
     pub(crate) body_in_world: Vec<Pose>,
+    /// The sine and cosine of each revolute coordinate at the angle they were computed
+    /// for (`[angle, sin, cos]`): the placements of an unchanged coordinate reuse them.
+    pub(crate) joint_trigonometry: Vec<[f64; 3]>,
+    /// Body twists in world coordinates (about the world origin; Coriolis matrix).
+    pub(crate) world_velocity: Vec<Motion>,
+    /// Motion subspace of each coordinate in world coordinates (CRBA, Coriolis matrix).
+    pub(crate) world_motion: Vec<Motion>,
+    /// Time derivative of `world_motion` (Coriolis matrix).
+    pub(crate) world_motion_rate: Vec<Motion>,
+    /// Composite momenta in world coordinates (Coriolis matrix).
+    pub(crate) momentum: Vec<Force>,
+    /// Composite angular block of the Coriolis factorisation, world coordinates.
+    pub(crate) coriolis_block: Vec<Matrix3<f64>>,
     /// Body twists (body coordinates) for `qdot`.
     pub(crate) velocity: Vec<Motion>,
     /// Body "reference" twists for the Slotine-Li vector `v`.
@@ -30,8 +43,6 @@ pub struct Data {
     pub(crate) regressor_written: Vec<bool>,
     /// Gravity in each body's axes (body-frame recursions).
     pub(crate) gravity_in_body: Vec<Vector3<f64>>,
-    /// Per-body flag used by column-wise algorithms.
-    pub(crate) flag: Vec<bool>,
     /// Joint-space inertia matrix M(q).
     pub(crate) inertia_matrix: DMatrix<f64>,
     /// Coriolis matrix C(q, qdot).
@@ -65,13 +76,18 @@ impl Data {
         Self {
             body_in_parent: vec![Pose::identity(); nb],
             body_in_world: vec![Pose::identity(); nb],
+            joint_trigonometry: vec![[f64::NAN; 3]; nq],
+            world_velocity: vec![Motion::zero(); nb],
+            world_motion: vec![Motion::zero(); nq],
+            world_motion_rate: vec![Motion::zero(); nq],
+            momentum: vec![Force::zero(); nb],
+            coriolis_block: vec![Matrix3::zeros(); nb],
             velocity: vec![Motion::zero(); nb],
             reference_velocity: vec![Motion::zero(); nb],
             acceleration: vec![Motion::zero(); nb],
             force: vec![Force::zero(); nb],
             composite: vec![SpatialInertia::zero(); nb],
             parameter_force: vec![[Force::zero(); PARAMETERS_PER_BODY]; nb],
-            flag: vec![false; nb],
             gravity_in_body: vec![Vector3::zeros(); nb],
             regressor_written: vec![false; nb],
             inertia_matrix: DMatrix::zeros(nq, nq),

@@ -1,5 +1,5 @@
-//! Eq. (1) terms of a tree: inertia matrix M(q) (CRBA), Coriolis matrix C(q, qdot),
-//! generalized gravity g(q), viscous damping, Slotine-Li inverse dynamics
+//! Eq. (1) terms of a tree: inertia matrix M(q) (CRBA), Coriolis matrix C(q, qdot) (in
+//! [`crate::coriolis`]), generalized gravity g(q), viscous damping, Slotine-Li inverse dynamics
 //! `tau = M(q) a + C(q, qdot) v + g(q)` in O(n), forward dynamics and energies.
 //!
 //! Sign convention (paper Eq. 1): generalized forces on the left-hand side,
@@ -7,21 +7,19 @@
 
 use nalgebra::{DMatrix, DVector};
 
+pub use crate::coriolis::{coriolis_matrix, coriolis_matrix_subset};
 use crate::data::Data;
 use crate::error::{check_len, check_vector, DynamicsError, Result};
-use crate::kinematics::{
-    joint_motion, update_gravity_in_body, update_local_placements, update_placements,
-    update_velocities,
-};
+use crate::kinematics::{update_gravity_in_body, update_local_placements, update_placements};
 use crate::model::Model;
 use crate::spatial::{Factorisation, Force, Motion, SpatialInertia};
 
 #[inline]
-fn included(include: Option<&[bool]>, body: usize) -> bool {
+pub(crate) fn included(include: Option<&[bool]>, body: usize) -> bool {
     include.is_none_or(|m| m.get(body).copied().unwrap_or(false))
 }
 
-fn check_include(model: &Model, include: Option<&[bool]>) -> Result<()> {
+pub(crate) fn check_include(model: &Model, include: Option<&[bool]>) -> Result<()> {
     match include {
         Some(m) => check_len("body selection", m.len(), model.nbodies()),
         None => Ok(()),
@@ -29,7 +27,8 @@ fn check_include(model: &Model, include: Option<&[bool]>) -> Result<()> {
 }
 
 /// Gravity wrench (left-hand side, `-weight`) on body `i` in body coordinates, including
-/// the point weights fixed on it.
+/// the point weights fixed on it: `(h x (-g_b), -m g_b)` plus `(p x (-m_k g_b), -m_k g_b)`
+/// for each point weight `k` at `p`.
 #[inline]
 pub(crate) fn gravity_wrench(
     model: &Model,
@@ -39,20 +38,20 @@ pub(crate) fn gravity_wrench(
 ) -> Force {
     let mut f = Force::zero();
     let g = data.gravity_in_body[i];
-    if model.bodies[i].gravity_enabled && included(include, i) {
-        f = model.bodies[i].inertia.apply(&Motion {
-            w: nalgebra::Vector3::zeros(),
-            v: -g,
-        });
+    let body = &model.bodies[i];
+    if body.gravity_enabled && included(include, i) {
+        let inertia = &body.inertia;
+        f = Force {
+            n: inertia.first_moment.cross(&(-g)),
+            f: -g * inertia.mass,
+        };
     }
-    for pw in &model.point_weights {
-        let fr = &model.frames[pw.frame];
-        if fr.body == Some(i) {
-            let p = fr.placement.translation;
-            let force = -g * pw.mass;
-            f.n += p.cross(&force);
-            f.f += force;
-        }
+    for &k in model.point_weights_of(i) {
+        let pw = &model.point_weights[k];
+        let p = model.frames[pw.frame].placement.translation;
+        let force = -g * pw.mass;
+        f.n += p.cross(&force);
+        f.f += force;
     }
     f
 }
@@ -82,10 +81,11 @@ pub(crate) fn slotine_li_pass(
             None => (Motion::zero(), Motion::zero(), Motion::zero()),
         };
         if let Some(c) = body.joint.coordinate {
-            let s = joint_motion(&body.joint.kind);
-            vel = vel + s * qdot[c];
-            wel = wel + s * v[c];
-            acc = acc + s * a[c] + wel.cross_motion(&(s * qdot[c]));
+            let s = &model.joint_motions[i];
+            s.add_scaled(&mut vel, qdot[c]);
+            s.add_scaled(&mut wel, v[c]);
+            s.add_scaled(&mut acc, a[c]);
+            acc = acc + s.cross_scaled(&wel, qdot[c]);
         }
         data.velocity[i] = vel;
         data.reference_velocity[i] = wel;
@@ -93,7 +93,14 @@ pub(crate) fn slotine_li_pass(
         let mut f = Force::zero();
         if inertial && included(include, i) && !body.inertia.is_zero() {
             let inertia = &body.inertia;
-            f = inertia.apply(&acc) + inertia.coriolis_wrench(factorisation, &vel, &wel);
+            // With w = v the Christoffel form is v x* I v (the same numbers: the other
+            // terms are exact zeros and halves); the body-Jacobian form has no shortcut.
+            let product = if vel == wel && factorisation == Factorisation::Christoffel {
+                vel.cross_force(&inertia.apply(&vel))
+            } else {
+                inertia.coriolis_wrench(factorisation, &vel, &wel)
+            };
+            f = inertia.apply(&acc) + product;
         }
         if gravity {
             f += gravity_wrench(model, data, i, include);
@@ -110,7 +117,7 @@ fn backward_pass(model: &Model, data: &mut Data) {
         let body = &model.bodies[i];
         let f = data.force[i];
         if let Some(c) = body.joint.coordinate {
-            data.tau[c] = joint_motion(&body.joint.kind).dot(&f);
+            data.tau[c] = model.joint_motions[i].dot(&f);
         }
         if let Some(p) = body.parent {
             let fp = data.body_in_parent[i].force_to_parent(&f);
@@ -119,7 +126,7 @@ fn backward_pass(model: &Model, data: &mut Data) {
     }
 }
 
-fn check_state(model: &Model, q: &[f64], qdot: &[f64]) -> Result<()> {
+pub(crate) fn check_state(model: &Model, q: &[f64], qdot: &[f64]) -> Result<()> {
     check_vector("q", q, model.nq())?;
     check_vector("qdot", qdot, model.nq())
 }
@@ -253,114 +260,63 @@ pub fn inertia_matrix_subset<'a>(
     data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     check_include(model, include)?;
-    update_local_placements(model, data, q);
-    let nb = model.bodies.len();
-    for i in 0..nb {
-        data.composite[i] = if included(include, i) {
-            model.bodies[i].inertia
+    update_placements(model, data, q);
+    composite_inertias_in_world(model, data, include);
+    update_world_motions(model, data);
+    let n = model.nq();
+    let m = data.inertia_matrix.as_mut_slice();
+    // Column c, rows of the coordinates supporting it (the upper triangle, ancestors first):
+    // M[a, c] = S_a . (Ic_c S_c), all in world coordinates (Featherstone 2008, Sec. 6.2).
+    for (c, &b) in model.coordinate_body.iter().enumerate() {
+        let momentum = data.composite[b].apply(&data.world_motion[c]);
+        let column = &mut m[c * n..(c + 1) * n];
+        for &a in &model.support[b] {
+            column[a] = data.world_motion[a].dot(&momentum);
+        }
+    }
+    mirror_upper_triangle(m, n);
+    Ok(&data.inertia_matrix)
+}
+
+/// Copies the upper triangle of the column-major `n x n` matrix `m` onto its lower one.
+#[inline]
+pub(crate) fn mirror_upper_triangle(m: &mut [f64], n: usize) {
+    for c in 0..n {
+        for r in c + 1..n {
+            m[c * n + r] = m[r * n + c];
+        }
+    }
+}
+
+/// Composite inertias in world coordinates (about the world origin) of the bodies with
+/// `include[b] == true` into `data.composite`: each body's inertia moved to the world once,
+/// then the subtrees summed (world poses current).
+pub(crate) fn composite_inertias_in_world(
+    model: &Model,
+    data: &mut Data,
+    include: Option<&[bool]>,
+) {
+    for (i, body) in model.bodies.iter().enumerate() {
+        data.composite[i] = if included(include, i) && !body.inertia.is_zero() {
+            body.inertia.to_parent(&data.body_in_world[i])
         } else {
             SpatialInertia::zero()
         };
     }
-    for i in (0..nb).rev() {
-        if let Some(p) = model.bodies[i].parent {
-            let c = data.composite[i].to_parent(&data.body_in_parent[i]);
+    for (i, body) in model.bodies.iter().enumerate().rev() {
+        if let Some(p) = body.parent {
+            let c = data.composite[i];
             data.composite[p] += c;
         }
     }
-    for (i, body) in model.bodies.iter().enumerate() {
-        let Some(ci) = body.joint.coordinate else {
-            continue;
-        };
-        let si = joint_motion(&body.joint.kind);
-        let mut f = data.composite[i].apply(&si);
-        data.inertia_matrix[(ci, ci)] = si.dot(&f);
-        let mut j = i;
-        while let Some(p) = model.bodies[j].parent {
-            f = data.body_in_parent[j].force_to_parent(&f);
-            j = p;
-            if let Some(cj) = model.bodies[j].joint.coordinate {
-                let val = joint_motion(&model.bodies[j].joint.kind).dot(&f);
-                data.inertia_matrix[(ci, cj)] = val;
-                data.inertia_matrix[(cj, ci)] = val;
-            }
-        }
-    }
-    Ok(&data.inertia_matrix)
 }
 
-/// Coriolis matrix C(q, qdot) of the chosen factorisation: column j is the Slotine-Li
-/// inverse dynamics with `v = e_j`, `a = 0` and no gravity. O(n) per column.
-pub fn coriolis_matrix<'a>(
-    model: &Model,
-    data: &'a mut Data,
-    q: &[f64],
-    qdot: &[f64],
-    factorisation: Factorisation,
-) -> Result<&'a DMatrix<f64>> {
-    coriolis_matrix_subset(model, data, q, qdot, factorisation, None)
-}
-
-/// [`coriolis_matrix`] of the bodies with `include[b] == true` (C0 of Eq. 3b).
-pub fn coriolis_matrix_subset<'a>(
-    model: &Model,
-    data: &'a mut Data,
-    q: &[f64],
-    qdot: &[f64],
-    factorisation: Factorisation,
-    include: Option<&[bool]>,
-) -> Result<&'a DMatrix<f64>> {
-    data.check_matches(model)?;
-    check_state(model, q, qdot)?;
-    check_include(model, include)?;
-    update_local_placements(model, data, q);
-    update_velocities(model, data, qdot);
-    let nq = model.nq();
-    for j in 0..nq {
-        let bj = model.coordinate_body[j];
-        for (i, body) in model.bodies.iter().enumerate() {
-            // Only the subtree of body bj moves with v = e_j.
-            let in_subtree = i == bj || body.parent.is_some_and(|p| data.flag[p]);
-            data.flag[i] = in_subtree;
-            if !in_subtree {
-                data.reference_velocity[i] = Motion::zero();
-                data.acceleration[i] = Motion::zero();
-                data.force[i] = Force::zero();
-                continue;
-            }
-            let x = &data.body_in_parent[i];
-            let (mut wel, mut acc) = if i == bj {
-                (Motion::zero(), Motion::zero())
-            } else {
-                let p = body.parent.unwrap_or(0);
-                (
-                    x.motion_to_child(&data.reference_velocity[p]),
-                    x.motion_to_child(&data.acceleration[p]),
-                )
-            };
-            if let Some(c) = body.joint.coordinate {
-                let s = joint_motion(&body.joint.kind);
-                if c == j {
-                    wel = wel + s;
-                }
-                acc = acc + wel.cross_motion(&(s * qdot[c]));
-            }
-            data.reference_velocity[i] = wel;
-            data.acceleration[i] = acc;
-            data.force[i] = if included(include, i) && !body.inertia.is_zero() {
-                let inertia = &body.inertia;
-                inertia.apply(&acc)
-                    + inertia.coriolis_wrench(factorisation, &data.velocity[i], &wel)
-            } else {
-                Force::zero()
-            };
-        }
-        backward_pass(model, data);
-        for k in 0..nq {
-            data.coriolis_matrix[(k, j)] = data.tau[k];
-        }
+/// The motion subspace of every coordinate in world coordinates into `data.world_motion`
+/// (world poses current).
+pub(crate) fn update_world_motions(model: &Model, data: &mut Data) {
+    for (c, &b) in model.coordinate_body.iter().enumerate() {
+        data.world_motion[c] = model.joint_motions[b].in_world(&data.body_in_world[b]);
     }
-    Ok(&data.coriolis_matrix)
 }
 
 /// Forward dynamics: `qddot = M^-1 (tau - C qdot - g - D qdot)` (Cholesky, in place).

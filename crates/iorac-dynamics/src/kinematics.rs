@@ -2,28 +2,13 @@
 //! and spatial accelerations, frame Jacobians (translational and rotational, world axes) and
 //! `Jdot qdot`.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 use crate::data::Data;
 use crate::error::{check_len, check_vector, Result};
+use crate::joint_motion::JointMotion;
 use crate::model::{JointKind, Model};
-use crate::spatial::{axis_angle_rotation, Motion, Pose};
-
-/// Motion subspace of a joint (the twist of unit joint rate), body coordinates.
-#[inline]
-pub(crate) fn joint_motion(kind: &JointKind) -> Motion {
-    match kind {
-        JointKind::Revolute { axis } => Motion {
-            w: *axis,
-            v: Vector3::zeros(),
-        },
-        JointKind::Prismatic { axis } => Motion {
-            w: Vector3::zeros(),
-            v: *axis,
-        },
-        JointKind::Fixed => Motion::zero(),
-    }
-}
+use crate::spatial::{Motion, Pose};
 
 /// Updates the pose of every body (in its parent and in the world) for configuration `q`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
@@ -46,19 +31,28 @@ pub(crate) fn update_placements(model: &Model, data: &mut Data, q: &[f64]) {
 }
 
 /// Poses of the bodies in their parents only (what the body-frame recursions need); world
-/// poses are left as they were.
+/// poses are left as they were. The sine and cosine of a revolute coordinate are computed
+/// once for each new value of the coordinate (kept in `data`).
 pub(crate) fn update_local_placements(model: &Model, data: &mut Data, q: &[f64]) {
     for (i, body) in model.bodies.iter().enumerate() {
-        data.body_in_parent[i] = match (&body.joint.kind, body.joint.coordinate) {
-            (JointKind::Revolute { axis }, Some(c)) => Pose {
-                rotation: rotate_about_axis(&body.placement.rotation, axis, q[c]),
-                translation: body.placement.translation,
+        let placement = &body.placement;
+        data.body_in_parent[i] = match (model.joint_motions[i], body.joint.coordinate) {
+            (JointMotion::Revolute(axis), Some(c)) => {
+                let trigonometry = &mut data.joint_trigonometry[c];
+                if trigonometry[0].to_bits() != q[c].to_bits() {
+                    let (sin, cos) = q[c].sin_cos();
+                    *trigonometry = [q[c], sin, cos];
+                }
+                Pose {
+                    rotation: axis.rotate(&placement.rotation, trigonometry[1], trigonometry[2]),
+                    translation: placement.translation,
+                }
+            }
+            (JointMotion::Prismatic(axis), Some(c)) => Pose {
+                rotation: placement.rotation,
+                translation: placement.translation + axis.rotated_scaled(&placement.rotation, q[c]),
             },
-            (JointKind::Prismatic { axis }, Some(c)) => Pose {
-                rotation: body.placement.rotation,
-                translation: body.placement.translation + body.placement.rotation * (axis * q[c]),
-            },
-            _ => body.placement,
+            _ => *placement,
         };
     }
 }
@@ -74,27 +68,6 @@ pub(crate) fn update_gravity_in_body(model: &Model, data: &mut Data) {
     }
 }
 
-/// `r * Rot(axis, angle)`, with a cheap path for the coordinate axes (two columns mix).
-#[inline]
-fn rotate_about_axis(r: &Matrix3<f64>, axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = angle.sin_cos();
-    let (i, j) = if *axis == Vector3::x() {
-        (1, 2)
-    } else if *axis == Vector3::y() {
-        (2, 0)
-    } else if *axis == Vector3::z() {
-        (0, 1)
-    } else {
-        return r * axis_angle_rotation(axis, angle);
-    };
-    // Rot about the k-th axis maps e_i -> c e_i + s e_j and e_j -> -s e_i + c e_j.
-    let (ci, cj) = (r.column(i).into_owned(), r.column(j).into_owned());
-    let mut out = *r;
-    out.set_column(i, &(ci * c + cj * s));
-    out.set_column(j, &(cj * c - ci * s));
-    out
-}
-
 /// Body twists for joint rates `qdot` (placements must be current).
 pub(crate) fn update_velocities(model: &Model, data: &mut Data, qdot: &[f64]) {
     for (i, body) in model.bodies.iter().enumerate() {
@@ -103,7 +76,7 @@ pub(crate) fn update_velocities(model: &Model, data: &mut Data, qdot: &[f64]) {
             None => Motion::zero(),
         };
         if let Some(c) = body.joint.coordinate {
-            v = v + joint_motion(&body.joint.kind) * qdot[c];
+            model.joint_motions[i].add_scaled(&mut v, qdot[c]);
         }
         data.velocity[i] = v;
     }
@@ -234,7 +207,7 @@ pub fn frame_jdot_qdot(
             None => Motion::zero(),
         };
         if let Some(c) = body.joint.coordinate {
-            a = a + data.velocity[i].cross_motion(&(joint_motion(&body.joint.kind) * qdot[c]));
+            a = a + model.joint_motions[i].cross_scaled(&data.velocity[i], qdot[c]);
         }
         data.acceleration[i] = a;
     }

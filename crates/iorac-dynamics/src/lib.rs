@@ -46,11 +46,13 @@
 #![deny(missing_docs)]
 
 pub mod constraints;
+pub mod coriolis;
 pub mod data;
 pub mod dynamics;
 pub mod error;
 pub mod forces;
 pub mod input;
+mod joint_motion;
 pub mod kinematics;
 pub mod model;
 pub mod model_file;

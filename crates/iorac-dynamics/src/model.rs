@@ -5,6 +5,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{DynamicsError, Result};
+use crate::joint_motion::JointMotion;
 use crate::spatial::{Pose, SpatialInertia};
 
 /// The kind of joint between a body and its parent.
@@ -205,9 +206,56 @@ pub struct Model {
     pub(crate) support: Vec<Vec<usize>>,
     /// Links on fixed joints folded into bodies.
     pub(crate) merged_links: Vec<MergedLink>,
+    /// Derived from the above by [`Model::index`]: each body's joint motion subspace,
+    /// specialised by axis.
+    pub(crate) joint_motions: Vec<JointMotion>,
+    /// Derived: the point weights of body `b` are
+    /// `point_weight_order[point_weight_start[b]..point_weight_start[b + 1]]` (indices into
+    /// `point_weights`, in their order).
+    pub(crate) point_weight_start: Vec<usize>,
+    /// Derived: point weight indices grouped by body (see `point_weight_start`).
+    pub(crate) point_weight_order: Vec<usize>,
 }
 
 impl Model {
+    /// Computes the derived fields (joint motion subspaces, point weights by body) from the
+    /// bodies, frames and point weights; called by every constructor.
+    fn index(mut self) -> Self {
+        self.joint_motions = self
+            .bodies
+            .iter()
+            .map(|b| JointMotion::of(&b.joint.kind))
+            .collect();
+        let nb = self.bodies.len();
+        let body_of = |pw: &PointWeight| self.frames[pw.frame].body;
+        let mut start = vec![0; nb + 1];
+        for pw in &self.point_weights {
+            if let Some(b) = body_of(pw) {
+                start[b + 1] += 1;
+            }
+        }
+        for b in 0..nb {
+            start[b + 1] += start[b];
+        }
+        let mut next = start.clone();
+        let mut order = vec![0; start[nb]];
+        for (k, pw) in self.point_weights.iter().enumerate() {
+            if let Some(b) = body_of(pw) {
+                order[next[b]] = k;
+                next[b] += 1;
+            }
+        }
+        self.point_weight_start = start;
+        self.point_weight_order = order;
+        self
+    }
+
+    /// The point weights fixed on body `body` (indices into [`Model::point_weights`]).
+    #[inline]
+    pub(crate) fn point_weights_of(&self, body: usize) -> &[usize] {
+        &self.point_weight_order[self.point_weight_start[body]..self.point_weight_start[body + 1]]
+    }
+
     /// Number of joint coordinates (moving joints).
     pub fn nq(&self) -> usize {
         self.coordinate_body.len()
@@ -529,7 +577,11 @@ impl Model {
             coordinate_body,
             support,
             merged_links: previous,
-        })
+            joint_motions: Vec::new(),
+            point_weight_start: Vec::new(),
+            point_weight_order: Vec::new(),
+        }
+        .index())
     }
 
     /// A copy of the model with the inertia of body `body` replaced (the whole rigid body's:
@@ -754,6 +806,9 @@ impl ModelBuilder {
                 coordinate_body: Vec::new(),
                 support: Vec::new(),
                 merged_links: Vec::new(),
+                joint_motions: Vec::new(),
+                point_weight_start: vec![0],
+                point_weight_order: Vec::new(),
             },
             validate_inertia: true,
         }
@@ -961,6 +1016,6 @@ impl ModelBuilder {
 
     /// The model built so far.
     pub fn build(self) -> Model {
-        self.model
+        self.model.index()
     }
 }

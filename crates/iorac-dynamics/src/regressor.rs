@@ -12,7 +12,6 @@ use crate::data::Data;
 use crate::dynamics::slotine_li_pass;
 use crate::error::{check_vector, Result};
 use crate::kinematics::{update_gravity_in_body, update_placements};
-use crate::model::JointKind;
 use crate::model::Model;
 use crate::spatial::{parameter_map, skew, Factorisation, Force, Motion, PARAMETERS_PER_BODY};
 
@@ -223,20 +222,10 @@ fn project_parameter_forces(model: &Model, data: &mut Data, include: Option<&[bo
             let pose_c = &data.body_in_world[bc];
             // World twist of unit joint rate (about the axis through o_c, or along the axis),
             // then in body-b axes at o_b.
-            let vw = match model.bodies[bc].joint.kind {
-                JointKind::Revolute { axis } => {
-                    let axis = pose_c.rotation * axis;
-                    Motion {
-                        w: axis,
-                        v: pose_c.translation.cross(&axis),
-                    }
-                }
-                JointKind::Prismatic { axis } => Motion {
-                    w: Vector3::zeros(),
-                    v: pose_c.rotation * axis,
-                },
-                JointKind::Fixed => continue,
-            };
+            if model.bodies[bc].joint.coordinate.is_none() {
+                continue;
+            }
+            let vw = model.joint_motions[bc].in_world(pose_c);
             let s = pose_b.motion_to_child(&vw);
             let mut gravity = [0.0; 4];
             if weight {

@@ -15,8 +15,14 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
 /// Rotation matrix of angle `angle` about the unit axis `axis` (Rodrigues' formula).
 #[inline]
 pub fn axis_angle_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    // R = c I + s [a]x + (1 - c) a a^T
     let (s, c) = angle.sin_cos();
+    axis_sin_cos_rotation(axis, s, c)
+}
+
+/// Rotation about the unit axis `axis` by the angle of sine `s` and cosine `c`
+/// (Rodrigues' formula `R = c I + s [a]x + (1 - c) a a^T`).
+#[inline]
+pub(crate) fn axis_sin_cos_rotation(axis: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
     let t = 1.0 - c;
     let (x, y, z) = (axis.x, axis.y, axis.z);
     Matrix3::new(
@@ -328,29 +334,77 @@ impl SpatialInertia {
     }
 
     /// The same inertia expressed in the parent frame of `pose` (about the parent origin,
-    /// in parent axes).
+    /// in parent axes): [`SpatialInertia::rotated`] by the rotation, then
+    /// [`SpatialInertia::translated`] by the translation.
     #[inline]
     pub fn to_parent(&self, pose: &Pose) -> SpatialInertia {
-        let r = &pose.rotation;
-        let p = &pose.translation;
-        let h = r * self.first_moment;
-        let mut i = r * self.rotational * r.transpose();
-        // Parallel axis: -m S(p)S(p) - S(p)S(h) - S(h)S(p)
-        //   = m (|p|^2 I - p p^T) + 2 (p.h) I - h p^T - p h^T
-        let m = self.mass;
-        let diag = m * p.norm_squared() + 2.0 * p.dot(&h);
-        for a in 0..3 {
-            for b in 0..3 {
-                i[(a, b)] -= m * p[a] * p[b] + h[a] * p[b] + p[a] * h[b];
-            }
-            i[(a, a)] += diag;
+        self.rotated(&pose.rotation).translated(&pose.translation)
+    }
+
+    /// The same inertia about the same origin in axes rotated by `r` (`r` maps the current
+    /// axes to the new ones): `(m, R h, R I R^T)`, the six distinct entries of the
+    /// symmetric `R I R^T` computed once.
+    #[inline]
+    pub fn rotated(&self, r: &Matrix3<f64>) -> SpatialInertia {
+        SpatialInertia {
+            mass: self.mass,
+            first_moment: r * self.first_moment,
+            rotational: rotate_symmetric(r, &self.rotational),
         }
+    }
+
+    /// The same inertia about the point `-p` (the origin of a frame in which the current
+    /// origin sits at `p`, same axes; parallel axes): `h' = h + m p`,
+    /// `I' = I - m S(p) S(p) - S(p) S(h) - S(h) S(p)`.
+    #[inline]
+    pub fn translated(&self, p: &Vector3<f64>) -> SpatialInertia {
+        let h = &self.first_moment;
+        let m = self.mass;
+        let i = &self.rotational;
+        // -m S(p)S(p) - S(p)S(h) - S(h)S(p) = m (|p|^2 I - p p^T) + 2 (p.h) I - h p^T - p h^T
+        let diag = m * p.norm_squared() + 2.0 * p.dot(h);
+        let entry = |a: usize, b: usize| {
+            let x = i[(a, b)] - (m * p[a] * p[b] + h[a] * p[b] + p[a] * h[b]);
+            if a == b {
+                x + diag
+            } else {
+                x
+            }
+        };
+        let (xx, xy, xz, yy, yz, zz) = (
+            entry(0, 0),
+            entry(0, 1),
+            entry(0, 2),
+            entry(1, 1),
+            entry(1, 2),
+            entry(2, 2),
+        );
         SpatialInertia {
             mass: m,
             first_moment: h + p * m,
-            rotational: i,
+            rotational: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
         }
     }
+}
+
+/// `R S R^T` of a symmetric `S`: only the six distinct entries of the result are computed
+/// (the lower ones mirror them).
+#[inline]
+pub(crate) fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
+    // A = R S, then (R S R^T)[a][b] = A[a] . R[b].
+    let rs = r * s;
+    let entry = |a: usize, b: usize| {
+        rs[(a, 0)] * r[(b, 0)] + rs[(a, 1)] * r[(b, 1)] + rs[(a, 2)] * r[(b, 2)]
+    };
+    let (xx, xy, xz, yy, yz, zz) = (
+        entry(0, 0),
+        entry(0, 1),
+        entry(0, 2),
+        entry(1, 1),
+        entry(1, 2),
+        entry(2, 2),
+    );
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
 /// The linear map `A` of the ten standard parameters under a change of frame: for a body

@@ -57,11 +57,11 @@ fn energy(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> f64 {
 }
 
 /// Largest relative energy deviation of an `n`-joint chain released from a fixed state and
-/// integrated with RK4 at step `h` for 10 s.
-fn energy_drift(n: usize, h: f64) -> f64 {
+/// integrated with RK4 at step `h` for `duration` s.
+fn energy_drift(n: usize, h: f64, duration: f64) -> f64 {
     let q: Vec<f64> = (0..n).map(|i| 0.4 - 0.2 * i as f64).collect();
     let qd: Vec<f64> = (0..n).map(|i| 0.5 * (-1.0f64).powi(i as i32)).collect();
-    rk4_energy_drift(&chain(n), &q, &qd, h, 10.0)
+    rk4_energy_drift(&chain(n), &q, &qd, h, duration)
 }
 
 /// Largest relative energy deviation of `model`, passive (no torque), released from `q0`,
@@ -108,20 +108,23 @@ fn rk4_energy_drift(model: &Model, q0: &[f64], qd0: &[f64], h: f64, duration: f6
 #[test]
 fn rk4_conserves_energy_of_passive_chain() {
     for n in [2, 4] {
-        let drift = energy_drift(n, 1e-3);
+        let drift = energy_drift(n, 1e-3, 10.0);
         println!("{n} joints, 1 kHz: max relative energy drift over 10 s = {drift:.3e}");
         assert!(drift < 1e-6, "{n} joints: relative energy drift {drift:e}");
     }
 }
 
 /// The 7-joint chain swings fast enough (tip speeds of several m/s) that RK4 at 1 kHz drifts
-/// by about 1e-5; halving the step must cut the drift by at least the RK4 order factor
+/// by about 5e-7 in 2 s; halving the step must cut the drift by at least the RK4 order factor
 /// (2^4 = 16, minus margin), which shows the drift is integration error and not an
-/// inconsistency between M, C and g; at 2 kHz it is below 1e-6.
+/// inconsistency between M, C and g; at 2 kHz it is below 1e-6. The horizon is 2 s because
+/// the passive chain is chaotic: over 10 s a change of 1e-15 rad in the initial angles (a
+/// round-off difference in any kernel) moves the ratio of the two drifts between 6 and 53,
+/// while over 2 s both drifts stay the same to four digits for changes up to 1e-14 rad.
 #[test]
 fn energy_drift_of_seven_joint_chain_is_integration_error() {
-    let coarse = energy_drift(7, 1e-3);
-    let fine = energy_drift(7, 5e-4);
+    let coarse = energy_drift(7, 1e-3, 2.0);
+    let fine = energy_drift(7, 5e-4, 2.0);
     println!("7 joints: drift {coarse:.3e} at 1 kHz, {fine:.3e} at 2 kHz");
     assert!(coarse / fine > 12.0, "ratio {}", coarse / fine);
     assert!(fine < 1e-6);
