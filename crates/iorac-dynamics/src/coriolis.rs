@@ -114,7 +114,7 @@ fn forward_sweep(
             data.world_motion_rate[c] = velocity.cross_motion(&s);
         }
         data.world_velocity[i] = velocity;
-        if !included(include, i) || body.inertia.is_zero() {
+        if !included(include, i) || !model.massive[i] {
             data.composite[i] = SpatialInertia::zero();
             data.momentum[i] = Force::zero();
             data.coriolis_block[i] = Matrix3::zeros();

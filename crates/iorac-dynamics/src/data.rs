@@ -1,7 +1,7 @@
 //! The per-call workspace (`Data`) of a [`Model`]: every buffer the algorithms need,
 //! allocated once so that the algorithms themselves never touch the heap.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::model::Model;
 use crate::spatial::{Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY};
@@ -27,6 +27,16 @@ pub struct Data {
     pub(crate) momentum: Vec<Force>,
     /// Composite angular block of the Coriolis factorisation, world coordinates.
     pub(crate) coriolis_block: Vec<Matrix3<f64>>,
+    /// Articulated inertias, world coordinates (forward dynamics).
+    pub(crate) articulated: Vec<Matrix6<f64>>,
+    /// Articulated bias forces, world coordinates (forward dynamics).
+    pub(crate) articulated_bias: Vec<Vector6<f64>>,
+    /// `IA S` of each coordinate (forward dynamics).
+    pub(crate) joint_force: Vec<Vector6<f64>>,
+    /// `S^T IA S` of each coordinate (forward dynamics).
+    pub(crate) joint_inertia: Vec<f64>,
+    /// `tau - D qdot - S^T pA` of each coordinate (forward dynamics).
+    pub(crate) joint_bias: Vec<f64>,
     /// Body twists (body coordinates) for `qdot`.
     pub(crate) velocity: Vec<Motion>,
     /// Body "reference" twists for the Slotine-Li vector `v`.
@@ -59,8 +69,6 @@ pub struct Data {
     pub(crate) regressor: DMatrix<f64>,
     /// Frame Jacobian, 6 x nq (rows: linear x, y, z, angular x, y, z; world axes).
     pub(crate) jacobian: DMatrix<f64>,
-    /// Cholesky factor workspace.
-    pub(crate) cholesky: DMatrix<f64>,
     /// Joint accelerations of forward dynamics.
     pub(crate) qddot: DVector<f64>,
     /// Zero joint-space vector.
@@ -82,6 +90,11 @@ impl Data {
             world_motion_rate: vec![Motion::zero(); nq],
             momentum: vec![Force::zero(); nb],
             coriolis_block: vec![Matrix3::zeros(); nb],
+            articulated: vec![Matrix6::zeros(); nb],
+            articulated_bias: vec![Vector6::zeros(); nb],
+            joint_force: vec![Vector6::zeros(); nq],
+            joint_inertia: vec![0.0; nq],
+            joint_bias: vec![0.0; nq],
             velocity: vec![Motion::zero(); nb],
             reference_velocity: vec![Motion::zero(); nb],
             acceleration: vec![Motion::zero(); nb],
@@ -98,7 +111,6 @@ impl Data {
             regressor_gravity: DMatrix::zeros(nq, np),
             regressor: DMatrix::zeros(nq, np),
             jacobian: DMatrix::zeros(6, nq),
-            cholesky: DMatrix::zeros(nq, nq),
             qddot: DVector::zeros(nq),
             zeros: DVector::zeros(nq),
         }

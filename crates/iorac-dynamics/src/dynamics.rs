@@ -7,6 +7,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::articulated::articulated_body_pass;
 pub use crate::coriolis::{coriolis_matrix, coriolis_matrix_subset};
 use crate::data::Data;
 use crate::error::{check_len, check_vector, DynamicsError, Result};
@@ -91,7 +92,7 @@ pub(crate) fn slotine_li_pass(
         data.reference_velocity[i] = wel;
         data.acceleration[i] = acc;
         let mut f = Force::zero();
-        if inertial && included(include, i) && !body.inertia.is_zero() {
+        if inertial && included(include, i) && model.massive[i] {
             let inertia = &body.inertia;
             // With w = v the Christoffel form is v x* I v (the same numbers: the other
             // terms are exact zeros and halves); the body-Jacobian form has no shortcut.
@@ -261,12 +262,19 @@ pub fn inertia_matrix_subset<'a>(
     check_vector("q", q, model.nq())?;
     check_include(model, include)?;
     update_placements(model, data, q);
+    crba_pass(model, data, include);
+    Ok(&data.inertia_matrix)
+}
+
+/// The composite-rigid-body pass into `data.inertia_matrix` (world poses current): column
+/// c, rows of the coordinates supporting it (the upper triangle, ancestors first),
+/// `M[a, c] = S_a . (Ic_c S_c)` in world coordinates (Featherstone 2008, Sec. 6.2), then
+/// the lower triangle mirrored.
+pub(crate) fn crba_pass(model: &Model, data: &mut Data, include: Option<&[bool]>) {
     composite_inertias_in_world(model, data, include);
     update_world_motions(model, data);
     let n = model.nq();
     let m = data.inertia_matrix.as_mut_slice();
-    // Column c, rows of the coordinates supporting it (the upper triangle, ancestors first):
-    // M[a, c] = S_a . (Ic_c S_c), all in world coordinates (Featherstone 2008, Sec. 6.2).
     for (c, &b) in model.coordinate_body.iter().enumerate() {
         let momentum = data.composite[b].apply(&data.world_motion[c]);
         let column = &mut m[c * n..(c + 1) * n];
@@ -275,7 +283,6 @@ pub fn inertia_matrix_subset<'a>(
         }
     }
     mirror_upper_triangle(m, n);
-    Ok(&data.inertia_matrix)
 }
 
 /// Copies the upper triangle of the column-major `n x n` matrix `m` onto its lower one.
@@ -297,7 +304,7 @@ pub(crate) fn composite_inertias_in_world(
     include: Option<&[bool]>,
 ) {
     for (i, body) in model.bodies.iter().enumerate() {
-        data.composite[i] = if included(include, i) && !body.inertia.is_zero() {
+        data.composite[i] = if included(include, i) && model.massive[i] {
             body.inertia.to_parent(&data.body_in_world[i])
         } else {
             SpatialInertia::zero()
@@ -319,7 +326,9 @@ pub(crate) fn update_world_motions(model: &Model, data: &mut Data) {
     }
 }
 
-/// Forward dynamics: `qddot = M^-1 (tau - C qdot - g - D qdot)` (Cholesky, in place).
+/// Forward dynamics: `qddot = M^-1 (tau - C qdot - g - D qdot)` by the articulated-body
+/// algorithm in O(n) ([`crate::articulated`]). A joint with no articulated inertia (a
+/// massless end of a chain: `M` singular) is [`DynamicsError::SingularInertia`].
 pub fn forward_dynamics<'a>(
     model: &Model,
     data: &'a mut Data,
@@ -330,37 +339,33 @@ pub fn forward_dynamics<'a>(
     data.check_matches(model)?;
     check_state(model, q, qdot)?;
     check_vector("tau", tau, model.nq())?;
-    bias_force(model, data, q, qdot)?;
-    let n = model.nq();
-    for i in 0..n {
-        data.qddot[i] = tau[i] - data.tau[i] - model.damping[i] * qdot[i];
-    }
-    inertia_matrix(model, data, q)?;
-    data.cholesky.copy_from(&data.inertia_matrix);
-    cholesky_in_place(&mut data.cholesky)?;
-    cholesky_solve_in_place(&data.cholesky, &mut data.qddot);
+    update_placements(model, data, q);
+    articulated_body_pass(model, data, qdot, tau)?;
     Ok(&data.qddot)
 }
 
 /// Cholesky factorisation `A = L L^T` in place (lower triangle holds L). No allocation.
 pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<()> {
     let n = a.nrows();
+    check_len("Cholesky columns", a.ncols(), n)?;
+    // Entry (row r, column c) is x[c * n + r].
+    let x = a.as_mut_slice();
     for j in 0..n {
-        let mut d = a[(j, j)];
+        let mut d = x[j * n + j];
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            d -= x[k * n + j] * x[k * n + j];
         }
         if d <= 0.0 || !d.is_finite() {
             return Err(DynamicsError::SingularInertia { pivot: j, value: d });
         }
         let d = d.sqrt();
-        a[(j, j)] = d;
+        x[j * n + j] = d;
         for i in (j + 1)..n {
-            let mut s = a[(i, j)];
+            let mut s = x[j * n + i];
             for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
+                s -= x[k * n + i] * x[k * n + j];
             }
-            a[(i, j)] = s / d;
+            x[j * n + i] = s / d;
         }
     }
     Ok(())
@@ -368,20 +373,23 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<()> {
 
 /// Solves `L L^T x = b` in place with the factor of [`cholesky_in_place`].
 pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut DVector<f64>) {
-    let n = l.nrows();
+    let n = l.nrows().min(b.len());
+    let rows = l.nrows();
+    let x = l.as_slice();
+    let b = b.as_mut_slice();
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
-            s -= l[(i, k)] * b[k];
+            s -= x[k * rows + i] * b[k];
         }
-        b[i] = s / l[(i, i)];
+        b[i] = s / x[i * rows + i];
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in (i + 1)..n {
-            s -= l[(k, i)] * b[k];
+            s -= x[i * rows + k] * b[k];
         }
-        b[i] = s / l[(i, i)];
+        b[i] = s / x[i * rows + i];
     }
 }
 

@@ -45,6 +45,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod articulated;
 pub mod constraints;
 pub mod coriolis;
 pub mod data;
@@ -59,6 +60,7 @@ pub mod model_file;
 pub mod reduction;
 pub mod regressor;
 pub mod spatial;
+pub mod tree_factor;
 pub mod urdf;
 
 pub use constraints::{
@@ -95,6 +97,7 @@ pub use spatial::{
     parameter_map, Factorisation, Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY,
     PARAMETER_SUFFIXES,
 };
+pub use tree_factor::{tree_factor_in_place, tree_solve_in_place};
 pub use urdf::{
     load_urdf_file, load_urdf_str, model_from_urdf_file, model_from_urdf_str, UrdfModel,
     UrdfOptions,

@@ -215,6 +215,10 @@ pub struct Model {
     pub(crate) point_weight_start: Vec<usize>,
     /// Derived: point weight indices grouped by body (see `point_weight_start`).
     pub(crate) point_weight_order: Vec<usize>,
+    /// Derived: the nearest coordinate supporting each coordinate (`None` at a root).
+    pub(crate) coordinate_parent: Vec<Option<usize>>,
+    /// Derived: whether each body has inertia (massless bodies are skipped).
+    pub(crate) massive: Vec<bool>,
 }
 
 impl Model {
@@ -226,6 +230,7 @@ impl Model {
             .iter()
             .map(|b| JointMotion::of(&b.joint.kind))
             .collect();
+        self.massive = self.bodies.iter().map(|b| !b.inertia.is_zero()).collect();
         let nb = self.bodies.len();
         let body_of = |pw: &PointWeight| self.frames[pw.frame].body;
         let mut start = vec![0; nb + 1];
@@ -247,6 +252,14 @@ impl Model {
         }
         self.point_weight_start = start;
         self.point_weight_order = order;
+        self.coordinate_parent = self
+            .coordinate_body
+            .iter()
+            .map(|&b| {
+                let chain = &self.support[b];
+                chain.len().checked_sub(2).map(|k| chain[k])
+            })
+            .collect();
         self
     }
 
@@ -580,6 +593,8 @@ impl Model {
             joint_motions: Vec::new(),
             point_weight_start: Vec::new(),
             point_weight_order: Vec::new(),
+            coordinate_parent: Vec::new(),
+            massive: Vec::new(),
         }
         .index())
     }
@@ -598,6 +613,7 @@ impl Model {
                 got: body,
             })?;
         b.inertia = inertia;
+        m.massive[body] = !inertia.is_zero();
         Ok(m)
     }
 }
@@ -809,6 +825,8 @@ impl ModelBuilder {
                 joint_motions: Vec::new(),
                 point_weight_start: vec![0],
                 point_weight_order: Vec::new(),
+                coordinate_parent: Vec::new(),
+                massive: Vec::new(),
             },
             validate_inertia: true,
         }

@@ -258,9 +258,20 @@ impl SpatialInertia {
     /// Whether every inertial parameter is zero (a massless body; the algorithms skip it).
     #[inline]
     pub fn is_zero(&self) -> bool {
+        let (h, i) = (&self.first_moment, &self.rotational);
         self.mass == 0.0
-            && self.first_moment == Vector3::zeros()
-            && self.rotational == Matrix3::zeros()
+            && h.x == 0.0
+            && h.y == 0.0
+            && h.z == 0.0
+            && i.m11 == 0.0
+            && i.m12 == 0.0
+            && i.m13 == 0.0
+            && i.m21 == 0.0
+            && i.m22 == 0.0
+            && i.m23 == 0.0
+            && i.m31 == 0.0
+            && i.m32 == 0.0
+            && i.m33 == 0.0
     }
 
     /// From mass, centre of mass `com` (body coordinates) and the inertia tensor
@@ -353,57 +364,54 @@ impl SpatialInertia {
         }
     }
 
-    /// The same inertia about the point `-p` (the origin of a frame in which the current
-    /// origin sits at `p`, same axes; parallel axes): `h' = h + m p`,
+    /// The same inertia about the origin of a frame in which the current origin sits at `p`
+    /// (same axes; parallel axes): `h' = h + m p`,
     /// `I' = I - m S(p) S(p) - S(p) S(h) - S(h) S(p)`.
     #[inline]
     pub fn translated(&self, p: &Vector3<f64>) -> SpatialInertia {
-        let h = &self.first_moment;
-        let m = self.mass;
-        let i = &self.rotational;
+        let (h, m, i) = (&self.first_moment, self.mass, &self.rotational);
         // -m S(p)S(p) - S(p)S(h) - S(h)S(p) = m (|p|^2 I - p p^T) + 2 (p.h) I - h p^T - p h^T
-        let diag = m * p.norm_squared() + 2.0 * p.dot(h);
-        let entry = |a: usize, b: usize| {
-            let x = i[(a, b)] - (m * p[a] * p[b] + h[a] * p[b] + p[a] * h[b]);
-            if a == b {
-                x + diag
-            } else {
-                x
-            }
-        };
-        let (xx, xy, xz, yy, yz, zz) = (
-            entry(0, 0),
-            entry(0, 1),
-            entry(0, 2),
-            entry(1, 1),
-            entry(1, 2),
-            entry(2, 2),
-        );
+        let diag =
+            m * (p.x * p.x + p.y * p.y + p.z * p.z) + 2.0 * (p.x * h.x + p.y * h.y + p.z * h.z);
+        let (mx, my, mz) = (m * p.x, m * p.y, m * p.z);
+        let xx = i.m11 - (mx * p.x + h.x * p.x + p.x * h.x) + diag;
+        let xy = i.m12 - (mx * p.y + h.x * p.y + p.x * h.y);
+        let xz = i.m13 - (mx * p.z + h.x * p.z + p.x * h.z);
+        let yy = i.m22 - (my * p.y + h.y * p.y + p.y * h.y) + diag;
+        let yz = i.m23 - (my * p.z + h.y * p.z + p.y * h.z);
+        let zz = i.m33 - (mz * p.z + h.z * p.z + p.z * h.z) + diag;
         SpatialInertia {
             mass: m,
-            first_moment: h + p * m,
+            first_moment: Vector3::new(h.x + mx, h.y + my, h.z + mz),
             rotational: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
         }
     }
 }
 
-/// `R S R^T` of a symmetric `S`: only the six distinct entries of the result are computed
-/// (the lower ones mirror them).
+/// `R S R^T` of a symmetric `S` (its upper triangle is read): the six distinct entries of
+/// the result computed once (45 products), the lower ones mirrored.
 #[inline]
 pub(crate) fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
-    // A = R S, then (R S R^T)[a][b] = A[a] . R[b].
-    let rs = r * s;
-    let entry = |a: usize, b: usize| {
-        rs[(a, 0)] * r[(b, 0)] + rs[(a, 1)] * r[(b, 1)] + rs[(a, 2)] * r[(b, 2)]
+    let (s00, s01, s02, s11, s12, s22) = (s.m11, s.m12, s.m13, s.m22, s.m23, s.m33);
+    // Row a of R S.
+    let row = |a0: f64, a1: f64, a2: f64| {
+        [
+            a0 * s00 + a1 * s01 + a2 * s02,
+            a0 * s01 + a1 * s11 + a2 * s12,
+            a0 * s02 + a1 * s12 + a2 * s22,
+        ]
     };
-    let (xx, xy, xz, yy, yz, zz) = (
-        entry(0, 0),
-        entry(0, 1),
-        entry(0, 2),
-        entry(1, 1),
-        entry(1, 2),
-        entry(2, 2),
+    let r0 = [r.m11, r.m12, r.m13];
+    let r1 = [r.m21, r.m22, r.m23];
+    let r2 = [r.m31, r.m32, r.m33];
+    let (a0, a1, a2) = (
+        row(r0[0], r0[1], r0[2]),
+        row(r1[0], r1[1], r1[2]),
+        row(r2[0], r2[1], r2[2]),
     );
+    let dot = |x: &[f64; 3], y: &[f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let (xx, xy, xz) = (dot(&a0, &r0), dot(&a0, &r1), dot(&a0, &r2));
+    let (yy, yz, zz) = (dot(&a1, &r1), dot(&a1, &r2), dot(&a2, &r2));
     Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 

@@ -83,6 +83,27 @@ proptest! {
         }
     }
 
+    /// Forward dynamics (articulated-body algorithm, world coordinates) solves
+    /// `M qddot = tau - C qdot - g - D qdot` with M by CRBA and the bias by inverse dynamics,
+    /// on the merged and on the unmerged tree (fixed bodies, massless frames).
+    #[test]
+    fn forward_dynamics_inverts_the_inertia_matrix((links, q, qd, v, _a) in tree_and_state()) {
+        let (merged, unmerged) = models(&tree_urdf(&links));
+        let n = merged.nq();
+        let (q, qd, tau) = (first(&q, n), first(&qd, n), first(&v, n));
+        for model in [&merged, &unmerged] {
+            let mut data = Data::new(model);
+            let m = inertia_matrix(model, &mut data, &q).unwrap().clone();
+            let bias = bias_force(model, &mut data, &q, &qd).unwrap().clone();
+            let mut damping = DVector::zeros(n);
+            damping_force(model, &qd, &mut damping).unwrap();
+            let qdd = forward_dynamics(model, &mut data, &q, &qd, &tau).unwrap().clone();
+            let residual = &m * &qdd + &bias + &damping - DVector::from_column_slice(&tau);
+            let scale = 1.0 + bias.amax() + DVector::from_column_slice(&tau).amax();
+            prop_assert!(residual.amax() <= 1e-10 * scale, "residual {}", residual.amax());
+        }
+    }
+
     /// Mdot - 2C is skew for both factorisations (central differences along qdot, step 1e-6,
     /// tolerance 1e-7 |M|, as for chains), C qdot = bias - g; the Christoffel C equals the
     /// matrix of Christoffel symbols recovered from unit-velocity inverse dynamics.

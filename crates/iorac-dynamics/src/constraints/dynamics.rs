@@ -83,15 +83,15 @@ pub fn constrained_forward_dynamics<'a>(
     }
     let mass = inertia_matrix(model, data, q)?;
     cdata.mass_factor.copy_from(mass);
-    cholesky_in_place(&mut cdata.mass_factor)?;
+    tree_factor_in_place(model, &mut cdata.mass_factor)?;
     // y = M^-1 f (in qddot), X = M^-1 J^T.
-    cholesky_solve_in_place(&cdata.mass_factor, &mut cdata.qddot);
+    tree_solve_in_place(model, &cdata.mass_factor, cdata.qddot.as_mut_slice());
     for j in 0..m {
-        for i in 0..n {
-            cdata.column[i] = cdata.jacobian[(j, i)];
+        let column = &mut cdata.minv_jt.as_mut_slice()[j * n..(j + 1) * n];
+        for (i, x) in column.iter_mut().enumerate() {
+            *x = cdata.jacobian[(j, i)];
         }
-        cholesky_solve_in_place(&cdata.mass_factor, &mut cdata.column);
-        cdata.minv_jt.set_column(j, &cdata.column);
+        tree_solve_in_place(model, &cdata.mass_factor, column);
     }
     mul_into(&cdata.jacobian, &cdata.minv_jt, &mut cdata.delassus);
     // rhs = -kappa - alpha J qdot - beta r - J y
