@@ -14,9 +14,17 @@ pub struct Data {
     pub(crate) body_in_parent: Vec<Pose>,
     /// Pose of each body frame in the world.
     pub(crate) body_in_world: Vec<Pose>,
+    /// Kinematics stamp of the model the poses were computed for (0: none yet).
+    pub(crate) placed_stamp: u64,
+    /// Whether the world poses are current too (not only the poses in the parents).
+    pub(crate) placed_in_world: bool,
+    /// The configuration the poses were computed for.
+    pub(crate) placed_q: Vec<f64>,
     /// The sine and cosine of each revolute coordinate at the angle they were computed
     /// for (`[angle, sin, cos]`): the placements of an unchanged coordinate reuse them.
     pub(crate) joint_trigonometry: Vec<[f64; 3]>,
+    /// `[angle, sin, cos]` of half each revolute coordinate (chain-propagated quaternions).
+    pub(crate) half_angle_trigonometry: Vec<[f64; 3]>,
     /// Body twists in world coordinates (about the world origin; Coriolis matrix).
     pub(crate) world_velocity: Vec<Motion>,
     /// Motion subspace of each coordinate in world coordinates (CRBA, Coriolis matrix).
@@ -84,7 +92,11 @@ impl Data {
         Self {
             body_in_parent: vec![Pose::identity(); nb],
             body_in_world: vec![Pose::identity(); nb],
+            placed_stamp: 0,
+            placed_in_world: false,
+            placed_q: vec![0.0; nq],
             joint_trigonometry: vec![[f64::NAN; 3]; nq],
+            half_angle_trigonometry: vec![[f64::NAN; 3]; nq],
             world_velocity: vec![Motion::zero(); nb],
             world_motion: vec![Motion::zero(); nq],
             world_motion_rate: vec![Motion::zero(); nq],

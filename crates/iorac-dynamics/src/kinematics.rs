@@ -18,9 +18,38 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
     Ok(())
 }
 
-/// Placement pass without argument checks (callers check): local and world poses.
+/// Whether `data` holds the poses of `model` at `q` (bit for bit), in the world too if
+/// `world`.
+#[inline]
+fn poses_current(model: &Model, data: &Data, q: &[f64], world: bool) -> bool {
+    data.placed_stamp == model.kinematics_stamp
+        && (data.placed_in_world || !world)
+        && data.placed_q.len() == q.len()
+        && data
+            .placed_q
+            .iter()
+            .zip(q)
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+}
+
+/// Remembers that `data` holds the poses of `model` at `q`.
+#[inline]
+fn record_poses(model: &Model, data: &mut Data, q: &[f64], world: bool) {
+    data.placed_stamp = model.kinematics_stamp;
+    data.placed_in_world = world;
+    data.placed_q.copy_from_slice(q);
+}
+
+/// Placement pass without argument checks (callers check): local and world poses. The
+/// poses of the last configuration are kept: an unchanged `q` on an unchanged model costs
+/// one comparison.
 pub(crate) fn update_placements(model: &Model, data: &mut Data, q: &[f64]) {
-    update_local_placements(model, data, q);
+    if poses_current(model, data, q, true) {
+        return;
+    }
+    if !poses_current(model, data, q, false) {
+        compute_local_placements(model, data, q);
+    }
     for (i, body) in model.bodies.iter().enumerate() {
         let local = data.body_in_parent[i];
         data.body_in_world[i] = match body.parent {
@@ -28,12 +57,22 @@ pub(crate) fn update_placements(model: &Model, data: &mut Data, q: &[f64]) {
             None => local,
         };
     }
+    record_poses(model, data, q, true);
 }
 
 /// Poses of the bodies in their parents only (what the body-frame recursions need); world
-/// poses are left as they were. The sine and cosine of a revolute coordinate are computed
-/// once for each new value of the coordinate (kept in `data`).
+/// poses are left as they were (and kept if `q` and the model are unchanged).
 pub(crate) fn update_local_placements(model: &Model, data: &mut Data, q: &[f64]) {
+    if poses_current(model, data, q, false) {
+        return;
+    }
+    compute_local_placements(model, data, q);
+    record_poses(model, data, q, false);
+}
+
+/// The poses of the bodies in their parents. The sine and cosine of a revolute coordinate
+/// are computed once for each new value of the coordinate (kept in `data`).
+fn compute_local_placements(model: &Model, data: &mut Data, q: &[f64]) {
     for (i, body) in model.bodies.iter().enumerate() {
         let placement = &body.placement;
         data.body_in_parent[i] = match (model.joint_motions[i], body.joint.coordinate) {
@@ -243,4 +282,61 @@ pub fn body_origin_jacobian<'a>(
     let point = data.body_in_world[body].translation;
     point_jacobian_into(model, data, Some(body), &point);
     Ok(&data.jacobian)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{BodySpec, ModelBuilder, SpatialInertia};
+
+    fn arm() -> Model {
+        let inertia = SpatialInertia::from_com(
+            1.0,
+            Vector3::new(0.1, 0.0, 0.0),
+            nalgebra::Matrix3::identity() * 0.01,
+        );
+        let mut b = ModelBuilder::new();
+        b.add_body(BodySpec::revolute(
+            "a",
+            None,
+            Pose::identity(),
+            Vector3::z(),
+            inertia,
+        ))
+        .unwrap();
+        let elbow = Pose::from_translation(Vector3::new(0.5, 0.0, 0.0));
+        b.add_body(BodySpec::revolute(
+            "b",
+            Some("a"),
+            elbow,
+            Vector3::y(),
+            inertia,
+        ))
+        .unwrap();
+        b.build()
+    }
+
+    /// The poses kept for an unchanged configuration follow a moved body placement, and a
+    /// workspace used with another model of the same shape recomputes them.
+    #[test]
+    fn kept_poses_follow_the_model() {
+        let mut model = arm();
+        let mut data = Data::new(&model);
+        let q = [0.4, -0.3];
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        let before = data.body_in_world[1];
+        let moved = Pose::from_translation(Vector3::new(0.7, 0.0, 0.1));
+        model.set_body_placement(1, moved).unwrap();
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        let after = data.body_in_world[1];
+        assert!((after.translation - before.translation).norm() > 0.1);
+        let original = arm();
+        forward_kinematics(&original, &mut data, &q).unwrap();
+        assert_eq!(data.body_in_world[1], before);
+        // the same poses from a fresh workspace
+        let mut fresh = Data::new(&model);
+        forward_kinematics(&model, &mut fresh, &q).unwrap();
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        assert_eq!(fresh.body_in_world[1], data.body_in_world[1]);
+    }
 }

@@ -4,6 +4,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::constraints::quaternion_from_rotation;
 use crate::error::{DynamicsError, Result};
 use crate::joint_motion::JointMotion;
 use crate::spatial::{Pose, SpatialInertia};
@@ -190,7 +191,7 @@ pub struct MergedLink {
 /// Immutable description of a multibody tree. Build it with [`ModelBuilder`] or
 /// [`crate::urdf::model_from_urdf_str`]; evaluate it with the free functions of this crate
 /// on a [`crate::Data`] workspace.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Model {
     pub(crate) bodies: Vec<Body>,
     pub(crate) frames: Vec<Frame>,
@@ -219,6 +220,36 @@ pub struct Model {
     pub(crate) coordinate_parent: Vec<Option<usize>>,
     /// Derived: whether each body has inertia (massless bodies are skipped).
     pub(crate) massive: Vec<bool>,
+    /// Derived: the quaternion of each body's placement rotation (non-negative scalar part).
+    pub(crate) body_quaternions: Vec<[f64; 4]>,
+    /// Derived: the quaternion of each frame's placement rotation.
+    pub(crate) frame_quaternions: Vec<[f64; 4]>,
+    /// A number drawn from a process-wide counter whenever the body placements are set
+    /// (built, merged, [`Model::set_body_placement`]): a [`crate::Data`] keeps the poses of
+    /// its last configuration for one stamp (clones share it, having the same placements).
+    pub(crate) kinematics_stamp: u64,
+}
+
+/// The next kinematics stamp (never 0, which marks a workspace without poses).
+pub(crate) fn next_kinematics_stamp() -> u64 {
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Models are equal when their descriptions are (the derived fields follow from them; the
+/// kinematics stamp is not part of the description).
+impl PartialEq for Model {
+    fn eq(&self, other: &Self) -> bool {
+        self.bodies == other.bodies
+            && self.frames == other.frames
+            && self.point_weights == other.point_weights
+            && self.gravity == other.gravity
+            && self.damping == other.damping
+            && self.limits == other.limits
+            && self.coordinate_body == other.coordinate_body
+            && self.support == other.support
+            && self.merged_links == other.merged_links
+    }
 }
 
 impl Model {
@@ -231,6 +262,17 @@ impl Model {
             .map(|b| JointMotion::of(&b.joint.kind))
             .collect();
         self.massive = self.bodies.iter().map(|b| !b.inertia.is_zero()).collect();
+        self.kinematics_stamp = next_kinematics_stamp();
+        self.body_quaternions = self
+            .bodies
+            .iter()
+            .map(|b| quaternion_from_rotation(&b.placement.rotation))
+            .collect();
+        self.frame_quaternions = self
+            .frames
+            .iter()
+            .map(|f| quaternion_from_rotation(&f.placement.rotation))
+            .collect();
         let nb = self.bodies.len();
         let body_of = |pw: &PointWeight| self.frames[pw.frame].body;
         let mut start = vec![0; nb + 1];
@@ -418,6 +460,8 @@ impl Model {
                 got: body,
             })?;
         b.placement = placement;
+        self.body_quaternions[body] = quaternion_from_rotation(&placement.rotation);
+        self.kinematics_stamp = next_kinematics_stamp();
         Ok(())
     }
 
@@ -434,6 +478,7 @@ impl Model {
                 got: frame,
             })?;
         f.placement = placement;
+        self.frame_quaternions[frame] = quaternion_from_rotation(&placement.rotation);
         Ok(())
     }
 
@@ -595,6 +640,9 @@ impl Model {
             point_weight_order: Vec::new(),
             coordinate_parent: Vec::new(),
             massive: Vec::new(),
+            body_quaternions: Vec::new(),
+            frame_quaternions: Vec::new(),
+            kinematics_stamp: 0,
         }
         .index())
     }
@@ -827,6 +875,9 @@ impl ModelBuilder {
                 point_weight_order: Vec::new(),
                 coordinate_parent: Vec::new(),
                 massive: Vec::new(),
+                body_quaternions: Vec::new(),
+                frame_quaternions: Vec::new(),
+                kinematics_stamp: 0,
             },
             validate_inertia: true,
         }

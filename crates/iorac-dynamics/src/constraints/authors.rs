@@ -37,7 +37,7 @@ pub(crate) fn velocity_product(
     if fc.kind().orientation() {
         update_placements(model, data, q);
         update_velocities(model, data, qdot);
-        let err = fc.orientation_error(model, q);
+        let err = fc.orientation_error(model, data, q);
         let (frame_a, frame_b) = fc.frames();
         let w_a = frame_state(model, data, frame_a, true).angular_velocity;
         let w_b = frame_state(model, data, frame_b, true).angular_velocity;

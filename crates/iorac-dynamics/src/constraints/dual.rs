@@ -118,3 +118,88 @@ impl<T: Real> Real for Dual<T> {
         }
     }
 }
+
+/// `re + sum_k grad[k] e_k` with `e_j e_k = 0`: forward-mode derivatives along `N`
+/// directions at once (one evaluation for a whole gradient; per direction the same
+/// arithmetic as [`Dual`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Jet<T, const N: usize> {
+    pub(crate) re: T,
+    pub(crate) grad: [T; N],
+}
+
+impl<T: Real, const N: usize> Add for Jet<T, N> {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Jet {
+            re: self.re + o.re,
+            grad: std::array::from_fn(|k| self.grad[k] + o.grad[k]),
+        }
+    }
+}
+impl<T: Real, const N: usize> Sub for Jet<T, N> {
+    type Output = Self;
+    fn sub(self, o: Self) -> Self {
+        Jet {
+            re: self.re - o.re,
+            grad: std::array::from_fn(|k| self.grad[k] - o.grad[k]),
+        }
+    }
+}
+impl<T: Real, const N: usize> Mul for Jet<T, N> {
+    type Output = Self;
+    fn mul(self, o: Self) -> Self {
+        Jet {
+            re: self.re * o.re,
+            grad: std::array::from_fn(|k| self.re * o.grad[k] + self.grad[k] * o.re),
+        }
+    }
+}
+impl<T: Real, const N: usize> Div for Jet<T, N> {
+    type Output = Self;
+    fn div(self, o: Self) -> Self {
+        let re = self.re / o.re;
+        Jet {
+            re,
+            grad: std::array::from_fn(|k| (self.grad[k] - re * o.grad[k]) / o.re),
+        }
+    }
+}
+impl<T: Real, const N: usize> Neg for Jet<T, N> {
+    type Output = Self;
+    fn neg(self) -> Self {
+        Jet {
+            re: -self.re,
+            grad: self.grad.map(|g| -g),
+        }
+    }
+}
+impl<T: Real, const N: usize> Real for Jet<T, N> {
+    fn constant(x: f64) -> Self {
+        Jet {
+            re: T::constant(x),
+            grad: [T::constant(0.0); N],
+        }
+    }
+    fn sqrt(self) -> Self {
+        let s = self.re.sqrt();
+        Jet {
+            re: s,
+            grad: self.grad.map(|g| g / (s + s)),
+        }
+    }
+    fn sin(self) -> Self {
+        let c = self.re.cos();
+        Jet {
+            re: self.re.sin(),
+            grad: self.grad.map(|g| c * g),
+        }
+    }
+    fn cos(self) -> Self {
+        let s = self.re.sin();
+        Jet {
+            re: self.re.cos(),
+            grad: self.grad.map(|g| -(s * g)),
+        }
+    }
+}

@@ -241,11 +241,21 @@ impl FrameCoincidence {
         Ok(())
     }
 
-    pub(crate) fn orientation_error(&self, model: &Model, q: &[f64]) -> OrientationError {
+    pub(crate) fn orientation_error(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+    ) -> OrientationError {
         let fa = &model.frames[self.frame_a];
         let fb = &model.frames[self.frame_b];
-        let mu_a = chain_quaternion(model, q, fa.body, &fa.placement.rotation);
-        let mu_b = chain_quaternion(model, q, fb.body, &fb.placement.rotation);
+        let half_angles = data.half_angle_trigonometry.as_mut_slice();
+        let (qa, qb) = (
+            model.frame_quaternions[self.frame_a],
+            model.frame_quaternions[self.frame_b],
+        );
+        let mu_a = chain_quaternion(model, q, fa.body, qa, Some(&mut *half_angles));
+        let mu_b = chain_quaternion(model, q, fb.body, qb, Some(half_angles));
         let e = quat_mul(mu_a, [mu_b[0], -mu_b[1], -mu_b[2], -mu_b[3]]);
         let (a_a, a_b) = orientation_maps(e);
         OrientationError { e, a_a, a_b }
@@ -287,7 +297,7 @@ impl Constraint for FrameCoincidence {
             out[..row].copy_from_slice(&d.as_slice()[..row]);
         }
         if self.kind.orientation() {
-            let e = self.orientation_error(model, q).e;
+            let e = self.orientation_error(model, data, q).e;
             out[row..row + 3].copy_from_slice(&e[1..4]);
         }
         Ok(())
@@ -308,7 +318,7 @@ impl Constraint for FrameCoincidence {
         let err = self
             .kind
             .orientation()
-            .then(|| self.orientation_error(model, q));
+            .then(|| self.orientation_error(model, data, q));
         let orow = self.kind.position_rows();
         for (frame, sign) in [(self.frame_a, 1.0), (self.frame_b, -1.0)] {
             let map = err.as_ref().map(|e| if sign > 0.0 { e.a_a } else { e.a_b });
@@ -348,7 +358,7 @@ impl Constraint for FrameCoincidence {
         out.fill(0.0);
         let orow = self.kind.position_rows();
         let maps = if self.kind.orientation() {
-            let err = self.orientation_error(model, q);
+            let err = self.orientation_error(model, data, q);
             let w_a = frame_state(model, data, self.frame_a, true).angular_velocity;
             let w_b = frame_state(model, data, self.frame_b, true).angular_velocity;
             let (ad_a, ad_b) = Self::orientation_rates(&err, &w_a, &w_b);

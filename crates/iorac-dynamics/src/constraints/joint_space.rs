@@ -18,7 +18,26 @@ pub trait JointSpaceFunction: fmt::Debug + Send + Sync {
     fn partial(&self, q: &[f64], k: usize) -> f64;
     /// `d/dt (dphi/dq_k) = sum_j d2phi/(dq_k dq_j) qdot_j`.
     fn partial_rate(&self, q: &[f64], qdot: &[f64], k: usize) -> f64;
+    /// [`JointSpaceFunction::partial`] for every coordinate of
+    /// [`JointSpaceFunction::coordinates`], in that order, into `out`; by default one call
+    /// each (a function may compute them together).
+    fn gradient(&self, q: &[f64], out: &mut [f64]) {
+        for (o, &c) in out.iter_mut().zip(self.coordinates()) {
+            *o = self.partial(q, c);
+        }
+    }
+    /// [`JointSpaceFunction::partial_rate`] for every coordinate, like
+    /// [`JointSpaceFunction::gradient`].
+    fn gradient_rate(&self, q: &[f64], qdot: &[f64], out: &mut [f64]) {
+        for (o, &c) in out.iter_mut().zip(self.coordinates()) {
+            *o = self.partial_rate(q, qdot, c);
+        }
+    }
 }
+
+/// Most coordinates a function's gradient is computed for in one evaluation
+/// ([`JointConstraint`] asks for the gradient of longer ones coordinate by coordinate).
+const BATCH: usize = 4;
 
 /// The one-row constraint `phi(q) = 0` of a [`JointSpaceFunction`] (docs/models/tawe.md#constraints,
 /// row 7, for the wrist coupling).
@@ -88,8 +107,18 @@ impl<F: JointSpaceFunction + 'static> Constraint for JointConstraint<F> {
         check_len("joint constraint Jacobian rows", out.nrows(), 1)?;
         check_len("joint constraint Jacobian columns", out.ncols(), model.nq())?;
         out.fill(0.0);
-        for &c in self.function.coordinates() {
-            out[(0, c)] = self.function.partial(q, c);
+        let coordinates = self.function.coordinates();
+        if coordinates.len() <= BATCH {
+            let mut gradient = [0.0; BATCH];
+            self.function
+                .gradient(q, &mut gradient[..coordinates.len()]);
+            for (&c, g) in coordinates.iter().zip(gradient) {
+                out[(0, c)] = g;
+            }
+        } else {
+            for &c in coordinates {
+                out[(0, c)] = self.function.partial(q, c);
+            }
         }
         Ok(())
     }
@@ -110,8 +139,18 @@ impl<F: JointSpaceFunction + 'static> Constraint for JointConstraint<F> {
             model.nq(),
         )?;
         out.fill(0.0);
-        for &c in self.function.coordinates() {
-            out[(0, c)] = self.function.partial_rate(q, qdot, c);
+        let coordinates = self.function.coordinates();
+        if coordinates.len() <= BATCH {
+            let mut rate = [0.0; BATCH];
+            self.function
+                .gradient_rate(q, qdot, &mut rate[..coordinates.len()]);
+            for (&c, r) in coordinates.iter().zip(rate) {
+                out[(0, c)] = r;
+            }
+        } else {
+            for &c in coordinates {
+                out[(0, c)] = self.function.partial_rate(q, qdot, c);
+            }
         }
         Ok(())
     }
@@ -306,5 +345,65 @@ impl JointSpaceFunction for HalfRotationCoupling {
         })
         .eps
         .eps
+    }
+    fn gradient(&self, q: &[f64], out: &mut [f64]) {
+        match self.coordinates.len() {
+            1 => self.gradient_of::<1>(q, out),
+            2 => self.gradient_of::<2>(q, out),
+            3 => self.gradient_of::<3>(q, out),
+            4 => self.gradient_of::<4>(q, out),
+            _ => {
+                for (o, &c) in out.iter_mut().zip(&self.coordinates) {
+                    *o = self.partial(q, c);
+                }
+            }
+        }
+    }
+    fn gradient_rate(&self, q: &[f64], qdot: &[f64], out: &mut [f64]) {
+        match self.coordinates.len() {
+            1 => self.gradient_rate_of::<1>(q, qdot, out),
+            2 => self.gradient_rate_of::<2>(q, qdot, out),
+            3 => self.gradient_rate_of::<3>(q, qdot, out),
+            4 => self.gradient_rate_of::<4>(q, qdot, out),
+            _ => {
+                for (o, &c) in out.iter_mut().zip(&self.coordinates) {
+                    *o = self.partial_rate(q, qdot, c);
+                }
+            }
+        }
+    }
+}
+
+impl HalfRotationCoupling {
+    /// The gradient from one evaluation seeded with `e_j` for the j-th of the `N`
+    /// coordinates (per direction the arithmetic of `partial`).
+    fn gradient_of<const N: usize>(&self, q: &[f64], out: &mut [f64]) {
+        let jet: Jet<f64, N> = self.evaluate(|j| Jet {
+            re: q[self.coordinates[j]],
+            grad: std::array::from_fn(|k| if k == j { 1.0 } else { 0.0 }),
+        });
+        for (o, g) in out.iter_mut().zip(jet.grad) {
+            *o = g;
+        }
+    }
+    /// The gradient rate from one evaluation (per direction the arithmetic of
+    /// `partial_rate`).
+    fn gradient_rate_of<const N: usize>(&self, q: &[f64], qdot: &[f64], out: &mut [f64]) {
+        let jet: Jet<Dual<f64>, N> = self.evaluate(|j| {
+            let c = self.coordinates[j];
+            Jet {
+                re: Dual {
+                    re: q[c],
+                    eps: qdot[c],
+                },
+                grad: std::array::from_fn(|k| Dual {
+                    re: if k == j { 1.0 } else { 0.0 },
+                    eps: 0.0,
+                }),
+            }
+        });
+        for (o, g) in out.iter_mut().zip(jet.grad) {
+            *o = g.eps;
+        }
     }
 }

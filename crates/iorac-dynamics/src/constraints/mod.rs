@@ -100,6 +100,26 @@ mod tests {
     }
 
     #[test]
+    fn batched_gradients_equal_the_partials_one_by_one() {
+        let coupling = HalfRotationCoupling {
+            coordinates: vec![0, 2, 3],
+            axes: vec![Vector3::z(), Vector3::y(), Vector3::x()],
+            placements: vec![quat_normalize([0.9, 0.1, -0.3, 0.2]), [1.0, 0.0, 0.0, 0.0]],
+            gain: 0.5,
+        };
+        let q = [0.3, 9.0, -0.45, 0.8];
+        let qdot = [1.1, 9.0, -0.7, 0.35];
+        let (mut gradient, mut rate) = ([0.0; 3], [0.0; 3]);
+        coupling.gradient(&q, &mut gradient);
+        coupling.gradient_rate(&q, &qdot, &mut rate);
+        for (j, &c) in coupling.coordinates.iter().enumerate() {
+            assert_eq!(gradient[j], coupling.partial(&q, c), "gradient {c}");
+            assert_eq!(rate[j], coupling.partial_rate(&q, &qdot, c), "rate {c}");
+            assert!(gradient[j] != 0.0 && rate[j] != 0.0);
+        }
+    }
+
+    #[test]
     fn half_rotation_coupling_vanishes_on_squared_rotations() {
         // R = (Rz(a) Rx(b))^2 expressed as Rz(q1) Ry(q3) Rx(q2): extract the zyx angles.
         let (a, b) = (0.3_f64, -0.5_f64);

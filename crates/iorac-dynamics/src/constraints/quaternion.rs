@@ -80,12 +80,30 @@ pub fn quaternion_from_rotation(r: &Matrix3<f64>) -> Quaternion {
     quat_normalize(q)
 }
 
-/// Quaternion of the link of body `i` (placement rotation, then joint rotation).
-pub(crate) fn link_quaternion(model: &Model, i: usize, q: &[f64]) -> Quaternion {
+/// Quaternion of the link of body `i` (placement rotation, then joint rotation). With
+/// `half_angles` (`[angle, sin, cos]` of half each coordinate, as in `Data`) the sine and
+/// cosine of an unchanged coordinate are reused (the same numbers).
+pub(crate) fn link_quaternion(
+    model: &Model,
+    i: usize,
+    q: &[f64],
+    half_angles: Option<&mut [[f64; 3]]>,
+) -> Quaternion {
     let body = &model.bodies[i];
-    let p = quaternion_from_rotation(&body.placement.rotation);
+    let p = model.body_quaternions[i];
     match (&body.joint.kind, body.joint.coordinate) {
-        (JointKind::Revolute { axis }, Some(c)) => quat_mul(p, quat_axis_angle(axis, q[c])),
+        (JointKind::Revolute { axis }, Some(c)) => match half_angles {
+            None => quat_mul(p, quat_axis_angle(axis, q[c])),
+            Some(cache) => {
+                let t = &mut cache[c];
+                if t[0].to_bits() != q[c].to_bits() {
+                    let half = q[c] * 0.5;
+                    *t = [q[c], half.sin(), half.cos()];
+                }
+                let (s, c) = (t[1], t[2]);
+                quat_mul(p, [c, s * axis.x, s * axis.y, s * axis.z])
+            }
+        },
         _ => p,
     }
 }
@@ -106,19 +124,28 @@ pub fn frame_quaternion(model: &Model, q: &[f64], frame: usize) -> Result<Quater
             expected: model.frames.len(),
             got: frame,
         })?;
-    Ok(chain_quaternion(model, q, f.body, &f.placement.rotation))
+    Ok(chain_quaternion(
+        model,
+        q,
+        f.body,
+        model.frame_quaternions[frame],
+        None,
+    ))
 }
 
+/// The chain-propagated quaternion of a frame on `body` with placement quaternion
+/// `placement` (see [`frame_quaternion`]); `half_angles` as in [`link_quaternion`].
 pub(crate) fn chain_quaternion(
     model: &Model,
     q: &[f64],
     body: Option<usize>,
-    placement: &Matrix3<f64>,
+    placement: Quaternion,
+    mut half_angles: Option<&mut [[f64; 3]]>,
 ) -> Quaternion {
-    let mut mu = quaternion_from_rotation(placement);
+    let mut mu = placement;
     let mut b = body;
     while let Some(i) = b {
-        mu = quat_mul(link_quaternion(model, i, q), mu);
+        mu = quat_mul(link_quaternion(model, i, q, half_angles.as_deref_mut()), mu);
         b = model.bodies[i].parent;
     }
     quat_normalize(mu)
