@@ -45,14 +45,18 @@ pub fn tree_factor_in_place(model: &Model, m: &mut DMatrix<f64>) -> Result<()> {
 /// have `model.nq()` entries.
 pub fn tree_solve_in_place(model: &Model, factor: &DMatrix<f64>, x: &mut [f64]) {
     let n = model.nq();
-    let parent = &model.coordinate_parent;
     let a = factor.as_slice();
+    // The coordinates supporting coordinate i (root first, i last) are a slice of the
+    // model; walking it avoids chasing parents one load at a time.
+    let ancestors = |i: usize| {
+        let chain = &model.support[model.coordinate_body[i]];
+        &chain[..chain.len() - 1]
+    };
     for i in (0..n).rev() {
         let xi = x[i];
-        let mut j = parent[i];
-        while let Some(column) = j {
-            x[column] -= a[column * n + i] * xi;
-            j = parent[column];
+        let row = &a[i..];
+        for &column in ancestors(i).iter().rev() {
+            x[column] -= row[column * n] * xi;
         }
     }
     for i in 0..n {
@@ -60,10 +64,9 @@ pub fn tree_solve_in_place(model: &Model, factor: &DMatrix<f64>, x: &mut [f64]) 
     }
     for i in 0..n {
         let mut s = x[i];
-        let mut j = parent[i];
-        while let Some(column) = j {
-            s -= a[column * n + i] * x[column];
-            j = parent[column];
+        let row = &a[i..];
+        for &column in ancestors(i).iter().rev() {
+            s -= row[column * n] * x[column];
         }
         x[i] = s;
     }

@@ -9,13 +9,18 @@ use super::*;
 /// `out = a b` (shapes must agree).
 pub(crate) fn mul_into(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     debug_assert!(a.ncols() == b.nrows() && out.nrows() == a.nrows() && out.ncols() == b.ncols());
+    let (rows, inner) = (a.nrows(), a.ncols());
     out.fill(0.0);
-    for j in 0..b.ncols() {
-        for k in 0..a.ncols() {
-            let bkj = b[(k, j)];
+    if rows == 0 || inner == 0 {
+        return;
+    }
+    let (a, b, out) = (a.as_slice(), b.as_slice(), out.as_mut_slice());
+    for (b_column, out_column) in b.chunks_exact(inner).zip(out.chunks_exact_mut(rows)) {
+        for (k, &bkj) in b_column.iter().enumerate() {
             if bkj != 0.0 {
-                for i in 0..a.nrows() {
-                    out[(i, j)] += a[(i, k)] * bkj;
+                let a_column = &a[k * rows..(k + 1) * rows];
+                for (o, &x) in out_column.iter_mut().zip(a_column) {
+                    *o += x * bkj;
                 }
             }
         }
