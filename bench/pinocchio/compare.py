@@ -1,0 +1,222 @@
+#!/usr/bin/env python3
+"""Times iorac's dynamics kernels against Pinocchio's on the same URDF files.
+
+Serial chains of n = 2, 4, 8, 16, 32 revolute joints (written here; axes z, y, x and a
+general one in turn, rotated joint origins, offset centres of mass) and the repository's
+descriptions with fixed links and massless frames. Both sides load the same file and run
+the same random states; each kernel is timed in BATCHES batches of CALLS calls, the Rust
+and the C++ program alternating ROUNDS times; the table gives the median batch of each side
+and the ratio iorac / Pinocchio (below 1: iorac is faster).
+
+Run from the repository root (see bench/pinocchio/README.md):
+
+    python3 -m venv target/pinocchio-venv
+    target/pinocchio-venv/bin/pip install "pin>=4.1,<4.2" cmeel-eigen cmeel-urdfdom-headers
+    target/pinocchio-venv/bin/python bench/pinocchio/compare.py
+
+Without Pinocchio (any python3) it prints iorac's times alone.
+"""
+
+import argparse
+import math
+import os
+import random
+import site
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+WORK = ROOT / "target" / "bench-pinocchio"
+DESCRIPTIONS = [
+    ("upper_limb_exo", ROOT / "models/upper_limb/upper_limb_exo.urdf"),
+    ("ur5_like", ROOT / "crates/iorac-dynamics/tests/data/ur5_like.urdf"),
+    ("human_body", ROOT / "crates/iorac-dynamics/tests/data/human_body.urdf"),
+]
+CHAINS = [2, 4, 8, 16, 32]
+# iorac kernel -> Pinocchio kernel it is compared with
+PAIRS = [
+    ("crba", "crba"),
+    ("coriolis_christoffel", "coriolis"),
+    ("coriolis_body_jacobian", "coriolis"),
+    ("rnea", "rnea"),
+    ("slotine_li", "rnea"),
+    ("gravity", "gravity"),
+    ("regressor", "regressor"),
+    ("forward_dynamics", "forward_dynamics"),
+]
+
+
+def chain_urdf(n):
+    """A serial chain of n revolute joints, axes z, y, x, (0, 0.6, 0.8) in turn."""
+    axes = ["0 0 1", "0 1 0", "1 0 0", "0 0.6 0.8"]
+    links = ['<link name="base"/>']
+    joints = []
+    for i in range(n):
+        links.append(
+            f'<link name="link{i}"><inertial><origin xyz="0.02 0.01 0.15" rpy="0 0 0"/>'
+            f'<mass value="2.0"/><inertia ixx="0.02" ixy="0.001" ixz="0" iyy="0.018" '
+            f'iyz="0.0005" izz="0.01"/></inertial></link>'
+        )
+        parent = "base" if i == 0 else f"link{i - 1}"
+        joints.append(
+            f'<joint name="joint{i}" type="revolute"><parent link="{parent}"/>'
+            f'<child link="link{i}"/><origin xyz="0 0.02 0.3" rpy="0.1 -0.2 0.3"/>'
+            f'<axis xyz="{axes[i % 4]}"/>'
+            f'<limit lower="-3" upper="3" effort="100" velocity="10"/></joint>'
+        )
+    return f'<robot name="chain{n}">\n' + "\n".join(links + joints) + "\n</robot>\n"
+
+
+def cmeel_prefix():
+    """The cmeel prefix of the pin wheel, or None if Pinocchio is not installed."""
+    try:
+        import pinocchio  # noqa: F401
+    except ImportError:
+        return None
+    for base in site.getsitepackages() + [site.getusersitepackages()]:
+        prefix = Path(base) / "cmeel.prefix"
+        if (prefix / "include/pinocchio/algorithm/crba.hpp").exists():
+            return prefix
+    return None
+
+
+def build_probe(prefix):
+    """Compiles probe.cpp with g++ -O3 against the wheel's headers and libraries."""
+    out = WORK / "pinocchio-probe"
+    src = Path(__file__).with_name("probe.cpp")
+    if out.exists() and out.stat().st_mtime > src.stat().st_mtime:
+        return out
+    inc = prefix / "include"
+    lib = prefix / "lib"
+    cmd = [
+        "g++", "-O3", "-DNDEBUG", "-std=c++17",
+        "-DPINOCCHIO_WITH_URDFDOM",
+        "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
+        "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
+        "-DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3",
+        "-DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0",
+        "-DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0",
+        f"-I{inc}", f"-I{inc / 'eigen3'}", f"-I{inc / 'urdfdom_headers'}", f"-I{inc / 'urdfdom'}",
+        str(src), "-o", str(out),
+        f"-L{lib}", f"-Wl,-rpath,{lib}",
+        "-lpinocchio_parsers", "-lpinocchio_default", "-lurdfdom_model",
+        "-lconsole_bridge", "-ltinyxml2",
+    ]
+    print("building the Pinocchio probe (g++ -O3, about a minute)", file=sys.stderr)
+    subprocess.run(cmd, check=True)
+    return out
+
+
+def build_rust():
+    subprocess.run(
+        ["cargo", "build", "--release", "--quiet", "-p", "iorac-dynamics",
+         "--example", "kernel_times"],
+        cwd=ROOT, check=True,
+    )
+    return ROOT / "target/release/examples/kernel_times"
+
+
+def nq_of(urdf):
+    """Number of moving joints of a URDF (revolute, continuous, prismatic)."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(urdf).getroot()
+    return sum(
+        1 for j in root.iter("joint") if j.get("type") in ("revolute", "continuous", "prismatic")
+    )
+
+
+def write_states(path, nq, count, seed):
+    rng = random.Random(seed)
+    with open(path, "w") as f:
+        for _ in range(count):
+            q = [rng.uniform(-math.pi, math.pi) * 0.5 for _ in range(nq)]
+            rest = [rng.uniform(-2.0, 2.0) for _ in range(4 * nq)]
+            f.write(" ".join(repr(x) for x in q + rest) + "\n")
+    return path
+
+
+def run(program, urdf, states, batches, calls):
+    out = subprocess.run(
+        [str(program), str(urdf), str(states), str(batches), str(calls)],
+        check=True, capture_output=True, text=True,
+    ).stdout
+    times = {}
+    for line in out.splitlines():
+        name, *values = line.split()
+        times[name] = [float(v) for v in values]
+    return times
+
+
+def probe_states(states, nq, path):
+    """Pinocchio's probe reads q, v (= qdot), a, tau: drop iorac's Slotine-Li v."""
+    with open(states) as f, open(path, "w") as g:
+        for line in f:
+            x = line.split()
+            if x:
+                g.write(" ".join(x[:2 * nq] + x[3 * nq:]) + "\n")
+    return path
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved runs of each side")
+    parser.add_argument("--batches", type=int, default=41, help="batches a kernel a round")
+    parser.add_argument("--calls", type=int, default=2000, help="calls a batch")
+    parser.add_argument("--states", type=int, default=64, help="random states a model")
+    parser.add_argument("--only", default=None, help="comma-separated model names")
+    args = parser.parse_args()
+    WORK.mkdir(parents=True, exist_ok=True)
+    models = []
+    for n in CHAINS:
+        path = WORK / f"chain{n}.urdf"
+        path.write_text(chain_urdf(n))
+        models.append((f"chain{n}", path))
+    models += DESCRIPTIONS
+    if args.only:
+        keep = set(args.only.split(","))
+        models = [m for m in models if m[0] in keep]
+    rust = build_rust()
+    prefix = cmeel_prefix()
+    probe = build_probe(prefix) if prefix else None
+    if probe is None:
+        print("Pinocchio not found (pip install pin cmeel-eigen cmeel-urdfdom-headers): "
+              "iorac's times only", file=sys.stderr)
+    rows = []
+    for name, urdf in models:
+        nq = nq_of(urdf)
+        states = write_states(WORK / f"{name}.states", nq, args.states, seed=nq)
+        pstates = probe_states(states, nq, WORK / f"{name}.probe-states") if probe else None
+        ours = {}
+        theirs = {}
+        for r in range(args.rounds):
+            sides = [("rust", rust, states)] + ([("pin", probe, pstates)] if probe else [])
+            if r % 2 == 1:
+                sides.reverse()
+            for side, program, st in sides:
+                got = run(program, urdf, st, args.batches, args.calls)
+                target = ours if side == "rust" else theirs
+                for k, v in got.items():
+                    target.setdefault(k, []).extend(v)
+        for kernel, reference in PAIRS:
+            a = statistics.median(ours[kernel])
+            b = statistics.median(theirs[reference]) if probe else None
+            rows.append((name, nq, kernel, reference, a, b))
+        print(f"{name}: done", file=sys.stderr)
+    print(f"| model | nq | kernel (Pinocchio's) | iorac ns | Pinocchio ns | ratio |")
+    print(f"|---|---|---|---|---|---|")
+    worst = 0.0
+    for name, nq, kernel, reference, a, b in rows:
+        if b is None:
+            print(f"| {name} | {nq} | {kernel} | {a:.0f} | | |")
+        else:
+            worst = max(worst, a / b)
+            print(f"| {name} | {nq} | {kernel} ({reference}) | {a:.0f} | {b:.0f} | {a / b:.2f} |")
+    if probe:
+        print(f"\nlargest ratio: {worst:.2f}")
+
+
+if __name__ == "__main__":
+    main()

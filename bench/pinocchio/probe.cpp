@@ -1,0 +1,113 @@
+// Times Pinocchio's kernels on one URDF file for bench/pinocchio/compare.py.
+//
+// Usage: probe URDF STATES BATCHES CALLS [KERNEL]   (KERNEL: time that one only)
+// STATES: one state per line, 4 nv numbers: q, v (= qdot), a, tau.
+// Prints one line per kernel: the kernel name, then the time of each batch in ns per call.
+// Kernels (Pinocchio 4.1 API): crba (the faster of the LOCAL and WORLD conventions, per
+// batch), computeCoriolisMatrix, rnea (with v as the velocity), computeGeneralizedGravity,
+// computeJointTorqueRegressor, aba (the faster convention, per batch).
+#include <chrono>
+#include <functional>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "pinocchio/algorithm/aba.hpp"
+#include "pinocchio/algorithm/crba.hpp"
+#include "pinocchio/algorithm/regressor.hpp"
+#include "pinocchio/algorithm/rnea.hpp"
+#include "pinocchio/multibody.hpp"
+#include "pinocchio/parsers/urdf.hpp"
+
+namespace pin = pinocchio;
+using Vector = Eigen::VectorXd;
+
+struct State {
+  Vector q, v, a, tau;
+};
+
+static std::vector<State> read_states(const std::string &path, int nv) {
+  std::ifstream in(path);
+  std::vector<State> states;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    std::vector<double> x;
+    double value;
+    while (s >> value) x.push_back(value);
+    if (x.empty()) continue;
+    if (static_cast<int>(x.size()) != 4 * nv) {
+      std::cerr << "a state line has " << x.size() << " numbers, expected " << 4 * nv << "\n";
+      std::exit(2);
+    }
+    State st;
+    st.q = Eigen::Map<Vector>(x.data(), nv);
+    st.v = Eigen::Map<Vector>(x.data() + nv, nv);
+    st.a = Eigen::Map<Vector>(x.data() + 2 * nv, nv);
+    st.tau = Eigen::Map<Vector>(x.data() + 3 * nv, nv);
+    states.push_back(st);
+  }
+  return states;
+}
+
+template <typename F>
+static double batch(int calls, const std::vector<State> &states, F &&kernel) {
+  auto start = std::chrono::steady_clock::now();
+  double sink = 0.0;
+  for (int k = 0; k < calls; ++k) sink += kernel(states[k % states.size()]);
+  auto stop = std::chrono::steady_clock::now();
+  volatile double keep = sink;
+  (void)keep;
+  return std::chrono::duration<double, std::nano>(stop - start).count() / calls;
+}
+
+int main(int argc, char **argv) {
+  if (argc != 5 && argc != 6) {
+    std::cerr << "usage: probe URDF STATES BATCHES CALLS [KERNEL]\n";
+    return 2;
+  }
+  const std::string only = argc == 6 ? argv[5] : "";
+  pin::Model model;
+  pin::urdf::buildModel(argv[1], model);
+  pin::Data data(model);
+  const int nv = model.nv;
+  const auto states = read_states(argv[2], nv);
+  const int batches = std::stoi(argv[3]);
+  const int calls = std::stoi(argv[4]);
+  if (states.empty()) {
+    std::cerr << "no states\n";
+    return 2;
+  }
+  using Kernel = std::function<double(const State &)>;
+  std::vector<std::pair<std::string, std::vector<Kernel>>> kernels = {
+      {"crba",
+       {[&](const State &s) { return pin::crba(model, data, s.q, pin::Convention::LOCAL)(0, 0); },
+        [&](const State &s) { return pin::crba(model, data, s.q, pin::Convention::WORLD)(0, 0); }}},
+      {"coriolis",
+       {[&](const State &s) { return pin::computeCoriolisMatrix(model, data, s.q, s.v)(0, 0); }}},
+      {"rnea", {[&](const State &s) { return pin::rnea(model, data, s.q, s.v, s.a)[0]; }}},
+      {"gravity",
+       {[&](const State &s) { return pin::computeGeneralizedGravity(model, data, s.q)[0]; }}},
+      {"regressor",
+       {[&](const State &s) {
+         return pin::computeJointTorqueRegressor(model, data, s.q, s.v, s.a)(0, 0);
+       }}},
+      {"forward_dynamics",
+       {[&](const State &s) { return pin::aba(model, data, s.q, s.v, s.tau, pin::Convention::LOCAL)[0]; },
+        [&](const State &s) { return pin::aba(model, data, s.q, s.v, s.tau, pin::Convention::WORLD)[0]; }}},
+  };
+  for (auto &[name, variants] : kernels) {
+    if (!only.empty() && only != name) continue;
+    for (auto &kernel : variants) batch(calls, states, kernel);  // warm-up
+    std::cout << name;
+    for (int b = 0; b < batches; ++b) {
+      double best = 1e300;
+      for (auto &kernel : variants) best = std::min(best, batch(calls, states, kernel));
+      std::cout << ' ' << best;
+    }
+    std::cout << '\n';
+  }
+  return 0;
+}
