@@ -106,6 +106,12 @@ fn io(path: &Path, source: std::io::Error) -> SimError {
     }
 }
 
+/// The CSV text of `x`: the shortest decimal that parses back to the same bits (zmij's
+/// Schubfach-style conversion, several times faster than `{:?}`), `NaN`, `inf`, `-inf`.
+fn number(digits: &mut zmij::Buffer, x: f64) -> &[u8] {
+    digits.format(x).as_bytes()
+}
+
 /// Rows read per block when writing the CSV (one block of every column at a time).
 const CSV_BLOCK_ROWS: usize = 8192;
 
@@ -156,13 +162,14 @@ pub fn write_timeseries<W: Write>(
             .collect::<Result<Vec<_>, _>>()?;
         // The first written row of the block: rows 0, stride, 2 stride, ...
         let mut k = start.div_ceil(stride) * stride;
+        let mut digits = zmij::Buffer::new();
         while k < end {
             for (c, col) in block.iter().enumerate() {
                 if c > 0 {
                     w.write_all(b",").map_err(io)?;
                 }
                 match col.get(k - start) {
-                    Some(x) => write!(w, "{x:?}").map_err(io)?,
+                    Some(x) => w.write_all(number(&mut digits, *x)).map_err(io)?,
                     None => w.write_all(b"NaN").map_err(io)?,
                 }
             }
@@ -270,4 +277,52 @@ pub fn write_summary(document: &Value, dir: &Path) -> Result<(), SimError> {
         std::fs::remove_file(&marker).map_err(|e| io(&marker, e))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::number;
+
+    /// Every number parses back to the same bits (NaN to a NaN), over special values and
+    /// pseudo-random bit patterns of every exponent.
+    #[test]
+    fn csv_numbers_round_trip_bit_exactly() {
+        let mut digits = zmij::Buffer::new();
+        let mut values = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.5,
+            0.1,
+            1e-300,
+            f64::MIN_POSITIVE,
+            f64::MIN_POSITIVE / 3.0,
+            f64::from_bits(1),
+            f64::MAX,
+            f64::MIN,
+            f64::EPSILON,
+            123456789012345680.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        for _ in 0..200_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            values.push(f64::from_bits(state));
+        }
+        for x in values {
+            let text = std::str::from_utf8(number(&mut digits, x))
+                .unwrap()
+                .to_string();
+            let back: f64 = text.parse().unwrap();
+            if x.is_nan() {
+                assert!(back.is_nan(), "{text}");
+            } else {
+                assert_eq!(back.to_bits(), x.to_bits(), "{x:?} written as {text}");
+            }
+        }
+        assert_eq!(number(&mut digits, f64::NAN), b"NaN");
+    }
 }
