@@ -363,14 +363,21 @@ impl PlantModel for ReducedPlant {
                 ws.jp[(row, c)] = self.external_velocity[c];
             }
         }
-        // feedforward_r = T^T u_f + J_p,r^T p_hat, J_p,r = J_p T (explicit loops: nalgebra's
-        // packed products allocate for larger dynamic sizes)
+        // feedforward_r = T^T u_f + J_p,r^T p_hat, J_p,r = J_p T (explicit loops on the
+        // column-major slices: nalgebra's packed products allocate for larger dynamic
+        // sizes). Each entry is summed over c = 0, 1, .. in order, as `Iterator::sum`.
+        let t_map = self.t_map.as_slice();
         for k in 0..m {
-            feedforward[k] = (0..n).map(|i| self.t_map[(i, k)] * ws.feedforward[i]).sum();
+            feedforward[k] = (0..n).map(|i| t_map[k * n + i] * ws.feedforward[i]).sum();
         }
-        for i in 0..np {
-            for k in 0..m {
-                jp[(i, k)] = (0..n).map(|c| ws.jp[(i, c)] * self.t_map[(c, k)]).sum();
+        let full_jp = ws.jp.as_slice();
+        for (k, column) in jp.as_mut_slice().chunks_exact_mut(np).enumerate() {
+            column.fill(-0.0);
+            for (c, full_column) in full_jp.chunks_exact(np).enumerate() {
+                let t = t_map[k * n + c];
+                for (out, &x) in column.iter_mut().zip(full_column) {
+                    *out += x * t;
+                }
             }
         }
         for i in 0..np {
