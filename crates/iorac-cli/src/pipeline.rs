@@ -120,10 +120,15 @@ pub fn run_and_finish(
             ));
         }
     }
-    // Longest first: closed chains cost about 25 plant-step units per sample, trees 1.
+    // Longest first (measured costs per sample: a closed chain about 7 times a tree, twice
+    // that with the wrist filter), so that the short runs fill both threads at the end.
     let cost = |t: &Task| {
         let d = t.description;
-        let per_sample = if d.plant.closure.is_some() { 25.0 } else { 1.0 };
+        let per_sample = match (d.plant.closure.is_some(), d.estimator.is_some()) {
+            (true, true) => 14.0,
+            (true, false) => 7.0,
+            (false, _) => 1.0,
+        };
         d.timing.samples as f64 * per_sample
     };
     tasks.sort_by(|a, b| cost(&b.1).total_cmp(&cost(&a.1)));

@@ -235,27 +235,40 @@ pub fn write_data(
     dir: &Path,
 ) -> Result<Vec<String>, SimError> {
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-    let mut files = Vec::new();
-    write_atomically(dir, "timeseries.csv", |path| {
-        let file = std::fs::File::create(path).map_err(|e| io(path, e))?;
-        write_timeseries(d, runs, file).map_err(|e| match e {
-            SimError::Io { source, .. } => io(path, source),
-            other => other,
-        })
-    })?;
-    files.push("timeseries.csv".to_string());
+    let mut files = vec!["timeseries.csv".to_string()];
     for fig in figures {
-        let png = format!("{}.png", fig.stem);
-        let svg = format!("{}.svg", fig.stem);
-        write_atomically(dir, &png, |path| {
-            fig.figure.save_png(path, fig.size.0, fig.size.1)
-        })?;
-        write_atomically(dir, &svg, |path| {
-            fig.figure.save_svg(path, fig.size.0, fig.size.1)
-        })?;
-        files.push(png);
-        files.push(svg);
+        files.push(format!("{}.png", fig.stem));
+        files.push(format!("{}.svg", fig.stem));
     }
+    // The figures are drawn on a second thread while the CSV is written (a scenario that
+    // finishes last then uses both cores); the files are the same either way.
+    let draw = || -> Result<(), SimError> {
+        for fig in figures {
+            write_atomically(dir, &format!("{}.png", fig.stem), |path| {
+                fig.figure.save_png(path, fig.size.0, fig.size.1)
+            })?;
+            write_atomically(dir, &format!("{}.svg", fig.stem), |path| {
+                fig.figure.save_svg(path, fig.size.0, fig.size.1)
+            })?;
+        }
+        Ok(())
+    };
+    let (csv, drawn) = std::thread::scope(|s| {
+        let drawing = s.spawn(draw);
+        let csv = write_atomically(dir, "timeseries.csv", |path| {
+            let file = std::fs::File::create(path).map_err(|e| io(path, e))?;
+            write_timeseries(d, runs, file).map_err(|e| match e {
+                SimError::Io { source, .. } => io(path, source),
+                other => other,
+            })
+        });
+        let drawn = drawing
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (csv, drawn)
+    });
+    csv?;
+    drawn?;
     files.push("summary.json".to_string());
     Ok(files)
 }
