@@ -148,6 +148,8 @@ impl<T: Real, const N: usize> Sub for Jet<T, N> {
 }
 impl<T: Real, const N: usize> Mul for Jet<T, N> {
     type Output = Self;
+    // The product rule (clippy does not see through the closure).
+    #[allow(clippy::suspicious_arithmetic_impl)]
     fn mul(self, o: Self) -> Self {
         Jet {
             re: self.re * o.re,
@@ -157,6 +159,8 @@ impl<T: Real, const N: usize> Mul for Jet<T, N> {
 }
 impl<T: Real, const N: usize> Div for Jet<T, N> {
     type Output = Self;
+    // The quotient rule (clippy does not see through the closure).
+    #[allow(clippy::suspicious_arithmetic_impl)]
     fn div(self, o: Self) -> Self {
         let re = self.re / o.re;
         Jet {
