@@ -261,9 +261,57 @@ pub fn inertia_matrix_subset<'a>(
     data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     check_include(model, include)?;
-    update_placements(model, data, q);
-    crba_pass(model, data, include);
+    if model.nq() <= LOCAL_CRBA_MAX_NQ {
+        update_local_placements(model, data, q);
+        crba_local_pass(model, data, include);
+    } else {
+        update_placements(model, data, q);
+        crba_pass(model, data, include);
+    }
     Ok(&data.inertia_matrix)
+}
+
+/// Up to this many coordinates [`inertia_matrix_subset`] runs the CRBA in body
+/// coordinates ([`crba_local_pass`]: no world poses, `I S` a column of the composite for
+/// a coordinate axis, one force transform per (body, ancestor) pair), above it in world
+/// coordinates ([`crba_pass`], one pairing per pair); measured crossover (equal at about
+/// 6 coordinates, the world form 30 % faster at 16).
+const LOCAL_CRBA_MAX_NQ: usize = 4;
+
+/// The composite-rigid-body pass in body coordinates into `data.inertia_matrix` (local
+/// poses current; Featherstone 2008, Table 6.2): from the leaves, `F = Ic_b S_b` moved to
+/// each ancestor `a` by its joint transform, `M[a, c] = S_a . F`, and the composite moved
+/// to the parent and added; the upper triangle is written, then mirrored.
+pub(crate) fn crba_local_pass(model: &Model, data: &mut Data, include: Option<&[bool]>) {
+    for (i, body) in model.bodies.iter().enumerate() {
+        data.composite[i] = if included(include, i) && model.massive[i] {
+            body.inertia
+        } else {
+            SpatialInertia::zero()
+        };
+    }
+    let n = model.nq();
+    let m = data.inertia_matrix.as_mut_slice();
+    for (i, body) in model.bodies.iter().enumerate().rev() {
+        if let Some(c) = body.joint.coordinate {
+            let column = &mut m[c * n..(c + 1) * n];
+            let mut f = model.joint_motions[i].inertia_times(&data.composite[i]);
+            column[c] = model.joint_motions[i].dot(&f);
+            let mut j = i;
+            while let Some(p) = model.bodies[j].parent {
+                f = data.body_in_parent[j].force_to_parent(&f);
+                if let Some(a) = model.bodies[p].joint.coordinate {
+                    column[a] = model.joint_motions[p].dot(&f);
+                }
+                j = p;
+            }
+        }
+        if let Some(p) = body.parent {
+            let c = data.composite[i].to_parent(&data.body_in_parent[i]);
+            data.composite[p] += c;
+        }
+    }
+    mirror_upper_triangle(m, n);
 }
 
 /// The composite-rigid-body pass into `data.inertia_matrix` (world poses current): column
@@ -428,4 +476,73 @@ pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64
         e -= pw.mass * g.dot(&p);
     }
     Ok(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::update_local_placements;
+    use crate::{BodySpec, ModelBuilder, Pose};
+    use nalgebra::{Matrix3, Vector3};
+
+    /// A branched tree of revolute (coordinate and general axes) and prismatic joints.
+    fn tree() -> Model {
+        let inertia = SpatialInertia::from_com(
+            1.5,
+            Vector3::new(0.05, -0.02, 0.2),
+            Matrix3::new(0.02, 0.001, 0.0, 0.001, 0.025, 0.002, 0.0, 0.002, 0.015),
+        );
+        let place = Pose::new(
+            nalgebra::Rotation3::from_euler_angles(0.2, -0.1, 0.4).into_inner(),
+            Vector3::new(0.1, 0.0, 0.3),
+        );
+        let axes = [
+            Vector3::z(),
+            Vector3::y(),
+            Vector3::x(),
+            Vector3::new(0.0, 0.6, 0.8),
+        ];
+        let parents = [
+            None,
+            Some("b0"),
+            Some("b1"),
+            Some("b2"),
+            Some("b1"),
+            Some("b4"),
+        ];
+        let mut b = ModelBuilder::new();
+        for (i, p) in parents.iter().enumerate() {
+            let name = format!("b{i}");
+            let spec = if i == 4 {
+                BodySpec::prismatic(&name, *p, place, axes[3], inertia)
+            } else {
+                BodySpec::revolute(&name, *p, place, axes[i % 4], inertia)
+            };
+            b.add_body(spec).unwrap();
+        }
+        b.build()
+    }
+
+    /// The CRBA in body coordinates and in world coordinates give the same M (to
+    /// rounding), with all bodies and with a subset.
+    #[test]
+    fn local_and_world_crba_agree() {
+        let model = tree();
+        let mut data = Data::new(&model);
+        let q = [0.3, -0.7, 1.1, 0.4, 0.25, -1.3];
+        for include in [None, Some(&[true, false, true, true, false, true][..])] {
+            update_local_placements(&model, &mut data, &q);
+            crba_local_pass(&model, &mut data, include);
+            let local = data.inertia_matrix.clone();
+            update_placements(&model, &mut data, &q);
+            crba_pass(&model, &mut data, include);
+            let world = &data.inertia_matrix;
+            let scale = world.amax();
+            assert!(
+                (&local - world).amax() <= 1e-14 * scale,
+                "{local} vs {world}"
+            );
+            assert_eq!(local, local.transpose());
+        }
+    }
 }

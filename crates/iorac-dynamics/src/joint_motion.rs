@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Vector3};
 use crate::model::JointKind;
 #[cfg(test)]
 use crate::spatial::axis_angle_rotation;
-use crate::spatial::{axis_sin_cos_rotation, Force, Motion, Pose};
+use crate::spatial::{axis_sin_cos_rotation, Force, Motion, Pose, SpatialInertia};
 
 /// A unit joint axis in body coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,7 +41,6 @@ impl Axis {
     }
 
     /// The axis as a 3-vector.
-    #[cfg(test)]
     pub(crate) fn vector(&self) -> Vector3<f64> {
         match self {
             Axis::X => Vector3::x(),
@@ -169,6 +168,25 @@ impl JointMotion {
             JointMotion::Revolute(a) => a.add_scaled(&mut m.w, s),
             JointMotion::Prismatic(a) => a.add_scaled(&mut m.v, s),
             JointMotion::Fixed => {}
+        }
+    }
+
+    /// `I S` for a spatial inertia `inertia` in the joint's body axes: `(I a, a x h)` for a
+    /// revolute joint (a column of `I` for a coordinate axis), `(h x a, m a)` for a
+    /// prismatic one.
+    #[inline]
+    pub(crate) fn inertia_times(&self, inertia: &SpatialInertia) -> Force {
+        let h = &inertia.first_moment;
+        match self {
+            JointMotion::Revolute(a) => Force {
+                n: a.rotated(&inertia.rotational),
+                f: a.cross_scaled(h, -1.0),
+            },
+            JointMotion::Prismatic(a) => Force {
+                n: a.cross_scaled(h, 1.0),
+                f: a.vector() * inertia.mass,
+            },
+            JointMotion::Fixed => Force::zero(),
         }
     }
 
