@@ -58,7 +58,8 @@ pub(crate) fn gravity_wrench(
 }
 
 /// Slotine-Li recursive pass (placements must be current): writes
-/// `M a + C(q, qdot) v` (if `inertial`) plus `g(q)` (if `gravity`) into `data.tau`.
+/// `M a + C(q, qdot) v` (if `inertial`) plus `g(q)` (if `gravity`) into `data.tau`; with
+/// neither, only the forward pass (velocities and accelerations; `data.tau` untouched).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn slotine_li_pass(
     model: &Model,
@@ -108,7 +109,9 @@ pub(crate) fn slotine_li_pass(
         }
         data.force[i] = f;
     }
-    backward_pass(model, data);
+    if inertial || gravity {
+        backward_pass(model, data);
+    }
 }
 
 /// Accumulates body wrenches towards the root and projects them on the joints into `tau`.

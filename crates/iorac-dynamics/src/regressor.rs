@@ -48,7 +48,7 @@ pub fn regressor_subset<'a>(
     check_inputs(model, data, [q, qdot, v, a], include)?;
     update_placements(model, data, q);
     update_gravity_in_body(model, data);
-    // Forward pass only (the torques it writes are not used).
+    // Forward pass only.
     slotine_li_pass(model, data, qdot, v, a, factorisation, false, false, None);
     regressor_from_forward_pass(model, data, factorisation, include);
     Ok(&data.regressor)
