@@ -1,7 +1,7 @@
 //! The per-call workspace (`Data`) of a [`Model`]: every buffer the algorithms need,
 //! allocated once so that the algorithms themselves never touch the heap.
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::model::Model;
 use crate::spatial::{Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY};
@@ -14,6 +14,37 @@ pub struct Data {
     pub(crate) body_in_parent: Vec<Pose>,
     /// Pose of each body frame in the world.
     pub(crate) body_in_world: Vec<Pose>,
+    /// Kinematics stamp of the model the poses were computed for (0: none yet).
+    pub(crate) placed_stamp: u64,
+    /// Whether the world poses are current too (not only the poses in the parents).
+    pub(crate) placed_in_world: bool,
+    /// The configuration the poses were computed for.
+    pub(crate) placed_q: Vec<f64>,
+    /// The sine and cosine of each revolute coordinate at the angle they were computed
+    /// for (`[angle, sin, cos]`): the placements of an unchanged coordinate reuse them.
+    pub(crate) joint_trigonometry: Vec<[f64; 3]>,
+    /// `[angle, sin, cos]` of half each revolute coordinate (chain-propagated quaternions).
+    pub(crate) half_angle_trigonometry: Vec<[f64; 3]>,
+    /// Body twists in world coordinates (about the world origin; Coriolis matrix).
+    pub(crate) world_velocity: Vec<Motion>,
+    /// Motion subspace of each coordinate in world coordinates (CRBA, Coriolis matrix).
+    pub(crate) world_motion: Vec<Motion>,
+    /// Time derivative of `world_motion` (Coriolis matrix).
+    pub(crate) world_motion_rate: Vec<Motion>,
+    /// Composite momenta in world coordinates (Coriolis matrix).
+    pub(crate) momentum: Vec<Force>,
+    /// Composite angular block of the Coriolis factorisation, world coordinates.
+    pub(crate) coriolis_block: Vec<Matrix3<f64>>,
+    /// Articulated inertias, world coordinates (forward dynamics).
+    pub(crate) articulated: Vec<Matrix6<f64>>,
+    /// Articulated bias forces, world coordinates (forward dynamics).
+    pub(crate) articulated_bias: Vec<Vector6<f64>>,
+    /// `IA S` of each coordinate (forward dynamics).
+    pub(crate) joint_force: Vec<Vector6<f64>>,
+    /// `S^T IA S` of each coordinate (forward dynamics).
+    pub(crate) joint_inertia: Vec<f64>,
+    /// `tau - D qdot - S^T pA` of each coordinate (forward dynamics).
+    pub(crate) joint_bias: Vec<f64>,
     /// Body twists (body coordinates) for `qdot`.
     pub(crate) velocity: Vec<Motion>,
     /// Body "reference" twists for the Slotine-Li vector `v`.
@@ -30,8 +61,6 @@ pub struct Data {
     pub(crate) regressor_written: Vec<bool>,
     /// Gravity in each body's axes (body-frame recursions).
     pub(crate) gravity_in_body: Vec<Vector3<f64>>,
-    /// Per-body flag used by column-wise algorithms.
-    pub(crate) flag: Vec<bool>,
     /// Joint-space inertia matrix M(q).
     pub(crate) inertia_matrix: DMatrix<f64>,
     /// Coriolis matrix C(q, qdot).
@@ -48,8 +77,6 @@ pub struct Data {
     pub(crate) regressor: DMatrix<f64>,
     /// Frame Jacobian, 6 x nq (rows: linear x, y, z, angular x, y, z; world axes).
     pub(crate) jacobian: DMatrix<f64>,
-    /// Cholesky factor workspace.
-    pub(crate) cholesky: DMatrix<f64>,
     /// Joint accelerations of forward dynamics.
     pub(crate) qddot: DVector<f64>,
     /// Zero joint-space vector.
@@ -65,13 +92,27 @@ impl Data {
         Self {
             body_in_parent: vec![Pose::identity(); nb],
             body_in_world: vec![Pose::identity(); nb],
+            placed_stamp: 0,
+            placed_in_world: false,
+            placed_q: vec![0.0; nq],
+            joint_trigonometry: vec![[f64::NAN; 3]; nq],
+            half_angle_trigonometry: vec![[f64::NAN; 3]; nq],
+            world_velocity: vec![Motion::zero(); nb],
+            world_motion: vec![Motion::zero(); nq],
+            world_motion_rate: vec![Motion::zero(); nq],
+            momentum: vec![Force::zero(); nb],
+            coriolis_block: vec![Matrix3::zeros(); nb],
+            articulated: vec![Matrix6::zeros(); nb],
+            articulated_bias: vec![Vector6::zeros(); nb],
+            joint_force: vec![Vector6::zeros(); nq],
+            joint_inertia: vec![0.0; nq],
+            joint_bias: vec![0.0; nq],
             velocity: vec![Motion::zero(); nb],
             reference_velocity: vec![Motion::zero(); nb],
             acceleration: vec![Motion::zero(); nb],
             force: vec![Force::zero(); nb],
             composite: vec![SpatialInertia::zero(); nb],
             parameter_force: vec![[Force::zero(); PARAMETERS_PER_BODY]; nb],
-            flag: vec![false; nb],
             gravity_in_body: vec![Vector3::zeros(); nb],
             regressor_written: vec![false; nb],
             inertia_matrix: DMatrix::zeros(nq, nq),
@@ -82,7 +123,6 @@ impl Data {
             regressor_gravity: DMatrix::zeros(nq, np),
             regressor: DMatrix::zeros(nq, np),
             jacobian: DMatrix::zeros(6, nq),
-            cholesky: DMatrix::zeros(nq, nq),
             qddot: DVector::zeros(nq),
             zeros: DVector::zeros(nq),
         }

@@ -1,5 +1,5 @@
-//! Eq. (1) terms of a tree: inertia matrix M(q) (CRBA), Coriolis matrix C(q, qdot),
-//! generalized gravity g(q), viscous damping, Slotine-Li inverse dynamics
+//! Eq. (1) terms of a tree: inertia matrix M(q) (CRBA), Coriolis matrix C(q, qdot) (in
+//! [`crate::coriolis`]), generalized gravity g(q), viscous damping, Slotine-Li inverse dynamics
 //! `tau = M(q) a + C(q, qdot) v + g(q)` in O(n), forward dynamics and energies.
 //!
 //! Sign convention (paper Eq. 1): generalized forces on the left-hand side,
@@ -7,21 +7,20 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::articulated::articulated_body_pass;
+pub use crate::coriolis::{coriolis_matrix, coriolis_matrix_subset};
 use crate::data::Data;
 use crate::error::{check_len, check_vector, DynamicsError, Result};
-use crate::kinematics::{
-    joint_motion, update_gravity_in_body, update_local_placements, update_placements,
-    update_velocities,
-};
+use crate::kinematics::{update_gravity_in_body, update_local_placements, update_placements};
 use crate::model::Model;
 use crate::spatial::{Factorisation, Force, Motion, SpatialInertia};
 
 #[inline]
-fn included(include: Option<&[bool]>, body: usize) -> bool {
+pub(crate) fn included(include: Option<&[bool]>, body: usize) -> bool {
     include.is_none_or(|m| m.get(body).copied().unwrap_or(false))
 }
 
-fn check_include(model: &Model, include: Option<&[bool]>) -> Result<()> {
+pub(crate) fn check_include(model: &Model, include: Option<&[bool]>) -> Result<()> {
     match include {
         Some(m) => check_len("body selection", m.len(), model.nbodies()),
         None => Ok(()),
@@ -29,7 +28,8 @@ fn check_include(model: &Model, include: Option<&[bool]>) -> Result<()> {
 }
 
 /// Gravity wrench (left-hand side, `-weight`) on body `i` in body coordinates, including
-/// the point weights fixed on it.
+/// the point weights fixed on it: `(h x (-g_b), -m g_b)` plus `(p x (-m_k g_b), -m_k g_b)`
+/// for each point weight `k` at `p`.
 #[inline]
 pub(crate) fn gravity_wrench(
     model: &Model,
@@ -39,26 +39,27 @@ pub(crate) fn gravity_wrench(
 ) -> Force {
     let mut f = Force::zero();
     let g = data.gravity_in_body[i];
-    if model.bodies[i].gravity_enabled && included(include, i) {
-        f = model.bodies[i].inertia.apply(&Motion {
-            w: nalgebra::Vector3::zeros(),
-            v: -g,
-        });
+    let body = &model.bodies[i];
+    if body.gravity_enabled && included(include, i) {
+        let inertia = &body.inertia;
+        f = Force {
+            n: inertia.first_moment.cross(&(-g)),
+            f: -g * inertia.mass,
+        };
     }
-    for pw in &model.point_weights {
-        let fr = &model.frames[pw.frame];
-        if fr.body == Some(i) {
-            let p = fr.placement.translation;
-            let force = -g * pw.mass;
-            f.n += p.cross(&force);
-            f.f += force;
-        }
+    for &k in model.point_weights_of(i) {
+        let pw = &model.point_weights[k];
+        let p = model.frames[pw.frame].placement.translation;
+        let force = -g * pw.mass;
+        f.n += p.cross(&force);
+        f.f += force;
     }
     f
 }
 
 /// Slotine-Li recursive pass (placements must be current): writes
-/// `M a + C(q, qdot) v` (if `inertial`) plus `g(q)` (if `gravity`) into `data.tau`.
+/// `M a + C(q, qdot) v` (if `inertial`) plus `g(q)` (if `gravity`) into `data.tau`; with
+/// neither, only the forward pass (velocities and accelerations; `data.tau` untouched).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn slotine_li_pass(
     model: &Model,
@@ -82,25 +83,35 @@ pub(crate) fn slotine_li_pass(
             None => (Motion::zero(), Motion::zero(), Motion::zero()),
         };
         if let Some(c) = body.joint.coordinate {
-            let s = joint_motion(&body.joint.kind);
-            vel = vel + s * qdot[c];
-            wel = wel + s * v[c];
-            acc = acc + s * a[c] + wel.cross_motion(&(s * qdot[c]));
+            let s = &model.joint_motions[i];
+            s.add_scaled(&mut vel, qdot[c]);
+            s.add_scaled(&mut wel, v[c]);
+            s.add_scaled(&mut acc, a[c]);
+            acc = acc + s.cross_scaled(&wel, qdot[c]);
         }
         data.velocity[i] = vel;
         data.reference_velocity[i] = wel;
         data.acceleration[i] = acc;
         let mut f = Force::zero();
-        if inertial && included(include, i) && !body.inertia.is_zero() {
+        if inertial && included(include, i) && model.massive[i] {
             let inertia = &body.inertia;
-            f = inertia.apply(&acc) + inertia.coriolis_wrench(factorisation, &vel, &wel);
+            // With w = v the Christoffel form is v x* I v (the same numbers: the other
+            // terms are exact zeros and halves); the body-Jacobian form has no shortcut.
+            let product = if vel == wel && factorisation == Factorisation::Christoffel {
+                vel.cross_force(&inertia.apply(&vel))
+            } else {
+                inertia.coriolis_wrench(factorisation, &vel, &wel)
+            };
+            f = inertia.apply(&acc) + product;
         }
         if gravity {
             f += gravity_wrench(model, data, i, include);
         }
         data.force[i] = f;
     }
-    backward_pass(model, data);
+    if inertial || gravity {
+        backward_pass(model, data);
+    }
 }
 
 /// Accumulates body wrenches towards the root and projects them on the joints into `tau`.
@@ -110,7 +121,7 @@ fn backward_pass(model: &Model, data: &mut Data) {
         let body = &model.bodies[i];
         let f = data.force[i];
         if let Some(c) = body.joint.coordinate {
-            data.tau[c] = joint_motion(&body.joint.kind).dot(&f);
+            data.tau[c] = model.joint_motions[i].dot(&f);
         }
         if let Some(p) = body.parent {
             let fp = data.body_in_parent[i].force_to_parent(&f);
@@ -119,7 +130,7 @@ fn backward_pass(model: &Model, data: &mut Data) {
     }
 }
 
-fn check_state(model: &Model, q: &[f64], qdot: &[f64]) -> Result<()> {
+pub(crate) fn check_state(model: &Model, q: &[f64], qdot: &[f64]) -> Result<()> {
     check_vector("q", q, model.nq())?;
     check_vector("qdot", qdot, model.nq())
 }
@@ -253,117 +264,122 @@ pub fn inertia_matrix_subset<'a>(
     data.check_matches(model)?;
     check_vector("q", q, model.nq())?;
     check_include(model, include)?;
-    update_local_placements(model, data, q);
-    let nb = model.bodies.len();
-    for i in 0..nb {
-        data.composite[i] = if included(include, i) {
-            model.bodies[i].inertia
-        } else {
-            SpatialInertia::zero()
-        };
-    }
-    for i in (0..nb).rev() {
-        if let Some(p) = model.bodies[i].parent {
-            let c = data.composite[i].to_parent(&data.body_in_parent[i]);
-            data.composite[p] += c;
-        }
-    }
-    for (i, body) in model.bodies.iter().enumerate() {
-        let Some(ci) = body.joint.coordinate else {
-            continue;
-        };
-        let si = joint_motion(&body.joint.kind);
-        let mut f = data.composite[i].apply(&si);
-        data.inertia_matrix[(ci, ci)] = si.dot(&f);
-        let mut j = i;
-        while let Some(p) = model.bodies[j].parent {
-            f = data.body_in_parent[j].force_to_parent(&f);
-            j = p;
-            if let Some(cj) = model.bodies[j].joint.coordinate {
-                let val = joint_motion(&model.bodies[j].joint.kind).dot(&f);
-                data.inertia_matrix[(ci, cj)] = val;
-                data.inertia_matrix[(cj, ci)] = val;
-            }
-        }
+    if model.nq() <= LOCAL_CRBA_MAX_NQ {
+        update_local_placements(model, data, q);
+        crba_local_pass(model, data, include);
+    } else {
+        update_placements(model, data, q);
+        crba_pass(model, data, include);
     }
     Ok(&data.inertia_matrix)
 }
 
-/// Coriolis matrix C(q, qdot) of the chosen factorisation: column j is the Slotine-Li
-/// inverse dynamics with `v = e_j`, `a = 0` and no gravity. O(n) per column.
-pub fn coriolis_matrix<'a>(
-    model: &Model,
-    data: &'a mut Data,
-    q: &[f64],
-    qdot: &[f64],
-    factorisation: Factorisation,
-) -> Result<&'a DMatrix<f64>> {
-    coriolis_matrix_subset(model, data, q, qdot, factorisation, None)
-}
+/// Up to this many coordinates [`inertia_matrix_subset`] runs the CRBA in body
+/// coordinates ([`crba_local_pass`]: no world poses, `I S` a column of the composite for
+/// a coordinate axis, one force transform per (body, ancestor) pair), above it in world
+/// coordinates ([`crba_pass`], one pairing per pair); measured crossover (equal at about
+/// 6 coordinates, the world form 30 % faster at 16).
+const LOCAL_CRBA_MAX_NQ: usize = 4;
 
-/// [`coriolis_matrix`] of the bodies with `include[b] == true` (C0 of Eq. 3b).
-pub fn coriolis_matrix_subset<'a>(
-    model: &Model,
-    data: &'a mut Data,
-    q: &[f64],
-    qdot: &[f64],
-    factorisation: Factorisation,
-    include: Option<&[bool]>,
-) -> Result<&'a DMatrix<f64>> {
-    data.check_matches(model)?;
-    check_state(model, q, qdot)?;
-    check_include(model, include)?;
-    update_local_placements(model, data, q);
-    update_velocities(model, data, qdot);
-    let nq = model.nq();
-    for j in 0..nq {
-        let bj = model.coordinate_body[j];
-        for (i, body) in model.bodies.iter().enumerate() {
-            // Only the subtree of body bj moves with v = e_j.
-            let in_subtree = i == bj || body.parent.is_some_and(|p| data.flag[p]);
-            data.flag[i] = in_subtree;
-            if !in_subtree {
-                data.reference_velocity[i] = Motion::zero();
-                data.acceleration[i] = Motion::zero();
-                data.force[i] = Force::zero();
-                continue;
-            }
-            let x = &data.body_in_parent[i];
-            let (mut wel, mut acc) = if i == bj {
-                (Motion::zero(), Motion::zero())
-            } else {
-                let p = body.parent.unwrap_or(0);
-                (
-                    x.motion_to_child(&data.reference_velocity[p]),
-                    x.motion_to_child(&data.acceleration[p]),
-                )
-            };
-            if let Some(c) = body.joint.coordinate {
-                let s = joint_motion(&body.joint.kind);
-                if c == j {
-                    wel = wel + s;
+/// The composite-rigid-body pass in body coordinates into `data.inertia_matrix` (local
+/// poses current; Featherstone 2008, Table 6.2): from the leaves, `F = Ic_b S_b` moved to
+/// each ancestor `a` by its joint transform, `M[a, c] = S_a . F`, and the composite moved
+/// to the parent and added; the upper triangle is written, then mirrored.
+pub(crate) fn crba_local_pass(model: &Model, data: &mut Data, include: Option<&[bool]>) {
+    for (i, body) in model.bodies.iter().enumerate() {
+        data.composite[i] = if included(include, i) && model.massive[i] {
+            body.inertia
+        } else {
+            SpatialInertia::zero()
+        };
+    }
+    let n = model.nq();
+    let m = data.inertia_matrix.as_mut_slice();
+    for (i, body) in model.bodies.iter().enumerate().rev() {
+        if let Some(c) = body.joint.coordinate {
+            let column = &mut m[c * n..(c + 1) * n];
+            let mut f = model.joint_motions[i].inertia_times(&data.composite[i]);
+            column[c] = model.joint_motions[i].dot(&f);
+            let mut j = i;
+            while let Some(p) = model.bodies[j].parent {
+                f = data.body_in_parent[j].force_to_parent(&f);
+                if let Some(a) = model.bodies[p].joint.coordinate {
+                    column[a] = model.joint_motions[p].dot(&f);
                 }
-                acc = acc + wel.cross_motion(&(s * qdot[c]));
+                j = p;
             }
-            data.reference_velocity[i] = wel;
-            data.acceleration[i] = acc;
-            data.force[i] = if included(include, i) && !body.inertia.is_zero() {
-                let inertia = &body.inertia;
-                inertia.apply(&acc)
-                    + inertia.coriolis_wrench(factorisation, &data.velocity[i], &wel)
-            } else {
-                Force::zero()
-            };
         }
-        backward_pass(model, data);
-        for k in 0..nq {
-            data.coriolis_matrix[(k, j)] = data.tau[k];
+        if let Some(p) = body.parent {
+            let c = data.composite[i].to_parent(&data.body_in_parent[i]);
+            data.composite[p] += c;
         }
     }
-    Ok(&data.coriolis_matrix)
+    mirror_upper_triangle(m, n);
 }
 
-/// Forward dynamics: `qddot = M^-1 (tau - C qdot - g - D qdot)` (Cholesky, in place).
+/// The composite-rigid-body pass into `data.inertia_matrix` (world poses current): column
+/// c, rows of the coordinates supporting it (the upper triangle, ancestors first),
+/// `M[a, c] = S_a . (Ic_c S_c)` in world coordinates (Featherstone 2008, Sec. 6.2), then
+/// the lower triangle mirrored.
+pub(crate) fn crba_pass(model: &Model, data: &mut Data, include: Option<&[bool]>) {
+    composite_inertias_in_world(model, data, include);
+    update_world_motions(model, data);
+    let n = model.nq();
+    let m = data.inertia_matrix.as_mut_slice();
+    for (c, &b) in model.coordinate_body.iter().enumerate() {
+        let momentum = data.composite[b].apply(&data.world_motion[c]);
+        let column = &mut m[c * n..(c + 1) * n];
+        for &a in &model.support[b] {
+            column[a] = data.world_motion[a].dot(&momentum);
+        }
+    }
+    mirror_upper_triangle(m, n);
+}
+
+/// Copies the upper triangle of the column-major `n x n` matrix `m` onto its lower one.
+#[inline]
+pub(crate) fn mirror_upper_triangle(m: &mut [f64], n: usize) {
+    for c in 0..n {
+        for r in c + 1..n {
+            m[c * n + r] = m[r * n + c];
+        }
+    }
+}
+
+/// Composite inertias in world coordinates (about the world origin) of the bodies with
+/// `include[b] == true` into `data.composite`: each body's inertia moved to the world once,
+/// then the subtrees summed (world poses current).
+pub(crate) fn composite_inertias_in_world(
+    model: &Model,
+    data: &mut Data,
+    include: Option<&[bool]>,
+) {
+    for (i, body) in model.bodies.iter().enumerate() {
+        data.composite[i] = if included(include, i) && model.massive[i] {
+            body.inertia.to_parent(&data.body_in_world[i])
+        } else {
+            SpatialInertia::zero()
+        };
+    }
+    for (i, body) in model.bodies.iter().enumerate().rev() {
+        if let Some(p) = body.parent {
+            let c = data.composite[i];
+            data.composite[p] += c;
+        }
+    }
+}
+
+/// The motion subspace of every coordinate in world coordinates into `data.world_motion`
+/// (world poses current).
+pub(crate) fn update_world_motions(model: &Model, data: &mut Data) {
+    for (c, &b) in model.coordinate_body.iter().enumerate() {
+        data.world_motion[c] = model.joint_motions[b].in_world(&data.body_in_world[b]);
+    }
+}
+
+/// Forward dynamics: `qddot = M^-1 (tau - C qdot - g - D qdot)` by the articulated-body
+/// algorithm in O(n) ([`crate::articulated`]). A joint with no articulated inertia (a
+/// massless end of a chain: `M` singular) is [`DynamicsError::SingularInertia`].
 pub fn forward_dynamics<'a>(
     model: &Model,
     data: &'a mut Data,
@@ -374,37 +390,33 @@ pub fn forward_dynamics<'a>(
     data.check_matches(model)?;
     check_state(model, q, qdot)?;
     check_vector("tau", tau, model.nq())?;
-    bias_force(model, data, q, qdot)?;
-    let n = model.nq();
-    for i in 0..n {
-        data.qddot[i] = tau[i] - data.tau[i] - model.damping[i] * qdot[i];
-    }
-    inertia_matrix(model, data, q)?;
-    data.cholesky.copy_from(&data.inertia_matrix);
-    cholesky_in_place(&mut data.cholesky)?;
-    cholesky_solve_in_place(&data.cholesky, &mut data.qddot);
+    update_placements(model, data, q);
+    articulated_body_pass(model, data, qdot, tau)?;
     Ok(&data.qddot)
 }
 
 /// Cholesky factorisation `A = L L^T` in place (lower triangle holds L). No allocation.
 pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<()> {
     let n = a.nrows();
+    check_len("Cholesky columns", a.ncols(), n)?;
+    // Entry (row r, column c) is x[c * n + r].
+    let x = a.as_mut_slice();
     for j in 0..n {
-        let mut d = a[(j, j)];
+        let mut d = x[j * n + j];
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            d -= x[k * n + j] * x[k * n + j];
         }
         if d <= 0.0 || !d.is_finite() {
             return Err(DynamicsError::SingularInertia { pivot: j, value: d });
         }
         let d = d.sqrt();
-        a[(j, j)] = d;
+        x[j * n + j] = d;
         for i in (j + 1)..n {
-            let mut s = a[(i, j)];
+            let mut s = x[j * n + i];
             for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
+                s -= x[k * n + i] * x[k * n + j];
             }
-            a[(i, j)] = s / d;
+            x[j * n + i] = s / d;
         }
     }
     Ok(())
@@ -412,20 +424,23 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<()> {
 
 /// Solves `L L^T x = b` in place with the factor of [`cholesky_in_place`].
 pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut DVector<f64>) {
-    let n = l.nrows();
+    let n = l.nrows().min(b.len());
+    let rows = l.nrows();
+    let x = l.as_slice();
+    let b = b.as_mut_slice();
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
-            s -= l[(i, k)] * b[k];
+            s -= x[k * rows + i] * b[k];
         }
-        b[i] = s / l[(i, i)];
+        b[i] = s / x[i * rows + i];
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in (i + 1)..n {
-            s -= l[(k, i)] * b[k];
+            s -= x[i * rows + k] * b[k];
         }
-        b[i] = s / l[(i, i)];
+        b[i] = s / x[i * rows + i];
     }
 }
 
@@ -464,4 +479,73 @@ pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64
         e -= pw.mass * g.dot(&p);
     }
     Ok(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::update_local_placements;
+    use crate::{BodySpec, ModelBuilder, Pose};
+    use nalgebra::{Matrix3, Vector3};
+
+    /// A branched tree of revolute (coordinate and general axes) and prismatic joints.
+    fn tree() -> Model {
+        let inertia = SpatialInertia::from_com(
+            1.5,
+            Vector3::new(0.05, -0.02, 0.2),
+            Matrix3::new(0.02, 0.001, 0.0, 0.001, 0.025, 0.002, 0.0, 0.002, 0.015),
+        );
+        let place = Pose::new(
+            nalgebra::Rotation3::from_euler_angles(0.2, -0.1, 0.4).into_inner(),
+            Vector3::new(0.1, 0.0, 0.3),
+        );
+        let axes = [
+            Vector3::z(),
+            Vector3::y(),
+            Vector3::x(),
+            Vector3::new(0.0, 0.6, 0.8),
+        ];
+        let parents = [
+            None,
+            Some("b0"),
+            Some("b1"),
+            Some("b2"),
+            Some("b1"),
+            Some("b4"),
+        ];
+        let mut b = ModelBuilder::new();
+        for (i, p) in parents.iter().enumerate() {
+            let name = format!("b{i}");
+            let spec = if i == 4 {
+                BodySpec::prismatic(&name, *p, place, axes[3], inertia)
+            } else {
+                BodySpec::revolute(&name, *p, place, axes[i % 4], inertia)
+            };
+            b.add_body(spec).unwrap();
+        }
+        b.build()
+    }
+
+    /// The CRBA in body coordinates and in world coordinates give the same M (to
+    /// rounding), with all bodies and with a subset.
+    #[test]
+    fn local_and_world_crba_agree() {
+        let model = tree();
+        let mut data = Data::new(&model);
+        let q = [0.3, -0.7, 1.1, 0.4, 0.25, -1.3];
+        for include in [None, Some(&[true, false, true, true, false, true][..])] {
+            update_local_placements(&model, &mut data, &q);
+            crba_local_pass(&model, &mut data, include);
+            let local = data.inertia_matrix.clone();
+            update_placements(&model, &mut data, &q);
+            crba_pass(&model, &mut data, include);
+            let world = &data.inertia_matrix;
+            let scale = world.amax();
+            assert!(
+                (&local - world).amax() <= 1e-14 * scale,
+                "{local} vs {world}"
+            );
+            assert_eq!(local, local.transpose());
+        }
+    }
 }

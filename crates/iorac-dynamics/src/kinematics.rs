@@ -2,28 +2,13 @@
 //! and spatial accelerations, frame Jacobians (translational and rotational, world axes) and
 //! `Jdot qdot`.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 use crate::data::Data;
 use crate::error::{check_len, check_vector, Result};
+use crate::joint_motion::JointMotion;
 use crate::model::{JointKind, Model};
-use crate::spatial::{axis_angle_rotation, Motion, Pose};
-
-/// Motion subspace of a joint (the twist of unit joint rate), body coordinates.
-#[inline]
-pub(crate) fn joint_motion(kind: &JointKind) -> Motion {
-    match kind {
-        JointKind::Revolute { axis } => Motion {
-            w: *axis,
-            v: Vector3::zeros(),
-        },
-        JointKind::Prismatic { axis } => Motion {
-            w: Vector3::zeros(),
-            v: *axis,
-        },
-        JointKind::Fixed => Motion::zero(),
-    }
-}
+use crate::spatial::{Motion, Pose};
 
 /// Updates the pose of every body (in its parent and in the world) for configuration `q`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
@@ -33,9 +18,38 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
     Ok(())
 }
 
-/// Placement pass without argument checks (callers check): local and world poses.
+/// Whether `data` holds the poses of `model` at `q` (bit for bit), in the world too if
+/// `world`.
+#[inline]
+fn poses_current(model: &Model, data: &Data, q: &[f64], world: bool) -> bool {
+    data.placed_stamp == model.kinematics_stamp
+        && (data.placed_in_world || !world)
+        && data.placed_q.len() == q.len()
+        && data
+            .placed_q
+            .iter()
+            .zip(q)
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+}
+
+/// Remembers that `data` holds the poses of `model` at `q`.
+#[inline]
+fn record_poses(model: &Model, data: &mut Data, q: &[f64], world: bool) {
+    data.placed_stamp = model.kinematics_stamp;
+    data.placed_in_world = world;
+    data.placed_q.copy_from_slice(q);
+}
+
+/// Placement pass without argument checks (callers check): local and world poses. The
+/// poses of the last configuration are kept: an unchanged `q` on an unchanged model costs
+/// one comparison.
 pub(crate) fn update_placements(model: &Model, data: &mut Data, q: &[f64]) {
-    update_local_placements(model, data, q);
+    if poses_current(model, data, q, true) {
+        return;
+    }
+    if !poses_current(model, data, q, false) {
+        compute_local_placements(model, data, q);
+    }
     for (i, body) in model.bodies.iter().enumerate() {
         let local = data.body_in_parent[i];
         data.body_in_world[i] = match body.parent {
@@ -43,22 +57,41 @@ pub(crate) fn update_placements(model: &Model, data: &mut Data, q: &[f64]) {
             None => local,
         };
     }
+    record_poses(model, data, q, true);
 }
 
 /// Poses of the bodies in their parents only (what the body-frame recursions need); world
-/// poses are left as they were.
+/// poses are left as they were (and kept if `q` and the model are unchanged).
 pub(crate) fn update_local_placements(model: &Model, data: &mut Data, q: &[f64]) {
+    if poses_current(model, data, q, false) {
+        return;
+    }
+    compute_local_placements(model, data, q);
+    record_poses(model, data, q, false);
+}
+
+/// The poses of the bodies in their parents. The sine and cosine of a revolute coordinate
+/// are computed once for each new value of the coordinate (kept in `data`).
+fn compute_local_placements(model: &Model, data: &mut Data, q: &[f64]) {
     for (i, body) in model.bodies.iter().enumerate() {
-        data.body_in_parent[i] = match (&body.joint.kind, body.joint.coordinate) {
-            (JointKind::Revolute { axis }, Some(c)) => Pose {
-                rotation: rotate_about_axis(&body.placement.rotation, axis, q[c]),
-                translation: body.placement.translation,
+        let placement = &body.placement;
+        data.body_in_parent[i] = match (model.joint_motions[i], body.joint.coordinate) {
+            (JointMotion::Revolute(axis), Some(c)) => {
+                let trigonometry = &mut data.joint_trigonometry[c];
+                if trigonometry[0].to_bits() != q[c].to_bits() {
+                    let (sin, cos) = q[c].sin_cos();
+                    *trigonometry = [q[c], sin, cos];
+                }
+                Pose {
+                    rotation: axis.rotate(&placement.rotation, trigonometry[1], trigonometry[2]),
+                    translation: placement.translation,
+                }
+            }
+            (JointMotion::Prismatic(axis), Some(c)) => Pose {
+                rotation: placement.rotation,
+                translation: placement.translation + axis.rotated_scaled(&placement.rotation, q[c]),
             },
-            (JointKind::Prismatic { axis }, Some(c)) => Pose {
-                rotation: body.placement.rotation,
-                translation: body.placement.translation + body.placement.rotation * (axis * q[c]),
-            },
-            _ => body.placement,
+            _ => *placement,
         };
     }
 }
@@ -74,27 +107,6 @@ pub(crate) fn update_gravity_in_body(model: &Model, data: &mut Data) {
     }
 }
 
-/// `r * Rot(axis, angle)`, with a cheap path for the coordinate axes (two columns mix).
-#[inline]
-fn rotate_about_axis(r: &Matrix3<f64>, axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = angle.sin_cos();
-    let (i, j) = if *axis == Vector3::x() {
-        (1, 2)
-    } else if *axis == Vector3::y() {
-        (2, 0)
-    } else if *axis == Vector3::z() {
-        (0, 1)
-    } else {
-        return r * axis_angle_rotation(axis, angle);
-    };
-    // Rot about the k-th axis maps e_i -> c e_i + s e_j and e_j -> -s e_i + c e_j.
-    let (ci, cj) = (r.column(i).into_owned(), r.column(j).into_owned());
-    let mut out = *r;
-    out.set_column(i, &(ci * c + cj * s));
-    out.set_column(j, &(cj * c - ci * s));
-    out
-}
-
 /// Body twists for joint rates `qdot` (placements must be current).
 pub(crate) fn update_velocities(model: &Model, data: &mut Data, qdot: &[f64]) {
     for (i, body) in model.bodies.iter().enumerate() {
@@ -103,7 +115,7 @@ pub(crate) fn update_velocities(model: &Model, data: &mut Data, qdot: &[f64]) {
             None => Motion::zero(),
         };
         if let Some(c) = body.joint.coordinate {
-            v = v + joint_motion(&body.joint.kind) * qdot[c];
+            model.joint_motions[i].add_scaled(&mut v, qdot[c]);
         }
         data.velocity[i] = v;
     }
@@ -234,7 +246,7 @@ pub fn frame_jdot_qdot(
             None => Motion::zero(),
         };
         if let Some(c) = body.joint.coordinate {
-            a = a + data.velocity[i].cross_motion(&(joint_motion(&body.joint.kind) * qdot[c]));
+            a = a + model.joint_motions[i].cross_scaled(&data.velocity[i], qdot[c]);
         }
         data.acceleration[i] = a;
     }
@@ -270,4 +282,61 @@ pub fn body_origin_jacobian<'a>(
     let point = data.body_in_world[body].translation;
     point_jacobian_into(model, data, Some(body), &point);
     Ok(&data.jacobian)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{BodySpec, ModelBuilder, SpatialInertia};
+
+    fn arm() -> Model {
+        let inertia = SpatialInertia::from_com(
+            1.0,
+            Vector3::new(0.1, 0.0, 0.0),
+            nalgebra::Matrix3::identity() * 0.01,
+        );
+        let mut b = ModelBuilder::new();
+        b.add_body(BodySpec::revolute(
+            "a",
+            None,
+            Pose::identity(),
+            Vector3::z(),
+            inertia,
+        ))
+        .unwrap();
+        let elbow = Pose::from_translation(Vector3::new(0.5, 0.0, 0.0));
+        b.add_body(BodySpec::revolute(
+            "b",
+            Some("a"),
+            elbow,
+            Vector3::y(),
+            inertia,
+        ))
+        .unwrap();
+        b.build()
+    }
+
+    /// The poses kept for an unchanged configuration follow a moved body placement, and a
+    /// workspace used with another model of the same shape recomputes them.
+    #[test]
+    fn kept_poses_follow_the_model() {
+        let mut model = arm();
+        let mut data = Data::new(&model);
+        let q = [0.4, -0.3];
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        let before = data.body_in_world[1];
+        let moved = Pose::from_translation(Vector3::new(0.7, 0.0, 0.1));
+        model.set_body_placement(1, moved).unwrap();
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        let after = data.body_in_world[1];
+        assert!((after.translation - before.translation).norm() > 0.1);
+        let original = arm();
+        forward_kinematics(&original, &mut data, &q).unwrap();
+        assert_eq!(data.body_in_world[1], before);
+        // the same poses from a fresh workspace
+        let mut fresh = Data::new(&model);
+        forward_kinematics(&model, &mut fresh, &q).unwrap();
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        assert_eq!(fresh.body_in_world[1], data.body_in_world[1]);
+    }
 }

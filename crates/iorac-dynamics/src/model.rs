@@ -4,8 +4,10 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::constraints::quaternion_from_rotation;
 use crate::error::{DynamicsError, Result};
 use crate::input::number;
+use crate::joint_motion::JointMotion;
 use crate::spatial::{Pose, SpatialInertia};
 
 /// The kind of joint between a body and its parent.
@@ -190,7 +192,7 @@ pub struct MergedLink {
 /// Immutable description of a multibody tree. Build it with [`ModelBuilder`] or
 /// [`crate::urdf::model_from_urdf_str`]; evaluate it with the free functions of this crate
 /// on a [`crate::Data`] workspace.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Model {
     pub(crate) bodies: Vec<Body>,
     pub(crate) frames: Vec<Frame>,
@@ -206,9 +208,110 @@ pub struct Model {
     pub(crate) support: Vec<Vec<usize>>,
     /// Links on fixed joints folded into bodies.
     pub(crate) merged_links: Vec<MergedLink>,
+    /// Derived from the above by [`Model::index`]: each body's joint motion subspace,
+    /// specialised by axis.
+    pub(crate) joint_motions: Vec<JointMotion>,
+    /// Derived: the point weights of body `b` are
+    /// `point_weight_order[point_weight_start[b]..point_weight_start[b + 1]]` (indices into
+    /// `point_weights`, in their order).
+    pub(crate) point_weight_start: Vec<usize>,
+    /// Derived: point weight indices grouped by body (see `point_weight_start`).
+    pub(crate) point_weight_order: Vec<usize>,
+    /// Derived: the nearest coordinate supporting each coordinate (`None` at a root).
+    pub(crate) coordinate_parent: Vec<Option<usize>>,
+    /// Derived: whether each body has inertia (massless bodies are skipped).
+    pub(crate) massive: Vec<bool>,
+    /// Derived: the quaternion of each body's placement rotation (non-negative scalar part).
+    pub(crate) body_quaternions: Vec<[f64; 4]>,
+    /// Derived: the quaternion of each frame's placement rotation.
+    pub(crate) frame_quaternions: Vec<[f64; 4]>,
+    /// A number drawn from a process-wide counter whenever the body placements are set
+    /// (built, merged, [`Model::set_body_placement`]): a [`crate::Data`] keeps the poses of
+    /// its last configuration for one stamp (clones share it, having the same placements).
+    pub(crate) kinematics_stamp: u64,
+}
+
+/// The next kinematics stamp (never 0, which marks a workspace without poses).
+pub(crate) fn next_kinematics_stamp() -> u64 {
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Models are equal when their descriptions are (the derived fields follow from them; the
+/// kinematics stamp is not part of the description).
+impl PartialEq for Model {
+    fn eq(&self, other: &Self) -> bool {
+        self.bodies == other.bodies
+            && self.frames == other.frames
+            && self.point_weights == other.point_weights
+            && self.gravity == other.gravity
+            && self.damping == other.damping
+            && self.limits == other.limits
+            && self.coordinate_body == other.coordinate_body
+            && self.support == other.support
+            && self.merged_links == other.merged_links
+    }
 }
 
 impl Model {
+    /// Computes the derived fields (joint motion subspaces, point weights by body) from the
+    /// bodies, frames and point weights; called by every constructor.
+    fn index(mut self) -> Self {
+        self.joint_motions = self
+            .bodies
+            .iter()
+            .map(|b| JointMotion::of(&b.joint.kind))
+            .collect();
+        self.massive = self.bodies.iter().map(|b| !b.inertia.is_zero()).collect();
+        self.kinematics_stamp = next_kinematics_stamp();
+        self.body_quaternions = self
+            .bodies
+            .iter()
+            .map(|b| quaternion_from_rotation(&b.placement.rotation))
+            .collect();
+        self.frame_quaternions = self
+            .frames
+            .iter()
+            .map(|f| quaternion_from_rotation(&f.placement.rotation))
+            .collect();
+        let nb = self.bodies.len();
+        let body_of = |pw: &PointWeight| self.frames[pw.frame].body;
+        let mut start = vec![0; nb + 1];
+        for pw in &self.point_weights {
+            if let Some(b) = body_of(pw) {
+                start[b + 1] += 1;
+            }
+        }
+        for b in 0..nb {
+            start[b + 1] += start[b];
+        }
+        let mut next = start.clone();
+        let mut order = vec![0; start[nb]];
+        for (k, pw) in self.point_weights.iter().enumerate() {
+            if let Some(b) = body_of(pw) {
+                order[next[b]] = k;
+                next[b] += 1;
+            }
+        }
+        self.point_weight_start = start;
+        self.point_weight_order = order;
+        self.coordinate_parent = self
+            .coordinate_body
+            .iter()
+            .map(|&b| {
+                let chain = &self.support[b];
+                chain.len().checked_sub(2).map(|k| chain[k])
+            })
+            .collect();
+        self
+    }
+
+    /// The point weights fixed on body `body` (indices into [`Model::point_weights`]).
+    #[inline]
+    pub(crate) fn point_weights_of(&self, body: usize) -> &[usize] {
+        &self.point_weight_order[self.point_weight_start[body]..self.point_weight_start[body + 1]]
+    }
+
     /// Number of joint coordinates (moving joints).
     pub fn nq(&self) -> usize {
         self.coordinate_body.len()
@@ -358,6 +461,8 @@ impl Model {
                 got: body,
             })?;
         b.placement = placement;
+        self.body_quaternions[body] = quaternion_from_rotation(&placement.rotation);
+        self.kinematics_stamp = next_kinematics_stamp();
         Ok(())
     }
 
@@ -374,6 +479,7 @@ impl Model {
                 got: frame,
             })?;
         f.placement = placement;
+        self.frame_quaternions[frame] = quaternion_from_rotation(&placement.rotation);
         Ok(())
     }
 
@@ -530,7 +636,16 @@ impl Model {
             coordinate_body,
             support,
             merged_links: previous,
-        })
+            joint_motions: Vec::new(),
+            point_weight_start: Vec::new(),
+            point_weight_order: Vec::new(),
+            coordinate_parent: Vec::new(),
+            massive: Vec::new(),
+            body_quaternions: Vec::new(),
+            frame_quaternions: Vec::new(),
+            kinematics_stamp: 0,
+        }
+        .index())
     }
 
     /// A copy of the model with the inertia of body `body` replaced (the whole rigid body's:
@@ -548,6 +663,7 @@ impl Model {
             })?;
         check_inertia_magnitudes(&b.name, &inertia)?;
         b.inertia = inertia;
+        m.massive[body] = !inertia.is_zero();
         Ok(m)
     }
 }
@@ -839,6 +955,14 @@ impl ModelBuilder {
                 coordinate_body: Vec::new(),
                 support: Vec::new(),
                 merged_links: Vec::new(),
+                joint_motions: Vec::new(),
+                point_weight_start: vec![0],
+                point_weight_order: Vec::new(),
+                coordinate_parent: Vec::new(),
+                massive: Vec::new(),
+                body_quaternions: Vec::new(),
+                frame_quaternions: Vec::new(),
+                kinematics_stamp: 0,
             },
             validate_inertia: true,
         }
@@ -1037,6 +1161,6 @@ impl ModelBuilder {
 
     /// The model built so far.
     pub fn build(self) -> Model {
-        self.model
+        self.model.index()
     }
 }

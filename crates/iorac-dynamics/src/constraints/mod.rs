@@ -34,6 +34,7 @@ use crate::error::{check_len, check_vector, DynamicsError, Result};
 use crate::kinematics::{update_placements, update_velocities};
 use crate::model::{JointKind, Model};
 use crate::spatial::skew;
+use crate::tree_factor::{tree_factor_in_place, tree_solve_in_place};
 
 /// A unit quaternion `[w, x, y, z]` (scalar first, Hamilton product; docs/models/tawe.md#conventions).
 pub type Quaternion = [f64; 4];
@@ -95,6 +96,26 @@ mod tests {
                 assert!((q[k] - sign * expect[k]).abs() < 1e-15, "{angle}: {q:?}");
             }
             assert!(q[0] >= 0.0);
+        }
+    }
+
+    #[test]
+    fn batched_gradients_equal_the_partials_one_by_one() {
+        let coupling = HalfRotationCoupling {
+            coordinates: vec![0, 2, 3],
+            axes: vec![Vector3::z(), Vector3::y(), Vector3::x()],
+            placements: vec![quat_normalize([0.9, 0.1, -0.3, 0.2]), [1.0, 0.0, 0.0, 0.0]],
+            gain: 0.5,
+        };
+        let q = [0.3, 9.0, -0.45, 0.8];
+        let qdot = [1.1, 9.0, -0.7, 0.35];
+        let (mut gradient, mut rate) = ([0.0; 3], [0.0; 3]);
+        coupling.gradient(&q, &mut gradient);
+        coupling.gradient_rate(&q, &qdot, &mut rate);
+        for (j, &c) in coupling.coordinates.iter().enumerate() {
+            assert_eq!(gradient[j], coupling.partial(&q, c), "gradient {c}");
+            assert_eq!(rate[j], coupling.partial_rate(&q, &qdot, c), "rate {c}");
+            assert!(gradient[j] != 0.0 && rate[j] != 0.0);
         }
     }
 
