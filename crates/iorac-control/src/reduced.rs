@@ -366,7 +366,13 @@ impl PlantModel for ReducedPlant {
             feedforward[k] = (0..n).map(|i| t_map[k * n + i] * ws.feedforward[i]).sum();
         }
         let full_jp = ws.jp.as_slice();
-        for (k, column) in jp.as_mut_slice().chunks_exact_mut(np).enumerate() {
+        // Without uncertain parameters J_p,r is empty (and a chunk size of 0 is not allowed).
+        let columns = if np == 0 {
+            None
+        } else {
+            Some(jp.as_mut_slice().chunks_exact_mut(np))
+        };
+        for (k, column) in columns.into_iter().flatten().enumerate() {
             column.fill(-0.0);
             for (c, full_column) in full_jp.chunks_exact(np).enumerate() {
                 let t = t_map[k * n + c];
