@@ -251,9 +251,16 @@ pub fn run_reproduce(args: &ReproduceArgs, stdout: &mut impl Write) -> Result<()
     }
     let text = report_markdown(&sections, &preamble);
     let path = report_path;
-    let partial = args.out.join("REPORT.partial.md");
-    std::fs::write(&partial, text).map_err(CliError::Output)?;
-    std::fs::rename(&partial, &path).map_err(CliError::Output)?;
+    iorac_sim::output::write_atomically(&args.out, "REPORT.md", |partial| {
+        std::fs::write(partial, &text).map_err(|source| iorac_sim::error::SimError::Io {
+            path: partial.to_path_buf(),
+            source,
+        })
+    })
+    .map_err(|source| CliError::Write {
+        scenario: args.scenarios.display().to_string(),
+        source,
+    })?;
     writeln!(stdout, "report: {} (wall {wall:.1} s)", path.display()).map_err(w)?;
     match CliError::failed(&failures) {
         Some(e) => Err(e),
