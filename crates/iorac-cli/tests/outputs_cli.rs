@@ -3,22 +3,13 @@
 //! leaves its directory marked `INCOMPLETE` with no `summary.json` (never a mix of new and
 //! earlier files that looks valid); a complete run leaves `summary.json` and no marker.
 
+mod common;
+
+use common::*;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::Duration;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("outputs_cli")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
-}
 
 /// The Fig. 2 scenario cut to `duration` seconds (no analysis), written into `dir`.
 fn short_fig2(dir: &Path, duration: f64) -> PathBuf {
@@ -63,7 +54,7 @@ fn assert_failed_directory(out: &Path) {
 
 #[test]
 fn a_full_disk_leaves_a_failed_directory_and_an_error() {
-    let dir = scratch("full_disk");
+    let dir = scratch("outputs_cli", "full_disk");
     let scenario = short_fig2(&dir, 20.0);
     let out = dir.join("out");
     // First a complete run: summary.json and its files, no marker.
@@ -93,7 +84,7 @@ fn a_full_disk_leaves_a_failed_directory_and_an_error() {
 
 #[test]
 fn a_run_killed_while_writing_leaves_a_failed_directory() {
-    let dir = scratch("killed_writing");
+    let dir = scratch("outputs_cli", "killed_writing");
     let scenario = short_fig2(&dir, 20.0);
     let out = dir.join("out");
     // The file-size signal (SIGXFSZ) kills the process in the middle of writing the CSV.
@@ -109,7 +100,7 @@ fn a_run_killed_while_writing_leaves_a_failed_directory() {
 
 #[test]
 fn a_run_killed_while_simulating_leaves_a_failed_directory() {
-    let dir = scratch("killed_running");
+    let dir = scratch("outputs_cli", "killed_running");
     let scenario = short_fig2(&dir, 300.0);
     let out = dir.join("out");
     let mut child = Command::new(env!("CARGO_BIN_EXE_iorac"))

@@ -4,46 +4,17 @@
 //! safe state over each fault and control again one second after it, every applied torque
 //! must respect the limits, and summary.json must count the faults.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::*;
+
 use std::process::Command;
 
 use serde_json::Value;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("safety_cli")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
-}
-
-/// The columns of a `timeseries.csv` by name.
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).expect("timeseries.csv");
-    let mut lines = text.lines();
-    let names: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let mut columns = vec![Vec::new(); names.len()];
-    for line in lines {
-        for (c, v) in line.split(',').enumerate() {
-            columns[c].push(v.parse::<f64>().expect("a number"));
-        }
-    }
-    (names, columns)
-}
-
 #[test]
 fn sensor_faults_bring_the_safe_state_and_control_resumes() {
-    let out = scratch("supervised");
+    let out = scratch("safety_cli", "supervised");
     let o = Command::new(env!("CARGO_BIN_EXE_iorac"))
         .current_dir(root())
         .args(["run", "scenarios/examples/arm4d_supervised.toml", "--out"])

@@ -5,33 +5,14 @@
 //! transient is over, learn the hand's parameters, and keep every applied torque and every
 //! joint position inside the URDF's limits.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::*;
+
+use std::path::PathBuf;
 use std::process::Command;
 
 use serde_json::Value;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// The columns of a `timeseries.csv` by name.
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).expect("timeseries.csv");
-    let mut lines = text.lines();
-    let names: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let mut columns = vec![Vec::new(); names.len()];
-    for line in lines {
-        for (c, v) in line.split(',').enumerate() {
-            columns[c].push(v.parse::<f64>().expect("a number"));
-        }
-    }
-    (names, columns)
-}
 
 /// `(joint, lower, upper, effort)` of the URDF's `<limit>` elements, in file order.
 fn urdf_limits() -> Vec<(String, f64, f64, f64)> {
