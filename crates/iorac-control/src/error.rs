@@ -83,25 +83,81 @@ pub enum ControlError {
 /// Result alias of the control crate.
 pub type Result<T> = std::result::Result<T, ControlError>;
 
+#[inline]
 pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        None => Ok(()),
-        Some(index) => Err(ControlError::NonFinite {
-            what,
-            index,
-            value: v[index],
-        }),
+    // The sum of `x - x` is 0 for finite entries and NaN as soon as one is not (one pass,
+    // no branch per entry); the error path finds the first offending entry.
+    if v.iter().fold(0.0, |acc, &x| acc + (x - x)) == 0.0 {
+        Ok(())
+    } else {
+        Err(non_finite(what, v))
     }
 }
 
+#[cold]
+#[inline(never)]
+fn non_finite(what: &'static str, v: &[f64]) -> ControlError {
+    let index = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
+    ControlError::NonFinite {
+        what,
+        index,
+        value: v.get(index).copied().unwrap_or(f64::NAN),
+    }
+}
+
+#[inline]
 pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Result<()> {
     if got == expected {
         Ok(())
     } else {
-        Err(ControlError::Dimension {
-            what,
-            expected: expected.to_string(),
-            got: got.to_string(),
-        })
+        Err(length_error(what, got, expected))
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn length_error(what: &'static str, got: usize, expected: usize) -> ControlError {
+    ControlError::Dimension {
+        what,
+        expected: expected.to_string(),
+        got: got.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The one-pass finiteness check accepts finite slices (also empty, extreme and signed
+    /// zero entries) and reports the first NaN or infinity with its index.
+    #[test]
+    fn check_finite_finds_the_first_non_finite_entry() {
+        assert!(check_finite("x", &[]).is_ok());
+        assert!(check_finite("x", &[0.0, -0.0, f64::MAX, -f64::MAX, f64::MIN_POSITIVE]).is_ok());
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for at in 0..3 {
+                let mut v = [1.0, 2.0, 3.0];
+                v[at] = bad;
+                v[2] = if at == 2 { bad } else { f64::NAN };
+                match check_finite("x", &v) {
+                    Err(ControlError::NonFinite { what, index, value }) => {
+                        assert_eq!((what, index), ("x", at));
+                        assert_eq!(value.to_bits(), v[at].to_bits());
+                    }
+                    other => panic!("{bad} at {at}: {other:?}"),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn check_len_names_both_lengths() {
+        assert!(check_len("q", 4, 4).is_ok());
+        match check_len("q", 3, 4) {
+            Err(ControlError::Dimension { what, expected, got }) => {
+                assert_eq!((what, expected.as_str(), got.as_str()), ("q", "4", "3"));
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }

@@ -4,13 +4,17 @@
 //! Jacobian `J_p` whose rows come from the uncertain-parameter blocks.
 
 use iorac_dynamics::{
-    inverse_dynamics, inverse_dynamics_and_regressor, regressor, Data, Factorisation, JointKind,
-    Model, PARAMETERS_PER_BODY,
+    inverse_dynamics, inverse_dynamics_and_regressor_columns, regressor, Data, Factorisation,
+    JointKind, Model, ParameterColumns, PARAMETERS_PER_BODY,
 };
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::blocks::{ParameterBlock, FULL_INERTIA_STANDARD_COLUMNS};
 use crate::error::{check_finite, check_len, ControlError, Result};
+
+/// The standard-parameter columns a paper body reads from the inertial regressor: mass,
+/// `Ixx`, `Iyy`, `Izz` (paper Eq. 17; its first moment comes from the vertex weights).
+const PAPER_BODY_COLUMNS: [usize; 4] = [0, 4, 6, 9];
 
 /// Which Coriolis factorisation the controller compensates with (and builds `J_p` with).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,8 +77,8 @@ pub struct TreePlant {
     np: usize,
     factorisation: Factorisation,
     input_jacobian: DMatrix<f64>,
-    /// Bodies whose regressor columns the blocks use.
-    regressor_bodies: Vec<bool>,
+    /// The regressor columns the blocks use, per body (n_bodies).
+    regressor_columns: Vec<ParameterColumns>,
     pub(crate) ws: Workspace,
 }
 
@@ -139,14 +143,21 @@ impl TreePlant {
             joint_axis: vec![Vector3::zeros(); nq],
             joint_offset: vec![0.0; nq],
         };
-        let mut regressor_bodies = vec![false; nb];
+        let mut regressor_columns = vec![ParameterColumns::NONE; nb];
         for b in &blocks {
-            if let ParameterBlock::RigidBody { body, .. }
-            | ParameterBlock::PaperBody { body, .. }
-            | ParameterBlock::PaperBodyFullInertia { body, .. } = b
-            {
-                regressor_bodies[*body] = true;
-            }
+            let (body, columns) = match b {
+                ParameterBlock::RigidBody { body, .. } => (*body, ParameterColumns::ALL),
+                ParameterBlock::PaperBody { body, .. } => {
+                    (*body, ParameterColumns::from_columns(&PAPER_BODY_COLUMNS))
+                }
+                ParameterBlock::PaperBodyFullInertia { body, .. } => (
+                    *body,
+                    ParameterColumns::from_columns(&[0])
+                        .union(ParameterColumns::from_columns(&FULL_INERTIA_STANDARD_COLUMNS)),
+                ),
+                _ => continue,
+            };
+            regressor_columns[body] = regressor_columns[body].union(columns);
         }
         Ok(Self {
             model,
@@ -155,7 +166,7 @@ impl TreePlant {
             np,
             factorisation,
             input_jacobian,
-            regressor_bodies,
+            regressor_columns,
             ws,
         })
     }
@@ -231,7 +242,7 @@ impl TreePlant {
             };
             for &v in vertices {
                 let frame = &self.model.frames()[v];
-                let out = &mut ws.vertex_gravity[v];
+                let out = ws.vertex_gravity[v].as_mut_slice();
                 out.fill(0.0);
                 let Some(pose) = frame.body.and_then(|body| ws.data.body_pose(body)) else {
                     continue;
@@ -274,15 +285,16 @@ impl TreePlant {
                 ParameterBlock::PaperBody { vertices, .. }
                 | ParameterBlock::PaperBodyFullInertia { vertices, .. } => {
                     let first = b.first_vertex_parameter().unwrap_or(4);
-                    let g4 = &self.ws.vertex_gravity[vertices[3]];
-                    for j in 0..3 {
-                        let gj = &self.ws.vertex_gravity[vertices[j]];
-                        for c in 0..jp.ncols() {
-                            jp[(off + first + j, c)] = gj[c] - g4[c];
-                        }
-                    }
-                    for c in 0..jp.ncols() {
-                        jp[(off, c)] = g4[c];
+                    let g4 = self.ws.vertex_gravity[vertices[3]].as_slice();
+                    let [g1, g2, g3] =
+                        [0, 1, 2].map(|j| self.ws.vertex_gravity[vertices[j]].as_slice());
+                    let np = jp.nrows();
+                    // J_p is column-major: row r of column c at r + np c.
+                    for (c, column) in jp.as_mut_slice().chunks_exact_mut(np).enumerate() {
+                        column[off] = g4[c];
+                        column[off + first] = g1[c] - g4[c];
+                        column[off + first + 1] = g2[c] - g4[c];
+                        column[off + first + 2] = g3[c] - g4[c];
                     }
                 }
                 ParameterBlock::RigidBody { .. } => {}
@@ -326,9 +338,9 @@ impl TreePlant {
         let nq = self.model.nq();
         // u_f = M0 zeta_dot + C0 zeta + g0 + D0 qdot, and the regressor of the uncertain
         // bodies from the same recursion
-        let needs_regressor = self.regressor_bodies.iter().any(|&b| b);
+        let needs_regressor = self.regressor_columns.iter().any(|c| !c.is_empty());
         if needs_regressor {
-            inverse_dynamics_and_regressor(
+            inverse_dynamics_and_regressor_columns(
                 &self.model,
                 &mut self.ws.data,
                 q,
@@ -336,7 +348,7 @@ impl TreePlant {
                 zeta,
                 zeta_dot,
                 factorisation,
-                Some(&self.regressor_bodies),
+                &self.regressor_columns,
             )?;
             self.update_vertex_gravity();
         } else {
@@ -350,10 +362,15 @@ impl TreePlant {
                 factorisation,
             )?;
         }
-        feedforward.copy_from(self.ws.data.tau());
         iorac_dynamics::damping_force(&self.model, qdot, &mut self.ws.damping)?;
-        *feedforward += &self.ws.damping;
-        jp.fill(0.0);
+        for ((out, tau), damping) in feedforward
+            .iter_mut()
+            .zip(self.ws.data.tau().as_slice())
+            .zip(self.ws.damping.as_slice())
+        {
+            *out = tau + damping;
+        }
+        jp.as_mut_slice().fill(0.0);
         self.fill_common_rows(t, qdot, jp);
         let y = &self.ws.data;
         for (b, &off) in self.blocks.iter().zip(&self.offsets) {
@@ -371,7 +388,7 @@ impl TreePlant {
                     let col0 = body * PARAMETERS_PER_BODY;
                     let yi = y.regressor_inertial();
                     // m (plus the 4th-vertex weight already in the row), Ixx, Iyy, Izz
-                    for (k, col) in [(0usize, 0usize), (1, 4), (2, 6), (3, 9)] {
+                    for (k, col) in PAPER_BODY_COLUMNS.into_iter().enumerate() {
                         for c in 0..nq {
                             jp[(off + k, c)] += yi[(c, col0 + col)];
                         }
@@ -394,12 +411,17 @@ impl TreePlant {
                 _ => {}
             }
         }
-        // feedforward += J_p^T p_hat
-        for i in 0..self.np {
-            let p = p_hat[i];
-            if p != 0.0 {
-                for c in 0..nq {
-                    feedforward[c] += jp[(i, c)] * p;
+        // feedforward += J_p^T p_hat, column c of J_p (contiguous) dotted with p_hat; the terms
+        // are added in the order of p_hat, skipping zero estimates
+        if self.np > 0 {
+            for (out, column) in feedforward
+                .iter_mut()
+                .zip(jp.as_slice().chunks_exact(self.np))
+            {
+                for (&j, &p) in column.iter().zip(p_hat) {
+                    if p != 0.0 {
+                        *out += j * p;
+                    }
                 }
             }
         }

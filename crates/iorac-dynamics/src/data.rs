@@ -57,8 +57,8 @@ pub struct Data {
     pub(crate) composite: Vec<SpatialInertia>,
     /// Per-body wrench of each unit inertial parameter (regressor).
     pub(crate) parameter_force: Vec<[Force; PARAMETERS_PER_BODY]>,
-    /// Whether the regressor columns of each body hold values (see `regressor_subset`).
-    pub(crate) regressor_written: Vec<bool>,
+    /// The regressor columns of each body that hold values (the others are zero).
+    pub(crate) regressor_written: Vec<crate::regressor::ParameterColumns>,
     /// Gravity in each body's axes (body-frame recursions).
     pub(crate) gravity_in_body: Vec<Vector3<f64>>,
     /// Joint-space inertia matrix M(q).
@@ -114,7 +114,7 @@ impl Data {
             composite: vec![SpatialInertia::zero(); nb],
             parameter_force: vec![[Force::zero(); PARAMETERS_PER_BODY]; nb],
             gravity_in_body: vec![Vector3::zeros(); nb],
-            regressor_written: vec![false; nb],
+            regressor_written: vec![crate::regressor::ParameterColumns::NONE; nb],
             inertia_matrix: DMatrix::zeros(nq, nq),
             coriolis_matrix: DMatrix::zeros(nq, nq),
             tau: DVector::zeros(nq),

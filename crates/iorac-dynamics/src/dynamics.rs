@@ -75,6 +75,11 @@ pub(crate) fn slotine_li_pass(
     for (i, body) in model.bodies.iter().enumerate() {
         let x = &data.body_in_parent[i];
         let (mut vel, mut wel, mut acc) = match body.parent {
+            Some(p) if model.same_frame_as_parent[i] => (
+                data.velocity[p],
+                data.reference_velocity[p],
+                data.acceleration[p],
+            ),
             Some(p) => (
                 x.motion_to_child(&data.velocity[p]),
                 x.motion_to_child(&data.reference_velocity[p]),
@@ -124,7 +129,11 @@ fn backward_pass(model: &Model, data: &mut Data) {
             data.tau[c] = model.joint_motions[i].dot(&f);
         }
         if let Some(p) = body.parent {
-            let fp = data.body_in_parent[i].force_to_parent(&f);
+            let fp = if model.same_frame_as_parent[i] {
+                f
+            } else {
+                data.body_in_parent[i].force_to_parent(&f)
+            };
             data.force[p] += fp;
         }
     }

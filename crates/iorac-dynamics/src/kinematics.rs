@@ -99,11 +99,11 @@ fn compute_local_placements(model: &Model, data: &mut Data, q: &[f64]) {
 /// Gravity expressed in every body's axes, by recursion over the local rotations.
 pub(crate) fn update_gravity_in_body(model: &Model, data: &mut Data) {
     for (i, body) in model.bodies.iter().enumerate() {
-        let parent = match body.parent {
-            Some(p) => data.gravity_in_body[p],
-            None => model.gravity,
+        data.gravity_in_body[i] = match body.parent {
+            Some(p) if model.same_frame_as_parent[i] => data.gravity_in_body[p],
+            Some(p) => data.body_in_parent[i].rotation.tr_mul(&data.gravity_in_body[p]),
+            None => data.body_in_parent[i].rotation.tr_mul(&model.gravity),
         };
-        data.gravity_in_body[i] = data.body_in_parent[i].rotation.tr_mul(&parent);
     }
 }
 

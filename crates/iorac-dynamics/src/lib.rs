@@ -92,7 +92,10 @@ pub use reduction::{
     reduced_regressor, solve_dependent_coordinates, tangent_basis, tangent_basis_derivative,
     NewtonReport, NewtonSettings, ReducedData, Reduction,
 };
-pub use regressor::{inverse_dynamics_and_regressor, link_regressor, regressor, regressor_subset};
+pub use regressor::{
+    inverse_dynamics_and_regressor, inverse_dynamics_and_regressor_columns, link_regressor,
+    regressor, regressor_subset, ParameterColumns,
+};
 pub use spatial::{
     parameter_map, Factorisation, Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY,
     PARAMETER_SUFFIXES,

@@ -221,6 +221,10 @@ pub struct Model {
     pub(crate) coordinate_parent: Vec<Option<usize>>,
     /// Derived: whether each body has inertia (massless bodies are skipped).
     pub(crate) massive: Vec<bool>,
+    /// Derived: whether each body is fixed to its parent with the identity placement (its
+    /// twist, acceleration and gravity are its parent's; its wrench adds to the parent's
+    /// unchanged), n_bodies.
+    pub(crate) same_frame_as_parent: Vec<bool>,
     /// Derived: the quaternion of each body's placement rotation (non-negative scalar part).
     pub(crate) body_quaternions: Vec<[f64; 4]>,
     /// Derived: the quaternion of each frame's placement rotation.
@@ -253,6 +257,14 @@ impl PartialEq for Model {
     }
 }
 
+/// Whether `body` is fixed to a parent body with the identity placement.
+fn same_frame_as_parent(body: &Body) -> bool {
+    body.parent.is_some()
+        && matches!(body.joint.kind, JointKind::Fixed)
+        && body.placement.rotation == Matrix3::identity()
+        && body.placement.translation == Vector3::zeros()
+}
+
 impl Model {
     /// Computes the derived fields (joint motion subspaces, point weights by body) from the
     /// bodies, frames and point weights; called by every constructor.
@@ -263,6 +275,7 @@ impl Model {
             .map(|b| JointMotion::of(&b.joint.kind))
             .collect();
         self.massive = self.bodies.iter().map(|b| !b.inertia.is_zero()).collect();
+        self.same_frame_as_parent = self.bodies.iter().map(same_frame_as_parent).collect();
         self.kinematics_stamp = next_kinematics_stamp();
         self.body_quaternions = self
             .bodies
@@ -461,6 +474,7 @@ impl Model {
                 got: body,
             })?;
         b.placement = placement;
+        self.same_frame_as_parent[body] = same_frame_as_parent(b);
         self.body_quaternions[body] = quaternion_from_rotation(&placement.rotation);
         self.kinematics_stamp = next_kinematics_stamp();
         Ok(())
@@ -641,6 +655,7 @@ impl Model {
             point_weight_order: Vec::new(),
             coordinate_parent: Vec::new(),
             massive: Vec::new(),
+            same_frame_as_parent: Vec::new(),
             body_quaternions: Vec::new(),
             frame_quaternions: Vec::new(),
             kinematics_stamp: 0,
@@ -960,6 +975,7 @@ impl ModelBuilder {
                 point_weight_order: Vec::new(),
                 coordinate_parent: Vec::new(),
                 massive: Vec::new(),
+                same_frame_as_parent: Vec::new(),
                 body_quaternions: Vec::new(),
                 frame_quaternions: Vec::new(),
                 kinematics_stamp: 0,

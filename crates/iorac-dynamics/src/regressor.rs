@@ -15,6 +15,88 @@ use crate::kinematics::{update_gravity_in_body, update_placements};
 use crate::model::Model;
 use crate::spatial::{parameter_map, skew, Factorisation, Force, Motion, PARAMETERS_PER_BODY};
 
+/// A set of a body's ten standard-parameter columns (bit `k` for column `k`, in the order
+/// of the module doc): what a caller of
+/// [`inverse_dynamics_and_regressor_columns`] needs of each body.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ParameterColumns(u16);
+
+impl ParameterColumns {
+    /// No column (the body's columns are zero).
+    pub const NONE: Self = Self(0);
+    /// All ten columns.
+    pub const ALL: Self = Self((1 << PARAMETERS_PER_BODY) - 1);
+    /// The columns listed; indices of 10 or more are ignored.
+    pub fn from_columns(columns: &[usize]) -> Self {
+        Self(
+            columns
+                .iter()
+                .filter(|&&k| k < PARAMETERS_PER_BODY)
+                .fold(0, |bits, &k| bits | 1 << k),
+        )
+    }
+    /// Whether column `k` is in the set.
+    #[inline]
+    pub fn contains(self, k: usize) -> bool {
+        self.0 >> k & 1 == 1
+    }
+    /// The columns of both sets.
+    pub fn union(self, other: Self) -> Self {
+        Self(self.0 | other.0)
+    }
+    /// Whether the set is empty.
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+    /// Whether any of the first-moment columns (1-3) is in the set.
+    #[inline]
+    fn has_first_moment(self) -> bool {
+        self.0 & 0b1110 != 0
+    }
+    /// The column indices in the set, in increasing order.
+    #[inline]
+    pub fn iter(self) -> impl Iterator<Item = usize> {
+        let mut bits = self.0;
+        std::iter::from_fn(move || {
+            if bits == 0 {
+                return None;
+            }
+            let k = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            Some(k)
+        })
+    }
+    fn minus(self, other: Self) -> Self {
+        Self(self.0 & !other.0)
+    }
+}
+
+/// Which regressor columns a call computes.
+#[derive(Clone, Copy)]
+enum Selection<'a> {
+    /// Every column of every body.
+    All,
+    /// Every column of the bodies with `true`, none of the others.
+    Bodies(&'a [bool]),
+    /// The given columns of each body.
+    Columns(&'a [ParameterColumns]),
+}
+
+impl Selection<'_> {
+    fn of(include: Option<&[bool]>) -> Selection<'_> {
+        include.map_or(Selection::All, Selection::Bodies)
+    }
+    #[inline]
+    fn columns(self, body: usize) -> ParameterColumns {
+        match self {
+            Selection::All => ParameterColumns::ALL,
+            Selection::Bodies(m) if m[body] => ParameterColumns::ALL,
+            Selection::Bodies(_) => ParameterColumns::NONE,
+            Selection::Columns(c) => c[body],
+        }
+    }
+}
+
 /// Computes the inertial part `Y_I` (with `Y_I pi = M a + C v`), the gravity part `Y_g`
 /// (`Y_g pi = g` without point weights) and their sum `Y`, all nq x 10 nbodies; returns `Y`.
 /// Read the parts with [`Data::regressor_inertial`] and [`Data::regressor_gravity`].
@@ -45,12 +127,13 @@ pub fn regressor_subset<'a>(
     factorisation: Factorisation,
     include: Option<&[bool]>,
 ) -> Result<&'a DMatrix<f64>> {
-    check_inputs(model, data, [q, qdot, v, a], include)?;
+    check_inputs(model, data, [q, qdot, v, a])?;
+    check_selection(model, include)?;
     update_placements(model, data, q);
     update_gravity_in_body(model, data);
     // Forward pass only.
     slotine_li_pass(model, data, qdot, v, a, factorisation, false, false, None);
-    regressor_from_forward_pass(model, data, factorisation, include);
+    regressor_from_forward_pass(model, data, factorisation, Selection::of(include));
     Ok(&data.regressor)
 }
 
@@ -68,25 +151,51 @@ pub fn inverse_dynamics_and_regressor(
     factorisation: Factorisation,
     include: Option<&[bool]>,
 ) -> Result<()> {
-    check_inputs(model, data, [q, qdot, v, a], include)?;
+    check_inputs(model, data, [q, qdot, v, a])?;
+    check_selection(model, include)?;
     update_placements(model, data, q);
     update_gravity_in_body(model, data);
     slotine_li_pass(model, data, qdot, v, a, factorisation, true, true, None);
-    regressor_from_forward_pass(model, data, factorisation, include);
+    regressor_from_forward_pass(model, data, factorisation, Selection::of(include));
     Ok(())
 }
 
-/// Checks the workspace, the four joint-space vectors and the body selection.
-fn check_inputs(
+/// [`inverse_dynamics_and_regressor`] computing, of each body `b`, only the regressor
+/// columns in `columns[b]` (`columns`: one set per body); every other column is zero. The
+/// wrench of a unit parameter is only formed for the columns asked for, so a controller
+/// whose blocks use a few parameters of a body (paper Eq. 17: mass and principal moments)
+/// pays for those.
+#[allow(clippy::too_many_arguments)]
+pub fn inverse_dynamics_and_regressor_columns(
     model: &Model,
-    data: &Data,
-    vectors: [&[f64]; 4],
-    include: Option<&[bool]>,
+    data: &mut Data,
+    q: &[f64],
+    qdot: &[f64],
+    v: &[f64],
+    a: &[f64],
+    factorisation: Factorisation,
+    columns: &[ParameterColumns],
 ) -> Result<()> {
+    check_inputs(model, data, [q, qdot, v, a])?;
+    crate::error::check_len("regressor column sets", columns.len(), model.nbodies())?;
+    update_placements(model, data, q);
+    update_gravity_in_body(model, data);
+    slotine_li_pass(model, data, qdot, v, a, factorisation, true, true, None);
+    regressor_from_forward_pass(model, data, factorisation, Selection::Columns(columns));
+    Ok(())
+}
+
+/// Checks the workspace and the four joint-space vectors.
+fn check_inputs(model: &Model, data: &Data, vectors: [&[f64]; 4]) -> Result<()> {
     data.check_matches(model)?;
     for (what, x) in ["q", "qdot", "v", "a"].into_iter().zip(vectors) {
         check_vector(what, x, model.nq())?;
     }
+    Ok(())
+}
+
+/// Checks the body selection (one flag per body).
+fn check_selection(model: &Model, include: Option<&[bool]>) -> Result<()> {
     if let Some(m) = include {
         crate::error::check_len("body selection", m.len(), model.nbodies())?;
     }
@@ -98,32 +207,59 @@ fn regressor_from_forward_pass(
     model: &Model,
     data: &mut Data,
     factorisation: Factorisation,
-    include: Option<&[bool]>,
+    selection: Selection,
 ) {
     for i in 0..model.bodies.len() {
-        if include.is_some_and(|m| !m[i]) {
+        let columns = selection.columns(i);
+        if columns.is_empty() {
             continue;
         }
-        let (vel, wel, acc) = (
-            data.velocity[i],
-            data.reference_velocity[i],
-            data.acceleration[i],
+        parameter_wrenches(
+            factorisation,
+            &data.velocity[i],
+            &data.reference_velocity[i],
+            &data.acceleration[i],
+            columns,
+            &mut data.parameter_force[i],
         );
-        data.parameter_force[i] = parameter_wrenches(factorisation, &vel, &wel, &acc);
     }
-    project_parameter_forces(model, data, include);
+    project_parameter_forces(model, data, selection);
 }
 
-/// The wrench `I(e_k) a + B(I(e_k), v) w` of each unit standard parameter `e_k`, in closed
-/// form (the wrench is linear in the parameters).
+/// The wrench `I(e_k) a + B(I(e_k), v) w` of each unit standard parameter `e_k` in
+/// `columns`, in closed form (the wrench is linear in the parameters), into `out[k]`; the
+/// other entries are left as they are.
 #[inline]
 pub(crate) fn parameter_wrenches(
     factorisation: Factorisation,
     v: &Motion,
     w: &Motion,
     a: &Motion,
-) -> [Force; PARAMETERS_PER_BODY] {
-    let mut out = [Force::zero(); PARAMETERS_PER_BODY];
+    columns: ParameterColumns,
+    out: &mut [Force; PARAMETERS_PER_BODY],
+) {
+    if !columns.has_first_moment() {
+        // Mass and rotational inertia only: no first-moment matrices.
+        let (mass_force, ix, iy, iz) = match factorisation {
+            Factorisation::Christoffel => {
+                let u = *a + v.cross_motion(w) * 0.5;
+                let mf = u.v + (v.w.cross(&w.v) + w.w.cross(&v.v)) * 0.5;
+                (mf, u.w, w.w, v.w)
+            }
+            Factorisation::BodyJacobian => {
+                let om = v.w;
+                (a.v + om.cross(&w.v), a.w + om.cross(&w.w), w.w, om)
+            }
+        };
+        if columns.contains(0) {
+            out[0] = Force {
+                n: Vector3::zeros(),
+                f: mass_force,
+            };
+        }
+        rotational_inertia_wrenches(factorisation, &ix, &iy, &iz, columns, out);
+        return;
+    }
     // Wrench of the first moment h: n = N h, f = F h; of the rotational inertia E:
     // n = E x + c x (E y) + y x (E c) pattern below.
     let (nh, fh, mass_force, ix, iy, iz) = match factorisation {
@@ -167,9 +303,26 @@ pub(crate) fn parameter_wrenches(
             f: fh.column(k).into(),
         };
     }
-    // Symmetric basis order: Ixx, Ixy, Iyy, Ixz, Iyz, Izz.
+    rotational_inertia_wrenches(factorisation, &ix, &iy, &iz, columns, out);
+}
+
+/// The moments of the six unit rotational-inertia parameters in `columns` (columns 4-9,
+/// symmetric basis order Ixx, Ixy, Iyy, Ixz, Iyz, Izz): `n = E ix + 1/2 (iz x E iy + iy x E
+/// iz)` for the Christoffel form, `n = E ix + iz x E iy` for the body-Jacobian form.
+#[inline]
+fn rotational_inertia_wrenches(
+    factorisation: Factorisation,
+    ix: &Vector3<f64>,
+    iy: &Vector3<f64>,
+    iz: &Vector3<f64>,
+    columns: ParameterColumns,
+    out: &mut [Force; PARAMETERS_PER_BODY],
+) {
     const PAIRS: [(usize, usize); 6] = [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)];
     for (k, &(r, c)) in PAIRS.iter().enumerate() {
+        if !columns.contains(4 + k) {
+            continue;
+        }
         let e = |x: &Vector3<f64>| {
             let mut y = Vector3::zeros();
             y[r] += x[c];
@@ -179,41 +332,42 @@ pub(crate) fn parameter_wrenches(
             y
         };
         let n = match factorisation {
-            Factorisation::Christoffel => e(&ix) + (iz.cross(&e(&iy)) + iy.cross(&e(&iz))) * 0.5,
-            Factorisation::BodyJacobian => e(&ix) + iz.cross(&e(&iy)),
+            Factorisation::Christoffel => e(ix) + (iz.cross(&e(iy)) + iy.cross(&e(iz))) * 0.5,
+            Factorisation::BodyJacobian => e(ix) + iz.cross(&e(iy)),
         };
         out[4 + k] = Force {
             n,
             f: Vector3::zeros(),
         };
     }
-    out
 }
 
 /// Maps each body's per-parameter wrenches onto the joints that support the body:
 /// `Y_I[c, 10 b + k] = (S_c expressed in body b) . F_b,k`; the gravity part uses the wrench
 /// `I(e_k) (0, -g_b) = (h x (-g_b), -m g_b)`, so only the mass and first-moment columns are
 /// non-zero: `Y_g[c, m] = -s_v . g_b`, `Y_g[c, h] = s_w x g_b`.
-fn project_parameter_forces(model: &Model, data: &mut Data, include: Option<&[bool]>) {
+fn project_parameter_forces(model: &Model, data: &mut Data, selection: Selection) {
     // Entries outside the sparsity pattern (coordinates not supporting a body, gravity
     // columns of inertia entries, bodies without weight) are zero from `Data::new` and are
-    // never written, so no fill is needed; columns of excluded bodies are zeroed once.
+    // never written, so no fill is needed; columns a previous call wrote and this one does
+    // not compute are zeroed once.
     for b in 0..model.bodies.len() {
         let col0 = b * PARAMETERS_PER_BODY;
-        if include.is_some_and(|m| !m[b]) {
-            if data.regressor_written[b] {
-                for &c in &model.support[b] {
-                    for k in 0..PARAMETERS_PER_BODY {
-                        data.regressor_inertial[(c, col0 + k)] = 0.0;
-                        data.regressor_gravity[(c, col0 + k)] = 0.0;
-                        data.regressor[(c, col0 + k)] = 0.0;
-                    }
+        let columns = selection.columns(b);
+        let stale = data.regressor_written[b].minus(columns);
+        if !stale.is_empty() {
+            for &c in &model.support[b] {
+                for k in stale.iter() {
+                    data.regressor_inertial[(c, col0 + k)] = 0.0;
+                    data.regressor_gravity[(c, col0 + k)] = 0.0;
+                    data.regressor[(c, col0 + k)] = 0.0;
                 }
-                data.regressor_written[b] = false;
             }
+        }
+        data.regressor_written[b] = columns;
+        if columns.is_empty() {
             continue;
         }
-        data.regressor_written[b] = true;
         let pose_b = &data.body_in_world[b];
         let g = data.gravity_in_body[b];
         let weight = model.bodies[b].gravity_enabled;
@@ -233,7 +387,8 @@ fn project_parameter_forces(model: &Model, data: &mut Data, include: Option<&[bo
                 let wg = s.w.cross(&g);
                 gravity[1..4].copy_from_slice(wg.as_slice());
             }
-            for (k, f) in data.parameter_force[b].iter().enumerate() {
+            for k in columns.iter() {
+                let f = &data.parameter_force[b][k];
                 let yi = s.dot(f);
                 let yg = if k < 4 { gravity[k] } else { 0.0 };
                 data.regressor_inertial[(c, col0 + k)] = yi;

@@ -117,6 +117,50 @@ proptest! {
         prop_assert!(max_abs(&(&mk + &mu - &m)) <= 1e-12 * (1.0 + max_abs(&m)));
     }
 
+    /// Regressor of chosen columns per body: the chosen columns bit for bit as the full
+    /// regressor (inertial, gravity and sum), zeros elsewhere, also after a call that wrote
+    /// other columns, and the same torque.
+    #[test]
+    fn chosen_columns_are_those_of_the_full_regressor(
+        (links, q, qd, v, a) in chain_and_state(),
+        masks in proptest::collection::vec(0u16..1024, 8),
+        previous in proptest::collection::vec(0u16..1024, 8),
+    ) {
+        let model = build_chain(&links);
+        let nb = model.nbodies();
+        let set = |bits: u16| {
+            let columns: Vec<usize> = (0..PARAMETERS_PER_BODY).filter(|k| bits >> k & 1 == 1).collect();
+            ParameterColumns::from_columns(&columns)
+        };
+        let chosen: Vec<ParameterColumns> = (0..nb).map(|b| set(masks[b % masks.len()])).collect();
+        let before: Vec<ParameterColumns> = (0..nb).map(|b| set(previous[b % previous.len()])).collect();
+        let mut data = Data::new(&model);
+        for f in FACTORISATIONS {
+            inverse_dynamics_and_regressor(&model, &mut data, &q, &qd, &v, &a, f, None).unwrap();
+            let (tau, y, yi, yg) = (
+                data.tau().clone(),
+                data.regressor().clone(),
+                data.regressor_inertial().clone(),
+                data.regressor_gravity().clone(),
+            );
+            inverse_dynamics_and_regressor_columns(&model, &mut data, &q, &qd, &v, &a, f, &before).unwrap();
+            inverse_dynamics_and_regressor_columns(&model, &mut data, &q, &qd, &v, &a, f, &chosen).unwrap();
+            prop_assert!(data.tau() == &tau);
+            for (b, columns) in chosen.iter().enumerate() {
+                for (k, col) in model.body_parameter_columns(b).enumerate() {
+                    for r in 0..model.nq() {
+                        let keep = |m: &DMatrix<f64>| if columns.contains(k) { m[(r, col)] } else { 0.0 };
+                        prop_assert!(data.regressor()[(r, col)] == keep(&y), "{f:?} Y body {b} column {k}");
+                        prop_assert!(data.regressor_inertial()[(r, col)] == keep(&yi), "{f:?} Y_I");
+                        prop_assert!(data.regressor_gravity()[(r, col)] == keep(&yg), "{f:?} Y_g");
+                    }
+                }
+            }
+        }
+        let short = vec![ParameterColumns::ALL; nb + 1];
+        prop_assert!(inverse_dynamics_and_regressor_columns(&model, &mut data, &q, &qd, &v, &a, FACTORISATIONS[0], &short).is_err());
+    }
+
     /// Frame Jacobian and Jdot qdot agree with finite differences of the frame motion.
     #[test]
     fn frame_kinematics_match_finite_differences((links, q, qd, _v, _a) in chain_and_state()) {
