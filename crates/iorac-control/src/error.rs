@@ -85,23 +85,13 @@ pub type Result<T> = std::result::Result<T, ControlError>;
 
 #[inline]
 pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
-    // The sum of `x - x` is 0 for finite entries and NaN as soon as one is not (one pass,
-    // no branch per entry); the error path finds the first offending entry.
-    if v.iter().fold(0.0, |acc, &x| acc + (x - x)) == 0.0 {
-        Ok(())
-    } else {
-        Err(non_finite(what, v))
-    }
-}
-
-#[cold]
-#[inline(never)]
-fn non_finite(what: &'static str, v: &[f64]) -> ControlError {
-    let index = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
-    ControlError::NonFinite {
-        what,
-        index,
-        value: v.get(index).copied().unwrap_or(f64::NAN),
+    match iorac_dynamics::first_non_finite(v) {
+        None => Ok(()),
+        Some(index) => Err(ControlError::NonFinite {
+            what,
+            index,
+            value: v[index],
+        }),
     }
 }
 

@@ -79,6 +79,8 @@ pub struct TreePlant {
     input_jacobian: DMatrix<f64>,
     /// The regressor columns the blocks use, per body (n_bodies).
     regressor_columns: Vec<ParameterColumns>,
+    /// The frames used as tetrahedron vertices by the blocks, each once, in block order.
+    vertex_frames: Vec<usize>,
     pub(crate) ws: Workspace,
 }
 
@@ -159,9 +161,16 @@ impl TreePlant {
             };
             regressor_columns[body] = regressor_columns[body].union(columns);
         }
+        let mut vertex_frames: Vec<usize> = Vec::new();
+        for &v in blocks.iter().filter_map(|b| b.tetrahedron_vertices()).flatten() {
+            if !vertex_frames.contains(&v) {
+                vertex_frames.push(v);
+            }
+        }
         Ok(Self {
             model,
             blocks,
+            vertex_frames,
             offsets,
             np,
             factorisation,
@@ -236,21 +245,19 @@ impl TreePlant {
                 JointKind::Fixed => {}
             }
         }
-        for b in &self.blocks {
-            let Some(vertices) = b.tetrahedron_vertices() else {
+        for &v in &self.vertex_frames {
+            let frame = &self.model.frames()[v];
+            let out = ws.vertex_gravity[v].as_mut_slice();
+            out.fill(0.0);
+            let Some(body) = frame.body else {
                 continue;
             };
-            for &v in vertices {
-                let frame = &self.model.frames()[v];
-                let out = ws.vertex_gravity[v].as_mut_slice();
-                out.fill(0.0);
-                let Some(pose) = frame.body.and_then(|body| ws.data.body_pose(body)) else {
-                    continue;
-                };
-                let xg = pose.transform_point(&frame.placement.translation).cross(&g);
-                for &c in self.model.frame_support(v) {
-                    out[c] = ws.joint_offset[c] - ws.joint_axis[c].dot(&xg);
-                }
+            let Some(pose) = ws.data.body_pose(body) else {
+                continue;
+            };
+            let xg = pose.transform_point(&frame.placement.translation).cross(&g);
+            for &c in self.model.support(body) {
+                out[c] = ws.joint_offset[c] - ws.joint_axis[c].dot(&xg);
             }
         }
     }

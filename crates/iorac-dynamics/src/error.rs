@@ -158,10 +158,22 @@ pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Resu
     }
 }
 
+/// Index of the first entry of `values` that is NaN or infinite, `None` if all are finite.
+/// The common all-finite case is one pass without a branch per entry: the sum of `x - x`
+/// is 0 for finite entries and NaN as soon as one is not.
+#[inline]
+pub fn first_non_finite(values: &[f64]) -> Option<usize> {
+    if values.iter().fold(0.0, |sum, &x| sum + (x - x)) == 0.0 {
+        None
+    } else {
+        values.iter().position(|x| !x.is_finite())
+    }
+}
+
 /// Checks that every entry of an argument is finite.
 #[inline]
 pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|x| !x.is_finite()) {
+    match first_non_finite(values) {
         None => Ok(()),
         Some(index) => Err(DynamicsError::NonFinite {
             what,
@@ -176,4 +188,27 @@ pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
 pub(crate) fn check_vector(what: &'static str, values: &[f64], expected: usize) -> Result<()> {
     check_len(what, values.len(), expected)?;
     check_finite(what, values)
+}
+
+#[cfg(test)]
+mod finiteness_tests {
+    use super::first_non_finite;
+
+    /// The one-pass check accepts finite slices (also empty, extreme and signed zeros) and
+    /// finds the first NaN or infinity.
+    #[test]
+    fn first_non_finite_finds_the_first_bad_entry() {
+        assert_eq!(first_non_finite(&[]), None);
+        let extreme = [0.0, -0.0, f64::MAX, -f64::MAX, f64::MIN_POSITIVE, 1e-310];
+        assert_eq!(first_non_finite(&extreme), None);
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for at in 0..4 {
+                let mut v = [1.0, -2.0, 3.0, f64::MAX];
+                v[at] = bad;
+                assert_eq!(first_non_finite(&v), Some(at), "{bad} at {at}");
+                v[3] = f64::NAN;
+                assert_eq!(first_non_finite(&v), Some(at.min(3)), "{bad} at {at} and NaN last");
+            }
+        }
+    }
 }

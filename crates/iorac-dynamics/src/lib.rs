@@ -76,7 +76,7 @@ pub use dynamics::{
     generalized_gravity_subset, inertia_matrix, inertia_matrix_subset, inverse_dynamics,
     inverse_dynamics_subset, kinetic_energy, potential_energy,
 };
-pub use error::{DynamicsError, Result};
+pub use error::{first_non_finite, DynamicsError, Result};
 pub use forces::{joint_torque_generalized, point_force_generalized};
 pub use kinematics::{
     body_origin_jacobian, forward_kinematics, frame_jacobian, frame_jdot_qdot, frame_pose,
