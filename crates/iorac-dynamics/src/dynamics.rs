@@ -100,14 +100,23 @@ pub(crate) fn slotine_li_pass(
         let mut f = Force::zero();
         if inertial && included(include, i) && model.massive[i] {
             let inertia = &body.inertia;
-            // With w = v the Christoffel form is v x* I v (the same numbers: the other
-            // terms are exact zeros and halves); the body-Jacobian form has no shortcut.
-            let product = if vel == wel && factorisation == Factorisation::Christoffel {
-                vel.cross_force(&inertia.apply(&vel))
-            } else {
-                inertia.coriolis_wrench(factorisation, &vel, &wel)
+            f = match factorisation {
+                // With w = v the Christoffel form is v x* I v (the same numbers: the other
+                // terms are exact zeros and halves).
+                Factorisation::Christoffel if vel == wel => {
+                    inertia.apply(&acc) + vel.cross_force(&inertia.apply(&vel))
+                }
+                // I a + 1/2 [v x* I w + I (v x w) + w x* I v], with the two products of I
+                // by motions that are not twists added first: I (a + 1/2 v x w) + ...
+                Factorisation::Christoffel => {
+                    let turning = vel.cross_force(&inertia.apply(&wel))
+                        + wel.cross_force(&inertia.apply(&vel));
+                    inertia.apply(&(acc + vel.cross_motion(&wel) * 0.5)) + turning * 0.5
+                }
+                Factorisation::BodyJacobian => {
+                    inertia.apply(&acc) + inertia.coriolis_wrench(factorisation, &vel, &wel)
+                }
             };
-            f = inertia.apply(&acc) + product;
         }
         if gravity {
             f += gravity_wrench(model, data, i, include);
