@@ -309,7 +309,7 @@ pub(crate) fn parameter_wrenches(
 /// The moments of the six unit rotational-inertia parameters in `columns` (columns 4-9,
 /// symmetric basis order Ixx, Ixy, Iyy, Ixz, Iyz, Izz): `n = E ix + 1/2 (iz x E iy + iy x E
 /// iz)` for the Christoffel form, `n = E ix + iz x E iy` for the body-Jacobian form.
-#[inline]
+#[inline(always)]
 fn rotational_inertia_wrenches(
     factorisation: Factorisation,
     ix: &Vector3<f64>,
@@ -319,8 +319,9 @@ fn rotational_inertia_wrenches(
     out: &mut [Force; PARAMETERS_PER_BODY],
 ) {
     const PAIRS: [(usize, usize); 6] = [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)];
+    let all = columns == ParameterColumns::ALL;
     for (k, &(r, c)) in PAIRS.iter().enumerate() {
-        if !columns.contains(4 + k) {
+        if !all && !columns.contains(4 + k) {
             continue;
         }
         let e = |x: &Vector3<f64>| {
@@ -387,14 +388,29 @@ fn project_parameter_forces(model: &Model, data: &mut Data, selection: Selection
                 let wg = s.w.cross(&g);
                 gravity[1..4].copy_from_slice(wg.as_slice());
             }
-            for k in columns.iter() {
-                let f = &data.parameter_force[b][k];
+            let forces = &data.parameter_force[b];
+            let (inertial, full, gravity_part) = (
+                &mut data.regressor_inertial,
+                &mut data.regressor,
+                &mut data.regressor_gravity,
+            );
+            let mut write = |k: usize, f: &Force| {
                 let yi = s.dot(f);
                 let yg = if k < 4 { gravity[k] } else { 0.0 };
-                data.regressor_inertial[(c, col0 + k)] = yi;
-                data.regressor[(c, col0 + k)] = yi + yg;
+                inertial[(c, col0 + k)] = yi;
+                full[(c, col0 + k)] = yi + yg;
                 if k < 4 {
-                    data.regressor_gravity[(c, col0 + k)] = yg;
+                    gravity_part[(c, col0 + k)] = yg;
+                }
+            };
+            if columns == ParameterColumns::ALL {
+                // all columns: a loop of fixed length the compiler unrolls
+                for (k, f) in forces.iter().enumerate() {
+                    write(k, f);
+                }
+            } else {
+                for k in columns.iter() {
+                    write(k, &forces[k]);
                 }
             }
         }
