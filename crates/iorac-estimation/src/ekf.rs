@@ -15,11 +15,14 @@
 //!
 //! `Q` and `R` (both `M×M`) are covariances of the input noise, mapped into the state by
 //! `F_v` and into the residual by `H_w`. All matrices are fixed-size nalgebra types and
-//! the step works in a preallocated workspace: it never allocates. Any non-finite input
+//! the step works in a preallocated workspace: it never allocates. The products with the
+//! Jacobians skip their zero entries ([`crate::sparse`]; the result is the dense product's). Any non-finite input
 //! or intermediate result returns an error and leaves the filter state unchanged.
 
 use nalgebra::{DMatrix, DVector, Dim, Matrix, RawStorage, SMatrix, SVector};
 use thiserror::Error;
+
+use crate::sparse::{dense_times_sparse_transpose, sparse_times_dense, RowPattern};
 
 /// Relative tolerance of the symmetry check of the covariances: `|A_ij - A_ji|` must not
 /// exceed this times the largest absolute entry of `A`.
@@ -294,11 +297,28 @@ struct Workspace<const N: usize, const M: usize, const K: usize> {
     f_v: SMatrix<f64, N, M>,
     h_x: SMatrix<f64, K, N>,
     h_w: SMatrix<f64, K, M>,
+    /// Non-zero patterns of the four Jacobians (found at every step).
+    f_x_pattern: RowPattern<N, N>,
+    f_v_pattern: RowPattern<N, M>,
+    h_x_pattern: RowPattern<K, N>,
+    h_w_pattern: RowPattern<K, M>,
+    /// `F_x P`, then `F_v Q` and `F_v Q F_vᵀ`.
+    f_x_p: SMatrix<f64, N, N>,
+    f_v_q: SMatrix<f64, N, M>,
+    input_process: SMatrix<f64, N, N>,
+    /// `H_x P⁻`, then `H_w R` and `H_w R H_wᵀ`.
+    h_x_p: SMatrix<f64, K, N>,
+    h_w_r: SMatrix<f64, K, M>,
+    input_residual: SMatrix<f64, K, K>,
     p_prior: SMatrix<f64, N, N>,
     /// `P_xy = P⁻ H_xᵀ`.
     p_xy: SMatrix<f64, N, K>,
     /// `P_xyᵀ`, overwritten in place by `Kᵀ = S⁻¹ P_xyᵀ`.
     gain_transpose: SMatrix<f64, K, N>,
+    /// `K`, then `K S` and `K S Kᵀ`.
+    gain: SMatrix<f64, N, K>,
+    gain_s: SMatrix<f64, N, K>,
+    correction: SMatrix<f64, N, N>,
     s: SMatrix<f64, K, K>,
     x_post: SVector<f64, N>,
     p_post: SMatrix<f64, N, N>,
@@ -312,9 +332,22 @@ impl<const N: usize, const M: usize, const K: usize> Workspace<N, M, K> {
             f_v: SMatrix::zeros(),
             h_x: SMatrix::zeros(),
             h_w: SMatrix::zeros(),
+            f_x_pattern: RowPattern::default(),
+            f_v_pattern: RowPattern::default(),
+            h_x_pattern: RowPattern::default(),
+            h_w_pattern: RowPattern::default(),
+            f_x_p: SMatrix::zeros(),
+            f_v_q: SMatrix::zeros(),
+            input_process: SMatrix::zeros(),
+            h_x_p: SMatrix::zeros(),
+            h_w_r: SMatrix::zeros(),
+            input_residual: SMatrix::zeros(),
             p_prior: SMatrix::zeros(),
             p_xy: SMatrix::zeros(),
             gain_transpose: SMatrix::zeros(),
+            gain: SMatrix::zeros(),
+            gain_s: SMatrix::zeros(),
+            correction: SMatrix::zeros(),
             s: SMatrix::zeros(),
             x_post: SVector::zeros(),
             p_post: SMatrix::zeros(),
@@ -401,10 +434,23 @@ where
             });
         }
 
-        // 3. Prior covariance.
-        work.p_prior = work.f_x * self.p * work.f_x.transpose()
-            + work.f_v * self.q * work.f_v.transpose()
-            + self.q_base;
+        // 3. Prior covariance, with the Jacobians' non-zero patterns (constant states are
+        // identity rows of F_x; see crate::sparse).
+        work.f_x_pattern.update(&work.f_x);
+        work.f_v_pattern.update(&work.f_v);
+        work.h_x_pattern.update(&work.h_x);
+        work.h_w_pattern.update(&work.h_w);
+        sparse_times_dense(&work.f_x, &work.f_x_pattern, &self.p, &mut work.f_x_p);
+        dense_times_sparse_transpose(&work.f_x_p, &work.f_x, &work.f_x_pattern, &mut work.p_prior);
+        sparse_times_dense(&work.f_v, &work.f_v_pattern, &self.q, &mut work.f_v_q);
+        dense_times_sparse_transpose(
+            &work.f_v_q,
+            &work.f_v,
+            &work.f_v_pattern,
+            &mut work.input_process,
+        );
+        work.p_prior += &work.input_process;
+        work.p_prior += &self.q_base;
         if !all_finite(work.p_prior.as_slice()) {
             return Err(EkfError::NotFinite {
                 quantity: "prior covariance P⁻",
@@ -412,10 +458,18 @@ where
         }
 
         // 4. Innovation covariance and gain, Kᵀ = S⁻¹ P_xyᵀ (S is symmetric).
-        work.s = work.h_x * work.p_prior * work.h_x.transpose()
-            + work.h_w * self.r * work.h_w.transpose()
-            + self.r_base;
-        work.p_xy = work.p_prior * work.h_x.transpose();
+        sparse_times_dense(&work.h_x, &work.h_x_pattern, &work.p_prior, &mut work.h_x_p);
+        dense_times_sparse_transpose(&work.h_x_p, &work.h_x, &work.h_x_pattern, &mut work.s);
+        sparse_times_dense(&work.h_w, &work.h_w_pattern, &self.r, &mut work.h_w_r);
+        dense_times_sparse_transpose(
+            &work.h_w_r,
+            &work.h_w,
+            &work.h_w_pattern,
+            &mut work.input_residual,
+        );
+        work.s += &work.input_residual;
+        work.s += &self.r_base;
+        dense_times_sparse_transpose(&work.p_prior, &work.h_x, &work.h_x_pattern, &mut work.p_xy);
         work.p_xy.transpose_to(&mut work.gain_transpose);
         if !all_finite(work.s.as_slice()) {
             return Err(EkfError::NotFinite {
@@ -434,7 +488,15 @@ where
         }
 
         // 5. Posterior state (innovation 0 - y).
-        work.x_post = work.x_prior - work.gain_transpose.transpose() * residual;
+        work.gain_transpose.transpose_to(&mut work.gain);
+        work.x_post = work.x_prior;
+        for i in 0..N {
+            let mut correction = 0.0;
+            for k in 0..K {
+                correction += work.gain[(i, k)] * residual[k];
+            }
+            work.x_post[i] -= correction;
+        }
         self.model.post_process(&mut work.x_post)?;
         if !all_finite(work.x_post.as_slice()) {
             return Err(EkfError::NotFinite {
@@ -443,7 +505,10 @@ where
         }
 
         // 6. Posterior covariance, plain form P⁺ = P⁻ - K S Kᵀ.
-        work.p_post = work.p_prior - work.gain_transpose.transpose() * work.s * work.gain_transpose;
+        work.gain.mul_to(&work.s, &mut work.gain_s);
+        work.gain_s
+            .mul_to(&work.gain_transpose, &mut work.correction);
+        work.p_prior.sub_to(&work.correction, &mut work.p_post);
         if self.options.symmetrize_covariance {
             for i in 0..N {
                 for j in (i + 1)..N {

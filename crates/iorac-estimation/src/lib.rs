@@ -7,6 +7,7 @@
 //!   Euler-rate matrix `T(κ)`;
 //! * [`ekf`]: a generic, allocation-free EKF step with input-noise and additive
 //!   auxiliary covariances, validated covariances and typed errors;
+//! * [`sparse`]: products with mostly-zero Jacobians (the EKF's covariance products);
 //! * [`wki`]: the 17-state WKI model with analytic Jacobians, the authors' settings and the
 //!   controller outputs;
 //! * [`imu`]: simulated relative IMU measurements `u = [q_AB; d_AB]`, also from the frames
@@ -38,6 +39,7 @@
 pub mod ekf;
 pub mod imu;
 pub mod quaternion;
+pub mod sparse;
 pub mod wki;
 pub mod wrist_coupling;
 
