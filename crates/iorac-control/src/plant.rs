@@ -262,10 +262,11 @@ impl TreePlant {
                 } => {
                     let eta = frequencies.len();
                     let tt = if *time_in_regressor { t } else { 0.0 };
-                    for (ch, &c) in coordinates.iter().enumerate() {
-                        let base = off + ch * 2 * eta;
-                        for (i, w) in frequencies.iter().enumerate() {
-                            let (s, co) = (w * tt).sin_cos();
+                    // The channels share the frequencies: one sin_cos per frequency.
+                    for (i, w) in frequencies.iter().enumerate() {
+                        let (s, co) = (w * tt).sin_cos();
+                        for (ch, &c) in coordinates.iter().enumerate() {
+                            let base = off + ch * 2 * eta;
                             jp[(base + i, c)] = s;
                             jp[(base + eta + i, c)] = co;
                         }
@@ -353,7 +354,8 @@ impl TreePlant {
         feedforward.copy_from(self.ws.data.tau());
         iorac_dynamics::damping_force(&self.model, qdot, &mut self.ws.damping)?;
         *feedforward += &self.ws.damping;
-        jp.fill(0.0);
+        // On the column-major slice: nalgebra's element iterator costs ~10 instructions an entry.
+        jp.as_mut_slice().fill(0.0);
         self.fill_common_rows(t, qdot, jp);
         let y = &self.ws.data;
         for (b, &off) in self.blocks.iter().zip(&self.offsets) {
