@@ -90,7 +90,7 @@ pub use model_file::{load_constrained_model_file, load_model_file};
 pub use reduction::{
     consistent_state, reduced_dynamics, reduced_input_jacobian, reduced_inverse_dynamics,
     reduced_regressor, solve_dependent_coordinates, tangent_basis, tangent_basis_derivative,
-    NewtonReport, NewtonSettings, ReducedData, Reduction,
+    tangent_basis_rate, NewtonReport, NewtonSettings, ReducedData, Reduction,
 };
 pub use regressor::{inverse_dynamics_and_regressor, link_regressor, regressor, regressor_subset};
 pub use spatial::{

@@ -131,6 +131,10 @@ pub struct ReducedData {
     rhs: DMatrix<f64>,
     step: DMatrix<f64>,
     t: DMatrix<f64>,
+    /// The configuration of the last [`tangent_basis`] (`T` and the LU factors of `J_rho`
+    /// in `t`, `lu`, `pivots` belong to it while `basis_valid`).
+    basis_q: Vec<f64>,
+    basis_valid: bool,
     tdot: DMatrix<f64>,
     product: DMatrix<f64>,
     product2: DMatrix<f64>,
@@ -158,6 +162,8 @@ impl ReducedData {
             rhs: DMatrix::zeros(nd, nr),
             step: DMatrix::zeros(nd, 1),
             t: DMatrix::zeros(n, nr),
+            basis_q: vec![0.0; n],
+            basis_valid: false,
             tdot: DMatrix::zeros(n, nr),
             product: DMatrix::zeros(n, nr),
             product2: DMatrix::zeros(n, nr),
@@ -294,6 +300,7 @@ fn factor_dependent_block(
     reduction: &Reduction,
     rd: &mut ReducedData,
 ) -> Result<()> {
+    rd.basis_valid = false;
     let j = &rd.constraint.jacobian;
     for (col, &c) in reduction.dependent.iter().enumerate() {
         for row in 0..j.nrows() {
@@ -343,6 +350,8 @@ pub fn tangent_basis<'a>(
             rd.t[(c, col)] = -rd.rhs[(row, col)];
         }
     }
+    rd.basis_q.copy_from_slice(q);
+    rd.basis_valid = true;
     Ok(&rd.t)
 }
 
@@ -358,6 +367,41 @@ pub fn tangent_basis_derivative<'a>(
 ) -> Result<&'a DMatrix<f64>> {
     check_vector("qdot", qdot, model.nq())?;
     tangent_basis(model, reduction, rd, q)?;
+    rate_of_current_basis(model, reduction, rd, q, qdot)
+}
+
+/// `Tdot = [0; -J_rho^-1 Jdot(q, qdot) T]` like [`tangent_basis_derivative`], reusing `T`
+/// and the factors of `J_rho` of the last [`tangent_basis`] on `rd` when it was evaluated
+/// at this `q` (bit for bit; on the same model), else evaluating it first. Returns `Tdot`.
+pub fn tangent_basis_rate<'a>(
+    model: &Model,
+    reduction: &Reduction,
+    rd: &'a mut ReducedData,
+    q: &[f64],
+    qdot: &[f64],
+) -> Result<&'a DMatrix<f64>> {
+    check_vector("qdot", qdot, model.nq())?;
+    let current = rd.basis_valid
+        && rd.basis_q.len() == q.len()
+        && rd
+            .basis_q
+            .iter()
+            .zip(q)
+            .all(|(a, b)| a.to_bits() == b.to_bits());
+    if !current {
+        tangent_basis(model, reduction, rd, q)?;
+    }
+    rate_of_current_basis(model, reduction, rd, q, qdot)
+}
+
+/// `Tdot` from `T` and the LU factors of `J_rho` held in `rd` (evaluated at `q`).
+fn rate_of_current_basis<'a>(
+    model: &Model,
+    reduction: &Reduction,
+    rd: &'a mut ReducedData,
+    q: &[f64],
+    qdot: &[f64],
+) -> Result<&'a DMatrix<f64>> {
     reduction
         .constraints
         .jacobian_derivative(model, &mut rd.data, &mut rd.constraint, q, qdot)?;

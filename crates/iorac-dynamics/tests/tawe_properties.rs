@@ -169,3 +169,53 @@ fn closure_at_zero_matches_the_spec() {
         assert!((a - b).abs() <= tol, "r[{k}] = {a:e}, spec {b:e}");
     }
 }
+
+#[test]
+fn tangent_basis_rate_reuses_the_basis_only_at_the_same_configuration() {
+    let mut s = setup();
+    let (q, qd) = consistent(
+        &s.cm.model,
+        &s.reduction,
+        &mut s.rd,
+        [0.2, -0.3],
+        [0.7, -1.1],
+    )
+    .unwrap();
+    let (q2, qd2) = consistent(
+        &s.cm.model,
+        &s.reduction,
+        &mut s.rd,
+        [-0.1, 0.5],
+        [-0.4, 2.0],
+    )
+    .unwrap();
+    let mut fresh = ReducedData::new(&s.cm.model, &s.reduction);
+    let expected = tangent_basis_derivative(&s.cm.model, &s.reduction, &mut fresh, &q, &qd)
+        .unwrap()
+        .clone();
+    let expected2 = tangent_basis_derivative(&s.cm.model, &s.reduction, &mut fresh, &q2, &qd2)
+        .unwrap()
+        .clone();
+    assert_ne!(expected, expected2);
+    // After T at q: the stored factors give the same Tdot, bit for bit.
+    tangent_basis(&s.cm.model, &s.reduction, &mut s.rd, &q).unwrap();
+    let rate = tangent_basis_rate(&s.cm.model, &s.reduction, &mut s.rd, &q, &qd).unwrap();
+    assert_eq!(rate, &expected);
+    // T held at q, Tdot asked at q2: T is evaluated again at q2 first.
+    tangent_basis(&s.cm.model, &s.reduction, &mut s.rd, &q).unwrap();
+    let rate = tangent_basis_rate(&s.cm.model, &s.reduction, &mut s.rd, &q2, &qd2).unwrap();
+    assert_eq!(rate, &expected2);
+    // A Newton solve overwrites the factors: they are not reused afterwards.
+    tangent_basis(&s.cm.model, &s.reduction, &mut s.rd, &q).unwrap();
+    let mut moved = q2.clone();
+    solve_dependent_coordinates(
+        &s.cm.model,
+        &s.reduction,
+        &mut s.rd,
+        &mut moved,
+        &NewtonSettings::default(),
+    )
+    .unwrap();
+    let rate = tangent_basis_rate(&s.cm.model, &s.reduction, &mut s.rd, &q, &qd).unwrap();
+    assert_eq!(rate, &expected);
+}

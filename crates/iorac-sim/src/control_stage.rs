@@ -19,13 +19,13 @@ use iorac_control::{
 use iorac_dynamics::model_file::build_constraints;
 use iorac_dynamics::urdf::rotation_from_rpy;
 use iorac_dynamics::{
-    tangent_basis, DynamicsError, JointConstraint, Model, Pose, ReducedData, Reduction,
+    tangent_basis, tangent_basis_rate, DynamicsError, JointConstraint, Model, Pose, ReducedData,
+    Reduction,
 };
 use iorac_estimation::quaternion::{angle_between, euler_from_quaternion};
 use iorac_estimation::wki::WristGeometry;
 use nalgebra::{DMatrix, Vector3};
 
-use crate::closure_rate::ClosureRate;
 use crate::scenario::description::{
     CoriolisForm, EstimatorDescription, GeometryTargets, JwRule, RunDescription,
 };
@@ -39,7 +39,6 @@ struct ClosureControl {
     model: Model,
     reduction: Reduction,
     rd: ReducedData,
-    rate: ClosureRate,
     motor_jacobian: DMatrix<f64>,
     qdot_full: Vec<f64>,
 }
@@ -175,7 +174,6 @@ fn closure_control(
     let rd = ReducedData::new(model, &reduction);
     let n = model.nq();
     Ok(Some(ClosureControl {
-        rate: ClosureRate::new(n, reduction.dependent().len(), reduction.nr()),
         model: model.clone(),
         rd,
         reduction,
@@ -418,7 +416,8 @@ impl ControlStage {
                     cl.qdot_full[i] = s;
                 }
             }
-            cl.rate.evaluate(
+            // Tdot with the factors of J_rho of the T just evaluated.
+            tangent_basis_rate(
                 &cl.model,
                 &cl.reduction,
                 &mut cl.rd,
@@ -434,7 +433,7 @@ impl ControlStage {
             plant.set_state(
                 &self.q_full,
                 cl.rd.tangent_basis(),
-                cl.rate.value(),
+                cl.rd.tangent_basis_derivative(),
                 &cl.motor_jacobian,
             )?;
             if plant.damping_velocity() == DampingVelocity::External {
