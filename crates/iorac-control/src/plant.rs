@@ -280,10 +280,11 @@ impl TreePlant {
                 } => {
                     let eta = frequencies.len();
                     let tt = if *time_in_regressor { t } else { 0.0 };
-                    for (ch, &c) in coordinates.iter().enumerate() {
-                        let base = off + ch * 2 * eta;
-                        for (i, w) in frequencies.iter().enumerate() {
-                            let (s, co) = (w * tt).sin_cos();
+                    // The channels share the frequencies: one sin_cos per frequency.
+                    for (i, w) in frequencies.iter().enumerate() {
+                        let (s, co) = (w * tt).sin_cos();
+                        for (ch, &c) in coordinates.iter().enumerate() {
+                            let base = off + ch * 2 * eta;
                             jp[(base + i, c)] = s;
                             jp[(base + eta + i, c)] = co;
                         }
