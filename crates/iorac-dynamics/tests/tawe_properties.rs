@@ -169,3 +169,51 @@ fn closure_at_zero_matches_the_spec() {
         assert!((a - b).abs() <= tol, "r[{k}] = {a:e}, spec {b:e}");
     }
 }
+
+/// The one-pass evaluation of the constraints (residual, Jacobian, its derivative and the
+/// velocity product of either kind) gives the numbers of the separate calls, bit for bit,
+/// at consistent and at non-consistent states, from a fresh and from a used workspace.
+#[test]
+fn one_pass_constraint_evaluation_equals_the_separate_calls() {
+    let mut s = setup();
+    let (q0, qd0) = consistent(
+        &s.cm.model,
+        &s.reduction,
+        &mut s.rd,
+        [0.3, -0.6],
+        [1.1, -2.4],
+    )
+    .unwrap();
+    let model = &s.cm.model;
+    let set = &s.cm.constraints;
+    let off: Vec<f64> = q0
+        .iter()
+        .enumerate()
+        .map(|(k, q)| q + 0.01 * k as f64)
+        .collect();
+    let mut used = Data::new(model);
+    for (q, qd) in [(&q0, &qd0), (&off, &qd0)] {
+        for kind in [VelocityProduct::Exact, VelocityProduct::Reference] {
+            let mut data = Data::new(model);
+            let mut separate = ConstraintData::new(model, set);
+            set.residual(model, &mut data, &mut separate, q).unwrap();
+            set.jacobian(model, &mut data, &mut separate, q).unwrap();
+            let kappa = set
+                .velocity_product(model, &mut data, &mut separate, q, qd, kind)
+                .unwrap()
+                .clone();
+            for data in [&mut Data::new(model), &mut used] {
+                let mut one = ConstraintData::new(model, set);
+                let k = set
+                    .evaluate(model, data, &mut one, q, qd, kind)
+                    .unwrap()
+                    .clone();
+                assert_eq!(k, kappa, "{kind:?}");
+                assert_eq!(one.residual(), separate.residual());
+                assert_eq!(one.jacobian(), separate.jacobian());
+                assert_eq!(one.jacobian_derivative(), separate.jacobian_derivative());
+                assert_eq!(one.velocity_product(), separate.velocity_product());
+            }
+        }
+    }
+}

@@ -21,6 +21,11 @@ pub(crate) trait Real:
     fn sqrt(self) -> Self;
     fn sin(self) -> Self;
     fn cos(self) -> Self;
+    /// `(sin, cos)` of `self`: the numbers of [`Real::sin`] and [`Real::cos`], with the
+    /// sine and cosine of the underlying real computed once.
+    fn sin_cos(self) -> (Self, Self) {
+        (self.sin(), self.cos())
+    }
 }
 
 impl Real for f64 {
@@ -35,6 +40,9 @@ impl Real for f64 {
     }
     fn cos(self) -> Self {
         f64::cos(self)
+    }
+    fn sin_cos(self) -> (Self, Self) {
+        f64::sin_cos(self)
     }
 }
 
@@ -116,6 +124,19 @@ impl<T: Real> Real for Dual<T> {
             re: self.re.cos(),
             eps: -(self.re.sin() * self.eps),
         }
+    }
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.re.sin_cos();
+        (
+            Dual {
+                re: s,
+                eps: c * self.eps,
+            },
+            Dual {
+                re: c,
+                eps: -(s * self.eps),
+            },
+        )
     }
 }
 
@@ -205,5 +226,18 @@ impl<T: Real, const N: usize> Real for Jet<T, N> {
             re: self.re.cos(),
             grad: self.grad.map(|g| -(s * g)),
         }
+    }
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.re.sin_cos();
+        (
+            Jet {
+                re: s,
+                grad: self.grad.map(|g| c * g),
+            },
+            Jet {
+                re: c,
+                grad: self.grad.map(|g| -(s * g)),
+            },
+        )
     }
 }

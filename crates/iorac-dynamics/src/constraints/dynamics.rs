@@ -72,9 +72,7 @@ pub fn constrained_forward_dynamics<'a>(
     check_vector("tau", tau, n)?;
     let s = &settings.stabilisation;
     crate::error::check_finite("stabilisation gains", &[s.velocity_gain, s.position_gain])?;
-    constraints.residual(model, data, cdata, q)?;
-    constraints.jacobian(model, data, cdata, q)?;
-    constraints.velocity_product(model, data, cdata, q, qdot, settings.velocity_product)?;
+    constraints.evaluate(model, data, cdata, q, qdot, settings.velocity_product)?;
     let m = constraints.rows();
     // f = tau - (C qdot + g) - D qdot
     let bias = bias_force(model, data, q, qdot)?;

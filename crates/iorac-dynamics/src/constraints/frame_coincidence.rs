@@ -385,4 +385,74 @@ impl Constraint for FrameCoincidence {
         }
         Ok(())
     }
+    /// One pass: kinematics and velocities once, one orientation error (and its rates),
+    /// one visit of the Jacobian columns of each frame for `J` and `Jdot` together (the
+    /// numbers of the three separate calls).
+    fn evaluate(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        qdot: &[f64],
+        residual: &mut [f64],
+        mut jacobian: DMatrixViewMut<'_, f64>,
+        mut jacobian_dot: DMatrixViewMut<'_, f64>,
+    ) -> Result<()> {
+        self.check_model(model, q)?;
+        check_vector("qdot", qdot, model.nq())?;
+        check_len("closure residual", residual.len(), self.rows())?;
+        check_len("closure Jacobian rows", jacobian.nrows(), self.rows())?;
+        check_len("closure Jacobian columns", jacobian.ncols(), model.nq())?;
+        check_len(
+            "closure Jacobian derivative rows",
+            jacobian_dot.nrows(),
+            self.rows(),
+        )?;
+        check_len(
+            "closure Jacobian derivative columns",
+            jacobian_dot.ncols(),
+            model.nq(),
+        )?;
+        update_placements(model, data, q);
+        update_velocities(model, data, qdot);
+        let orow = self.kind.position_rows();
+        if self.kind.position() {
+            let pa = frame_state(model, data, self.frame_a, false).position;
+            let pb = frame_state(model, data, self.frame_b, false).position;
+            residual[..orow].copy_from_slice(&(pa - pb).as_slice()[..orow]);
+        }
+        let maps = if self.kind.orientation() {
+            let err = self.orientation_error(model, data, q);
+            residual[orow..orow + 3].copy_from_slice(&err.e[1..4]);
+            let w_a = frame_state(model, data, self.frame_a, true).angular_velocity;
+            let w_b = frame_state(model, data, self.frame_b, true).angular_velocity;
+            let (ad_a, ad_b) = Self::orientation_rates(&err, &w_a, &w_b);
+            Some([(err.a_a, ad_a), (err.a_b, ad_b)])
+        } else {
+            None
+        };
+        jacobian.fill(0.0);
+        jacobian_dot.fill(0.0);
+        for (side, (frame, sign)) in [(self.frame_a, 1.0), (self.frame_b, -1.0)]
+            .into_iter()
+            .enumerate()
+        {
+            let map = maps.map(|m| m[side]);
+            frame_columns(model, data, frame, true, |c, col| {
+                for k in 0..orow {
+                    jacobian[(k, c)] += sign * col.linear[k];
+                    jacobian_dot[(k, c)] += sign * col.linear_dot[k];
+                }
+                if let Some((a, ad)) = &map {
+                    let w = a * col.angular;
+                    let w_dot = ad * col.angular + a * col.angular_dot;
+                    for k in 0..3 {
+                        jacobian[(orow + k, c)] += w[k];
+                        jacobian_dot[(orow + k, c)] += w_dot[k];
+                    }
+                }
+            });
+        }
+        Ok(())
+    }
 }

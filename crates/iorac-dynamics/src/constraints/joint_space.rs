@@ -33,6 +33,20 @@ pub trait JointSpaceFunction: fmt::Debug + Send + Sync {
             *o = self.partial_rate(q, qdot, c);
         }
     }
+    /// [`JointSpaceFunction::value`] (returned), [`JointSpaceFunction::gradient`] into
+    /// `gradient` and [`JointSpaceFunction::gradient_rate`] into `rate` with the same
+    /// numbers; by default the three calls (a function may compute them together).
+    fn value_gradient_rate(
+        &self,
+        q: &[f64],
+        qdot: &[f64],
+        gradient: &mut [f64],
+        rate: &mut [f64],
+    ) -> f64 {
+        self.gradient(q, gradient);
+        self.gradient_rate(q, qdot, rate);
+        self.value(q)
+    }
 }
 
 /// Most coordinates a function's gradient is computed for in one evaluation
@@ -151,6 +165,52 @@ impl<F: JointSpaceFunction + 'static> Constraint for JointConstraint<F> {
             for &c in coordinates {
                 out[(0, c)] = self.function.partial_rate(q, qdot, c);
             }
+        }
+        Ok(())
+    }
+    /// Value, gradient and gradient rate from one
+    /// [`JointSpaceFunction::value_gradient_rate`] (up to `BATCH` coordinates).
+    fn evaluate(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        qdot: &[f64],
+        residual: &mut [f64],
+        mut jacobian: DMatrixViewMut<'_, f64>,
+        mut jacobian_dot: DMatrixViewMut<'_, f64>,
+    ) -> Result<()> {
+        let coordinates = self.function.coordinates();
+        if coordinates.len() > BATCH {
+            self.residual(model, data, q, residual)?;
+            self.jacobian(model, data, q, jacobian)?;
+            return self.jacobian_derivative(model, data, q, qdot, jacobian_dot);
+        }
+        self.check(model, q)?;
+        check_vector("qdot", qdot, model.nq())?;
+        check_len("joint constraint residual", residual.len(), 1)?;
+        check_len("joint constraint Jacobian rows", jacobian.nrows(), 1)?;
+        check_len(
+            "joint constraint Jacobian columns",
+            jacobian.ncols(),
+            model.nq(),
+        )?;
+        check_len("joint constraint derivative rows", jacobian_dot.nrows(), 1)?;
+        check_len(
+            "joint constraint derivative columns",
+            jacobian_dot.ncols(),
+            model.nq(),
+        )?;
+        let (mut gradient, mut rate) = ([0.0; BATCH], [0.0; BATCH]);
+        let n = coordinates.len();
+        residual[0] =
+            self.function
+                .value_gradient_rate(q, qdot, &mut gradient[..n], &mut rate[..n]);
+        jacobian.fill(0.0);
+        jacobian_dot.fill(0.0);
+        for ((&c, g), r) in coordinates.iter().zip(gradient).zip(rate) {
+            jacobian[(0, c)] = g;
+            jacobian_dot[(0, c)] = r;
         }
         Ok(())
     }
@@ -372,6 +432,25 @@ impl JointSpaceFunction for HalfRotationCoupling {
             }
         }
     }
+    fn value_gradient_rate(
+        &self,
+        q: &[f64],
+        qdot: &[f64],
+        gradient: &mut [f64],
+        rate: &mut [f64],
+    ) -> f64 {
+        match self.coordinates.len() {
+            1 => self.value_gradient_rate_of::<1>(q, qdot, gradient, rate),
+            2 => self.value_gradient_rate_of::<2>(q, qdot, gradient, rate),
+            3 => self.value_gradient_rate_of::<3>(q, qdot, gradient, rate),
+            4 => self.value_gradient_rate_of::<4>(q, qdot, gradient, rate),
+            _ => {
+                self.gradient(q, gradient);
+                self.gradient_rate(q, qdot, rate);
+                self.value(q)
+            }
+        }
+    }
 }
 
 impl HalfRotationCoupling {
@@ -389,7 +468,32 @@ impl HalfRotationCoupling {
     /// The gradient rate from one evaluation (per direction the arithmetic of
     /// `partial_rate`).
     fn gradient_rate_of<const N: usize>(&self, q: &[f64], qdot: &[f64], out: &mut [f64]) {
-        let jet: Jet<Dual<f64>, N> = self.evaluate(|j| {
+        let jet = self.rate_jet::<N>(q, qdot);
+        for (o, g) in out.iter_mut().zip(jet.grad) {
+            *o = g.eps;
+        }
+    }
+    /// Value, gradient and gradient rate from the one evaluation of `gradient_rate_of`:
+    /// its real parts are the arithmetic of `value` (`re.re`) and of `gradient_of`
+    /// (`grad[k].re`) operation for operation, so the numbers are theirs.
+    fn value_gradient_rate_of<const N: usize>(
+        &self,
+        q: &[f64],
+        qdot: &[f64],
+        gradient: &mut [f64],
+        rate: &mut [f64],
+    ) -> f64 {
+        let jet = self.rate_jet::<N>(q, qdot);
+        for ((g, r), d) in gradient.iter_mut().zip(rate.iter_mut()).zip(jet.grad) {
+            *g = d.re;
+            *r = d.eps;
+        }
+        jet.re.re
+    }
+    /// `phi` with each coordinate seeded as `(q + qdot t) + e_j`: value in `re.re`,
+    /// gradient in `grad[j].re`, gradient rate in `grad[j].eps`.
+    fn rate_jet<const N: usize>(&self, q: &[f64], qdot: &[f64]) -> Jet<Dual<f64>, N> {
+        self.evaluate(|j| {
             let c = self.coordinates[j];
             Jet {
                 re: Dual {
@@ -401,9 +505,6 @@ impl HalfRotationCoupling {
                     eps: 0.0,
                 }),
             }
-        });
-        for (o, g) in out.iter_mut().zip(jet.grad) {
-            *o = g.eps;
-        }
+        })
     }
 }

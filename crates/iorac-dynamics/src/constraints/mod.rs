@@ -117,6 +117,39 @@ mod tests {
             assert_eq!(rate[j], coupling.partial_rate(&q, &qdot, c), "rate {c}");
             assert!(gradient[j] != 0.0 && rate[j] != 0.0);
         }
+        // All three from one evaluation: the same numbers.
+        let (mut g, mut r) = ([0.0; 3], [0.0; 3]);
+        let value = coupling.value_gradient_rate(&q, &qdot, &mut g, &mut r);
+        assert_eq!(value.to_bits(), coupling.value(&q).to_bits());
+        assert_eq!((g, r), (gradient, rate));
+    }
+
+    #[test]
+    fn dual_sin_cos_are_sin_and_cos() {
+        let x = Dual {
+            re: Dual { re: 0.7, eps: 1.3 },
+            eps: Dual { re: -0.4, eps: 2.0 },
+        };
+        let (s, c) = x.sin_cos();
+        let (s1, c1) = (x.sin(), x.cos());
+        for (a, b) in [(s, s1), (c, c1)] {
+            assert_eq!(
+                [a.re.re, a.re.eps, a.eps.re, a.eps.eps],
+                [b.re.re, b.re.eps, b.eps.re, b.eps.eps]
+            );
+        }
+        let j: Jet<Dual<f64>, 2> = Jet {
+            re: x.re,
+            grad: [x.eps, Dual { re: 0.5, eps: -1.0 }],
+        };
+        let (s, c) = j.sin_cos();
+        let (s1, c1) = (j.sin(), j.cos());
+        for (a, b) in [(s, s1), (c, c1)] {
+            assert_eq!((a.re.re, a.re.eps), (b.re.re, b.re.eps));
+            for k in 0..2 {
+                assert_eq!((a.grad[k].re, a.grad[k].eps), (b.grad[k].re, b.grad[k].eps));
+            }
+        }
     }
 
     #[test]

@@ -22,7 +22,7 @@ pub(crate) fn quat_constant<T: Real>(a: &Quaternion) -> [T; 4] {
 /// Quaternion of the rotation by `angle` about the unit `axis`: `[cos a/2, sin a/2 axis]`.
 pub(crate) fn quat_axis_angle<T: Real>(axis: &Vector3<f64>, angle: T) -> [T; 4] {
     let half = angle * T::constant(0.5);
-    let (s, c) = (half.sin(), half.cos());
+    let (s, c) = half.sin_cos();
     [
         c,
         s * T::constant(axis.x),

@@ -38,6 +38,25 @@ pub trait Constraint: Any + fmt::Debug + Send + Sync {
         qdot: &[f64],
         out: DMatrixViewMut<'_, f64>,
     ) -> Result<()>;
+    /// [`Constraint::residual`], [`Constraint::jacobian`] and
+    /// [`Constraint::jacobian_derivative`] at `(q, qdot)` in one call, with the same numbers:
+    /// an implementation may share the work of the three (kinematics, orientation error,
+    /// Jacobian columns). By default the three calls.
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        qdot: &[f64],
+        residual: &mut [f64],
+        jacobian: DMatrixViewMut<'_, f64>,
+        jacobian_dot: DMatrixViewMut<'_, f64>,
+    ) -> Result<()> {
+        self.residual(model, data, q, residual)?;
+        self.jacobian(model, data, q, jacobian)?;
+        self.jacobian_derivative(model, data, q, qdot, jacobian_dot)
+    }
 }
 
 /// Which velocity-product term `kappa` the constrained dynamics uses.
@@ -221,12 +240,56 @@ impl ConstraintSet {
             "constraint Jacobian derivative",
             cdata.jacobian_dot.as_slice(),
         )?;
+        self.exact_velocity_product(cdata, qdot);
+        Ok(&cdata.jacobian_dot)
+    }
+
+    /// `kappa = Jdot qdot` from the Jacobian derivative in `cdata`.
+    fn exact_velocity_product(&self, cdata: &mut ConstraintData, qdot: &[f64]) {
         for i in 0..self.rows {
             cdata.velocity_product[i] = (0..self.nq)
                 .map(|k| cdata.jacobian_dot[(i, k)] * qdot[k])
                 .sum();
         }
-        Ok(&cdata.jacobian_dot)
+    }
+
+    /// Everything the constrained dynamics needs at `(q, qdot)` in one pass over the
+    /// constraints ([`Constraint::evaluate`]): the residual, the Jacobian, its derivative
+    /// and the velocity product of kind `kind`, stored in `cdata` (the numbers of
+    /// [`ConstraintSet::residual`], [`ConstraintSet::jacobian`] and
+    /// [`ConstraintSet::velocity_product`], and their errors, in that order); returns the
+    /// velocity product.
+    pub fn evaluate<'a>(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        cdata: &'a mut ConstraintData,
+        q: &[f64],
+        qdot: &[f64],
+        kind: VelocityProduct,
+    ) -> Result<&'a DVector<f64>> {
+        self.check(model, q, Some(qdot))?;
+        cdata.check(self)?;
+        for (c, &o) in self.items.iter().zip(&self.offsets) {
+            let rows = c.rows();
+            c.evaluate(
+                model,
+                data,
+                q,
+                qdot,
+                &mut cdata.residual.as_mut_slice()[o..o + rows],
+                cdata.jacobian.rows_mut(o, rows),
+                cdata.jacobian_dot.rows_mut(o, rows),
+            )?;
+        }
+        finite("constraint residual", cdata.residual.as_slice())?;
+        finite("constraint Jacobian", cdata.jacobian.as_slice())?;
+        finite(
+            "constraint Jacobian derivative",
+            cdata.jacobian_dot.as_slice(),
+        )?;
+        self.exact_velocity_product(cdata, qdot);
+        self.chosen_velocity_product(model, data, cdata, q, qdot, kind)
     }
 
     /// The velocity-product term `kappa` of the chosen kind (exact `Jdot qdot`, or the
@@ -241,6 +304,19 @@ impl ConstraintSet {
         kind: VelocityProduct,
     ) -> Result<&'a DVector<f64>> {
         self.jacobian_derivative(model, data, cdata, q, qdot)?;
+        self.chosen_velocity_product(model, data, cdata, q, qdot, kind)
+    }
+
+    /// The velocity product of kind `kind` after the exact one is in `cdata`.
+    fn chosen_velocity_product<'a>(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        cdata: &'a mut ConstraintData,
+        q: &[f64],
+        qdot: &[f64],
+        kind: VelocityProduct,
+    ) -> Result<&'a DVector<f64>> {
         match kind {
             VelocityProduct::Exact => Ok(&cdata.velocity_product),
             VelocityProduct::Reference => {
