@@ -97,7 +97,7 @@ pub use spatial::{
     parameter_map, Factorisation, Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY,
     PARAMETER_SUFFIXES,
 };
-pub use tree_factor::{tree_factor_in_place, tree_solve_in_place};
+pub use tree_factor::{tree_factor_in_place, tree_solve_in_place, tree_solve_many_in_place};
 pub use urdf::{
     load_urdf_file, load_urdf_str, model_from_urdf_file, model_from_urdf_str, UrdfModel,
     UrdfOptions,

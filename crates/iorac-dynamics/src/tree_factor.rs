@@ -72,6 +72,64 @@ pub fn tree_solve_in_place(model: &Model, factor: &DMatrix<f64>, x: &mut [f64]) 
     }
 }
 
+/// Solves `M X = B` for `width` right-hand sides at once, in place, with the factor of
+/// [`tree_factor_in_place`]. `x` holds `B` by coordinate: entry (coordinate `i`, right-hand
+/// side `j`) at `x[i * width + j]` (`B^T` column-major, e.g. a Jacobian `J` for `B = J^T`),
+/// and receives `X` in the same layout. For each right-hand side the arithmetic of
+/// [`tree_solve_in_place`] operation for operation (the same numbers), with one walk of the
+/// tree's sparsity for all of them and contiguous updates of the `width` entries of a
+/// coordinate. No allocation.
+pub fn tree_solve_many_in_place(
+    model: &Model,
+    factor: &DMatrix<f64>,
+    x: &mut [f64],
+    width: usize,
+) -> Result<()> {
+    let n = model.nq();
+    check_len("inertia factor rows", factor.nrows(), n)?;
+    check_len("inertia factor columns", factor.ncols(), n)?;
+    check_len("right-hand sides of the tree solve", x.len(), n * width)?;
+    let a = factor.as_slice();
+    let ancestors = |i: usize| {
+        let chain = &model.support[model.coordinate_body[i]];
+        &chain[..chain.len() - 1]
+    };
+    // L^T Z = B: from the leaves, each coordinate's entries scaled into its ancestors'.
+    for i in (0..n).rev() {
+        let (head, tail) = x.split_at_mut(i * width);
+        let xi = &tail[..width];
+        let row = &a[i..];
+        for &column in ancestors(i).iter().rev() {
+            let l = row[column * n];
+            let target = &mut head[column * width..(column + 1) * width];
+            for (t, &v) in target.iter_mut().zip(xi) {
+                *t -= l * v;
+            }
+        }
+    }
+    // Y = D^-1 Z.
+    for (i, block) in x.chunks_exact_mut(width.max(1)).enumerate().take(n) {
+        let d = a[i * n + i];
+        for v in block {
+            *v /= d;
+        }
+    }
+    // L X = Y: from the root.
+    for i in 0..n {
+        let (head, tail) = x.split_at_mut(i * width);
+        let xi = &mut tail[..width];
+        let row = &a[i..];
+        for &column in ancestors(i).iter().rev() {
+            let l = row[column * n];
+            let source = &head[column * width..(column + 1) * width];
+            for (t, &v) in xi.iter_mut().zip(source) {
+                *t -= l * v;
+            }
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,6 +191,34 @@ mod tests {
         tree_solve_in_place(&model, &factor, x.as_mut_slice());
         let residual = (&m * &x - &b).amax();
         assert!(residual < 1e-12, "residual {residual}");
+    }
+
+    /// Many right-hand sides at once: the numbers of one solve each, bit for bit.
+    #[test]
+    fn many_right_hand_sides_solve_like_one_each() {
+        let model = tree();
+        let mut data = Data::new(&model);
+        let q = [0.3, -0.7, 1.1, 0.2, -0.4, 0.9];
+        let mut factor = inertia_matrix(&model, &mut data, &q).unwrap().clone();
+        tree_factor_in_place(&model, &mut factor).unwrap();
+        let width = 3;
+        let b = DMatrix::from_fn(width, 6, |j, i| {
+            (i as f64 + 1.0) * 0.7 - j as f64 * 1.3 + 0.1
+        });
+        let mut x = b.clone();
+        tree_solve_many_in_place(&model, &factor, x.as_mut_slice(), width).unwrap();
+        for j in 0..width {
+            let mut one: Vec<f64> = (0..6).map(|i| b[(j, i)]).collect();
+            tree_solve_in_place(&model, &factor, &mut one);
+            for i in 0..6 {
+                assert_eq!(
+                    x[(j, i)].to_bits(),
+                    one[i].to_bits(),
+                    "rhs {j}, coordinate {i}"
+                );
+            }
+        }
+        assert!(tree_solve_many_in_place(&model, &factor, &mut [0.0; 5], 1).is_err());
     }
 
     #[test]

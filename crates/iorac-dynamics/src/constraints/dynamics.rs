@@ -54,7 +54,10 @@ pub struct ConstrainedDynamicsSettings {
 /// `J qddot = -kappa - alpha J qdot - beta r`,
 ///
 /// solved as `Lambda = J M^-1 J^T`, `lambda = Lambda^-1 (-kappa - alpha J qdot - beta r -
-/// J M^-1 f)`, `qddot = M^-1 (f + J^T lambda)`, `f = tau - C qdot - g - D qdot`. With the
+/// J M^-1 f)`, `qddot = M^-1 (f + J^T lambda)`, `f = tau - C qdot - g - D qdot`: one sparse
+/// factorisation of `M` ([`tree_factor_in_place`]), `M^-1 J^T` and `M^-1 f` in one solve
+/// with `m + 1` right-hand sides ([`tree_solve_many_in_place`]), a Cholesky factorisation
+/// of the `m x m` matrix `Lambda`. With the
 /// exact `kappa = Jdot qdot` the residual obeys `rddot + alpha rdot + beta r = 0`. The
 /// multipliers are stored in `cdata` ([`ConstraintData::multipliers`]). Allocation-free.
 #[allow(clippy::too_many_arguments)]
@@ -74,24 +77,44 @@ pub fn constrained_forward_dynamics<'a>(
     crate::error::check_finite("stabilisation gains", &[s.velocity_gain, s.position_gain])?;
     constraints.evaluate(model, data, cdata, q, qdot, settings.velocity_product)?;
     let m = constraints.rows();
-    // f = tau - (C qdot + g) - D qdot
+    // The right-hand sides by coordinate: column c of `solves` is (J[:, c], f_c) with
+    // f = tau - (C qdot + g) - D qdot.
+    let width = m + 1;
     let bias = bias_force(model, data, q, qdot)?;
-    for i in 0..n {
-        cdata.qddot[i] = tau[i] - bias[i] - model.damping[i] * qdot[i];
+    {
+        let solves = cdata.solves.as_mut_slice();
+        let jacobian = cdata.jacobian.as_slice();
+        for c in 0..n {
+            let column = &mut solves[c * width..(c + 1) * width];
+            column[..m].copy_from_slice(&jacobian[c * m..(c + 1) * m]);
+            column[m] = tau[c] - bias[c] - model.damping[c] * qdot[c];
+        }
     }
     let mass = inertia_matrix(model, data, q)?;
     cdata.mass_factor.copy_from(mass);
     tree_factor_in_place(model, &mut cdata.mass_factor)?;
-    // y = M^-1 f (in qddot), X = M^-1 J^T.
-    tree_solve_in_place(model, &cdata.mass_factor, cdata.qddot.as_mut_slice());
+    // All m + 1 solves in one: column c of `solves` becomes ((J M^-1)[:, c], y_c) with
+    // y = M^-1 f (J M^-1 is X^T, X = M^-1 J^T).
+    tree_solve_many_in_place(
+        model,
+        &cdata.mass_factor,
+        cdata.solves.as_mut_slice(),
+        width,
+    )?;
+    let jacobian = cdata.jacobian.as_slice();
+    let solves = cdata.solves.as_slice();
+    let x = |k: usize, j: usize| solves[k * width + j];
+    // Lambda = J X: the lower triangle, all that the Cholesky factorisation reads (the
+    // upper one is left as it is).
     for j in 0..m {
-        let column = &mut cdata.minv_jt.as_mut_slice()[j * n..(j + 1) * n];
-        for (i, x) in column.iter_mut().enumerate() {
-            *x = cdata.jacobian[(j, i)];
+        for i in j..m {
+            let mut sum = 0.0;
+            for k in 0..n {
+                sum += jacobian[k * m + i] * x(k, j);
+            }
+            cdata.delassus[(i, j)] = sum;
         }
-        tree_solve_in_place(model, &cdata.mass_factor, column);
     }
-    mul_into(&cdata.jacobian, &cdata.minv_jt, &mut cdata.delassus);
     // rhs = -kappa - alpha J qdot - beta r - J y
     let kappa = match settings.velocity_product {
         VelocityProduct::Exact => &cdata.velocity_product,
@@ -101,8 +124,8 @@ pub fn constrained_forward_dynamics<'a>(
         let mut jqd = 0.0;
         let mut jy = 0.0;
         for (k, qd) in qdot.iter().enumerate() {
-            jqd += cdata.jacobian[(i, k)] * qd;
-            jy += cdata.jacobian[(i, k)] * cdata.qddot[k];
+            jqd += jacobian[k * m + i] * qd;
+            jy += jacobian[k * m + i] * x(k, m);
         }
         cdata.multipliers[i] =
             -kappa[i] - s.velocity_gain * jqd - s.position_gain * cdata.residual[i] - jy;
@@ -114,9 +137,15 @@ pub fn constrained_forward_dynamics<'a>(
         other => other,
     })?;
     cholesky_solve_in_place(&cdata.delassus, &mut cdata.multipliers);
-    // qddot = y + X lambda
-    cdata
-        .qddot
-        .gemv(1.0, &cdata.minv_jt, &cdata.multipliers, 1.0);
+    // qddot = y + X lambda (the columns of X added in order)
+    let solves = cdata.solves.as_slice();
+    for (c, qddot) in cdata.qddot.iter_mut().enumerate() {
+        let column = &solves[c * width..(c + 1) * width];
+        let mut a = column[m];
+        for (x, lambda) in column[..m].iter().zip(cdata.multipliers.iter()) {
+            a += x * lambda;
+        }
+        *qddot = a;
+    }
     Ok(&cdata.qddot)
 }

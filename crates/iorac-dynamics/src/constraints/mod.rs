@@ -34,7 +34,7 @@ use crate::error::{check_len, check_vector, DynamicsError, Result};
 use crate::kinematics::{update_placements, update_velocities};
 use crate::model::{JointKind, Model};
 use crate::spatial::skew;
-use crate::tree_factor::{tree_factor_in_place, tree_solve_in_place};
+use crate::tree_factor::{tree_factor_in_place, tree_solve_many_in_place};
 
 /// A unit quaternion `[w, x, y, z]` (scalar first, Hamilton product; docs/models/tawe.md#conventions).
 pub type Quaternion = [f64; 4];

@@ -357,7 +357,9 @@ pub struct ConstraintData {
     pub(crate) velocity_product: DVector<f64>,
     pub(crate) reference_velocity_product: DVector<f64>,
     pub(crate) mass_factor: DMatrix<f64>,
-    pub(crate) minv_jt: DMatrix<f64>,
+    /// By coordinate (column c): `J[:, c]` and `f_c`, then after the solve `X^T[:, c]`
+    /// (`X = M^-1 J^T`) and `(M^-1 f)_c` ([`constrained_forward_dynamics`]).
+    pub(crate) solves: DMatrix<f64>,
     pub(crate) delassus: DMatrix<f64>,
     pub(crate) multipliers: DVector<f64>,
     pub(crate) qddot: DVector<f64>,
@@ -374,7 +376,7 @@ impl ConstraintData {
             velocity_product: DVector::zeros(m),
             reference_velocity_product: DVector::zeros(m),
             mass_factor: DMatrix::zeros(n, n),
-            minv_jt: DMatrix::zeros(n, m),
+            solves: DMatrix::zeros(m + 1, n),
             delassus: DMatrix::zeros(m, m),
             multipliers: DVector::zeros(m),
             qddot: DVector::zeros(n),
