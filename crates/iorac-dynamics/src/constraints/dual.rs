@@ -26,6 +26,12 @@ pub(crate) trait Real:
     fn sin_cos(self) -> (Self, Self) {
         (self.sin(), self.cos())
     }
+    /// `self * constant(x)` without the products with the constant's zero derivatives: the
+    /// same numbers (up to the sign of a zero derivative).
+    fn scale(self, x: f64) -> Self;
+    /// `self * self` with the product rule's two equal terms computed once (`a b + b a` is
+    /// `2 (a b)` exactly): the same numbers.
+    fn square(self) -> Self;
 }
 
 impl Real for f64 {
@@ -43,6 +49,12 @@ impl Real for f64 {
     }
     fn sin_cos(self) -> (Self, Self) {
         f64::sin_cos(self)
+    }
+    fn scale(self, x: f64) -> Self {
+        self * x
+    }
+    fn square(self) -> Self {
+        self * self
     }
 }
 
@@ -137,6 +149,19 @@ impl<T: Real> Real for Dual<T> {
                 eps: -(s * self.eps),
             },
         )
+    }
+    fn scale(self, x: f64) -> Self {
+        Dual {
+            re: self.re.scale(x),
+            eps: self.eps.scale(x),
+        }
+    }
+    fn square(self) -> Self {
+        let cross = self.re * self.eps;
+        Dual {
+            re: self.re.square(),
+            eps: cross + cross,
+        }
     }
 }
 
@@ -239,5 +264,20 @@ impl<T: Real, const N: usize> Real for Jet<T, N> {
                 grad: self.grad.map(|g| -(s * g)),
             },
         )
+    }
+    fn scale(self, x: f64) -> Self {
+        Jet {
+            re: self.re.scale(x),
+            grad: self.grad.map(|g| g.scale(x)),
+        }
+    }
+    fn square(self) -> Self {
+        Jet {
+            re: self.re.square(),
+            grad: self.grad.map(|g| {
+                let cross = self.re * g;
+                cross + cross
+            }),
+        }
     }
 }

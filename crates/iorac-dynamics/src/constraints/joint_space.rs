@@ -352,23 +352,24 @@ impl HalfRotationCoupling {
     fn evaluate<T: Real>(&self, angle: impl Fn(usize) -> T) -> T {
         let mut mu = quat_axis_angle(&self.axes[0], angle(0));
         for k in 1..self.axes.len() {
-            mu = quat_mul(mu, quat_constant(&self.placements[k - 1]));
+            mu = quat_mul_constant(mu, &self.placements[k - 1]);
             mu = quat_mul(mu, quat_axis_angle(&self.axes[k], angle(k)));
         }
-        // Principal square root of mu.
-        let half = T::constant(0.5);
-        let w = ((T::constant(1.0) + mu[0]) * half).sqrt();
+        // Principal square root of mu (products with constants as `scale`, squares as
+        // `square`: the numbers of the plain products, with less work for the
+        // derivative scalars).
+        let w = (T::constant(1.0) + mu[0]).scale(0.5).sqrt();
         let d = w + w;
         let r = [w, mu[1] / d, mu[2] / d, mu[3] / d];
+        let squares = r.map(T::square);
         // sin(roll) and sin(yaw) of the zyx angles of r (sin atan2(a, b) = a / hypot(a, b)).
-        let two = T::constant(2.0);
-        let ax = two * (r[2] * r[3] + r[0] * r[1]);
-        let bx = r[0] * r[0] - r[1] * r[1] - r[2] * r[2] + r[3] * r[3];
-        let az = two * (r[1] * r[2] + r[0] * r[3]);
-        let bz = r[0] * r[0] + r[1] * r[1] - r[2] * r[2] - r[3] * r[3];
-        let sin_x = ax / (ax * ax + bx * bx).sqrt();
-        let sin_z = az / (az * az + bz * bz).sqrt();
-        T::constant(self.gain) * sin_x * sin_z - mu[2]
+        let ax = (r[2] * r[3] + r[0] * r[1]).scale(2.0);
+        let bx = squares[0] - squares[1] - squares[2] + squares[3];
+        let az = (r[1] * r[2] + r[0] * r[3]).scale(2.0);
+        let bz = squares[0] + squares[1] - squares[2] - squares[3];
+        let sin_x = ax / (ax.square() + bx.square()).sqrt();
+        let sin_z = az / (az.square() + bz.square()).sqrt();
+        sin_x.scale(self.gain) * sin_z - mu[2]
     }
 }
 

@@ -125,6 +125,40 @@ mod tests {
     }
 
     #[test]
+    fn dual_shortcuts_equal_the_general_operations() {
+        let j: Jet<Dual<f64>, 2> = Jet {
+            re: Dual { re: 0.7, eps: 1.3 },
+            grad: [Dual { re: -0.4, eps: 2.0 }, Dual { re: 0.5, eps: -1.1 }],
+        };
+        let flat = |x: Jet<Dual<f64>, 2>| {
+            [
+                x.re.re,
+                x.re.eps,
+                x.grad[0].re,
+                x.grad[0].eps,
+                x.grad[1].re,
+                x.grad[1].eps,
+            ]
+        };
+        // == on the numbers (a scale may differ from the product in the sign of a zero)
+        assert_eq!(flat(j.scale(-0.3)), flat(j * Jet::constant(-0.3)));
+        assert_eq!(flat(j.square()), flat(j * j));
+        let a = [j, j.sin(), j.scale(0.2), -j];
+        let b = [0.9, -0.1, 0.3, 0.2];
+        let (p, r) = (
+            quat_mul_constant(a, &b),
+            quat_mul(a, quat_constant_for_test(&b)),
+        );
+        for k in 0..4 {
+            assert_eq!(flat(p[k]), flat(r[k]));
+        }
+    }
+
+    fn quat_constant_for_test<T: Real>(a: &Quaternion) -> [T; 4] {
+        a.map(T::constant)
+    }
+
+    #[test]
     fn dual_sin_cos_are_sin_and_cos() {
         let x = Dual {
             re: Dual { re: 0.7, eps: 1.3 },

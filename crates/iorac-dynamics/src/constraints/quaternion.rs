@@ -15,20 +15,22 @@ pub(crate) fn quat_mul<T: Real>(a: [T; 4], b: [T; 4]) -> [T; 4] {
     ]
 }
 
-pub(crate) fn quat_constant<T: Real>(a: &Quaternion) -> [T; 4] {
-    a.map(T::constant)
+/// `a ⊗ b` for a constant `b`: [`quat_mul`] with `b` as constants, each product a
+/// [`Real::scale`] (the same numbers up to the sign of a zero derivative).
+pub(crate) fn quat_mul_constant<T: Real>(a: [T; 4], b: &Quaternion) -> [T; 4] {
+    [
+        a[0].scale(b[0]) - a[1].scale(b[1]) - a[2].scale(b[2]) - a[3].scale(b[3]),
+        a[0].scale(b[1]) + a[1].scale(b[0]) + a[2].scale(b[3]) - a[3].scale(b[2]),
+        a[0].scale(b[2]) - a[1].scale(b[3]) + a[2].scale(b[0]) + a[3].scale(b[1]),
+        a[0].scale(b[3]) + a[1].scale(b[2]) - a[2].scale(b[1]) + a[3].scale(b[0]),
+    ]
 }
 
 /// Quaternion of the rotation by `angle` about the unit `axis`: `[cos a/2, sin a/2 axis]`.
 pub(crate) fn quat_axis_angle<T: Real>(axis: &Vector3<f64>, angle: T) -> [T; 4] {
-    let half = angle * T::constant(0.5);
+    let half = angle.scale(0.5);
     let (s, c) = half.sin_cos();
-    [
-        c,
-        s * T::constant(axis.x),
-        s * T::constant(axis.y),
-        s * T::constant(axis.z),
-    ]
+    [c, s.scale(axis.x), s.scale(axis.y), s.scale(axis.z)]
 }
 
 pub(crate) fn quat_normalize(a: Quaternion) -> Quaternion {
