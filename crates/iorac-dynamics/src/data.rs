@@ -79,8 +79,6 @@ pub struct Data {
     pub(crate) jacobian: DMatrix<f64>,
     /// Joint accelerations of forward dynamics.
     pub(crate) qddot: DVector<f64>,
-    /// Zero joint-space vector.
-    pub(crate) zeros: DVector<f64>,
 }
 
 impl Data {
@@ -124,7 +122,6 @@ impl Data {
             regressor: DMatrix::zeros(nq, np),
             jacobian: DMatrix::zeros(6, nq),
             qddot: DVector::zeros(nq),
-            zeros: DVector::zeros(nq),
         }
     }
 

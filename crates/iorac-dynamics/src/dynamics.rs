@@ -188,20 +188,44 @@ pub fn bias_force<'a>(
     check_state(model, q, qdot)?;
     update_local_placements(model, data, q);
     update_gravity_in_body(model, data);
-    let zeros = std::mem::take(&mut data.zeros);
-    slotine_li_pass(
-        model,
-        data,
-        qdot,
-        qdot,
-        zeros.as_slice(),
-        Factorisation::Christoffel,
-        true,
-        true,
-        None,
-    );
-    data.zeros = zeros;
+    bias_pass(model, data, qdot);
     Ok(&data.tau)
+}
+
+/// [`slotine_li_pass`] with `v = qdot`, `a = 0`, all bodies, inertial and gravity terms
+/// (local placements and gravity in the bodies current), written for that case: the
+/// reference twists are the twists (not propagated again, stored as they are) and the
+/// velocity product is `v x* I v` (the Christoffel form's shortcut for `w = v`). The same
+/// operations on the same numbers, so the same `data.tau`.
+pub(crate) fn bias_pass(model: &Model, data: &mut Data, qdot: &[f64]) {
+    for (i, body) in model.bodies.iter().enumerate() {
+        let x = &data.body_in_parent[i];
+        let (mut vel, mut acc) = match body.parent {
+            Some(p) => (
+                x.motion_to_child(&data.velocity[p]),
+                x.motion_to_child(&data.acceleration[p]),
+            ),
+            None => (Motion::zero(), Motion::zero()),
+        };
+        if let Some(c) = body.joint.coordinate {
+            let s = &model.joint_motions[i];
+            s.add_scaled(&mut vel, qdot[c]);
+            // a = 0 added as in the general pass (it can turn a -0 into +0)
+            s.add_scaled(&mut acc, 0.0);
+            acc = acc + s.cross_scaled(&vel, qdot[c]);
+        }
+        data.velocity[i] = vel;
+        data.reference_velocity[i] = vel;
+        data.acceleration[i] = acc;
+        let mut f = Force::zero();
+        if model.massive[i] {
+            let inertia = &body.inertia;
+            f = inertia.apply(&acc) + vel.cross_force(&inertia.apply(&vel));
+        }
+        f += gravity_wrench(model, data, i, None);
+        data.force[i] = f;
+    }
+    backward_pass(model, data);
 }
 
 /// Generalized gravity g(q) (left-hand side: `M qddot + C qdot + g = tau`), from the weight
@@ -524,6 +548,36 @@ mod tests {
             b.add_body(spec).unwrap();
         }
         b.build()
+    }
+
+    /// The bias pass gives the numbers of the general Slotine-Li pass with `v = qdot`,
+    /// `a = 0`, bit for bit.
+    #[test]
+    fn bias_pass_equals_the_general_pass() {
+        let model = tree();
+        let mut data = Data::new(&model);
+        let q = [0.3, -0.7, 1.1, 0.4, 0.25, -1.3];
+        let qdot = [1.2, -0.4, 0.0, 2.5, -0.8, 0.6];
+        let zeros = [0.0; 6];
+        update_local_placements(&model, &mut data, &q);
+        update_gravity_in_body(&model, &mut data);
+        slotine_li_pass(
+            &model,
+            &mut data,
+            &qdot,
+            &qdot,
+            &zeros,
+            Factorisation::Christoffel,
+            true,
+            true,
+            None,
+        );
+        let general = data.tau.clone();
+        data.tau.fill(f64::NAN);
+        bias_pass(&model, &mut data, &qdot);
+        for (a, b) in data.tau.iter().zip(general.iter()) {
+            assert_eq!(a.to_bits(), b.to_bits(), "{} vs {general}", data.tau);
+        }
     }
 
     /// The CRBA in body coordinates and in world coordinates give the same M (to
