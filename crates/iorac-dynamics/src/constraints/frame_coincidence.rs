@@ -314,7 +314,7 @@ impl Constraint for FrameCoincidence {
         check_len("closure Jacobian rows", out.nrows(), self.rows())?;
         check_len("closure Jacobian columns", out.ncols(), model.nq())?;
         update_placements(model, data, q);
-        out.fill(0.0);
+        zero_rows(&mut out);
         let err = self
             .kind
             .orientation()
@@ -355,7 +355,7 @@ impl Constraint for FrameCoincidence {
         )?;
         update_placements(model, data, q);
         update_velocities(model, data, qdot);
-        out.fill(0.0);
+        zero_rows(&mut out);
         let orow = self.kind.position_rows();
         let maps = if self.kind.orientation() {
             let err = self.orientation_error(model, data, q);
@@ -431,8 +431,8 @@ impl Constraint for FrameCoincidence {
         } else {
             None
         };
-        jacobian.fill(0.0);
-        jacobian_dot.fill(0.0);
+        zero_rows(&mut jacobian);
+        zero_rows(&mut jacobian_dot);
         for (side, (frame, sign)) in [(self.frame_a, 1.0), (self.frame_b, -1.0)]
             .into_iter()
             .enumerate()

@@ -120,7 +120,7 @@ impl<F: JointSpaceFunction + 'static> Constraint for JointConstraint<F> {
         self.check(model, q)?;
         check_len("joint constraint Jacobian rows", out.nrows(), 1)?;
         check_len("joint constraint Jacobian columns", out.ncols(), model.nq())?;
-        out.fill(0.0);
+        zero_rows(&mut out);
         let coordinates = self.function.coordinates();
         if coordinates.len() <= BATCH {
             let mut gradient = [0.0; BATCH];
@@ -152,7 +152,7 @@ impl<F: JointSpaceFunction + 'static> Constraint for JointConstraint<F> {
             out.ncols(),
             model.nq(),
         )?;
-        out.fill(0.0);
+        zero_rows(&mut out);
         let coordinates = self.function.coordinates();
         if coordinates.len() <= BATCH {
             let mut rate = [0.0; BATCH];
@@ -206,8 +206,8 @@ impl<F: JointSpaceFunction + 'static> Constraint for JointConstraint<F> {
         residual[0] =
             self.function
                 .value_gradient_rate(q, qdot, &mut gradient[..n], &mut rate[..n]);
-        jacobian.fill(0.0);
-        jacobian_dot.fill(0.0);
+        zero_rows(&mut jacobian);
+        zero_rows(&mut jacobian_dot);
         for ((&c, g), r) in coordinates.iter().zip(gradient).zip(rate) {
             jacobian[(0, c)] = g;
             jacobian_dot[(0, c)] = r;

@@ -336,6 +336,15 @@ impl ConstraintSet {
     }
 }
 
+/// Zeroes a block of rows of a column-major matrix column by column: each column of the
+/// view is contiguous, so this is a slice fill where a fill of the whole view walks its
+/// strides element by element.
+pub(crate) fn zero_rows(view: &mut DMatrixViewMut<'_, f64>) {
+    for c in 0..view.ncols() {
+        view.column_mut(c).as_mut_slice().fill(0.0);
+    }
+}
+
 pub(crate) fn finite(what: &'static str, values: &[f64]) -> Result<()> {
     match values.iter().position(|x| !x.is_finite()) {
         None => Ok(()),
