@@ -192,6 +192,38 @@ pub fn frame_jacobian<'a>(
     Ok(&data.jacobian)
 }
 
+/// The rotational Jacobian of frame `frame` at `q` along the world axis `axis`:
+/// `out[c] = axis . J_w[:, c]`, the rate of rotation of the frame about `axis` per unit rate
+/// of coordinate `c` (`R a_c . axis` for a revolute joint of body axis `a_c` supporting the
+/// frame, 0 otherwise). The numbers of the dot products of `axis` with the angular rows of
+/// [`frame_jacobian`], without the linear rows. `out` has one entry per coordinate.
+pub fn frame_angular_jacobian_along(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    frame: usize,
+    axis: &Vector3<f64>,
+    out: &mut [f64],
+) -> Result<()> {
+    data.check_matches(model)?;
+    check_vector("q", q, model.nq())?;
+    check_len("angular Jacobian row", out.len(), model.nq())?;
+    let f = frame_checked(model, frame)?;
+    update_placements(model, data, q);
+    out.fill(0.0);
+    let Some(body) = f.body else {
+        return Ok(());
+    };
+    for &c in &model.support[body] {
+        let bc = model.coordinate_body[c];
+        if let JointKind::Revolute { axis: joint_axis } = model.bodies[bc].joint.kind {
+            let a = data.body_in_world[bc].rotation * joint_axis;
+            out[c] = a.dot(axis);
+        }
+    }
+    Ok(())
+}
+
 /// Jacobian of a world point rigidly attached to body `body` (the world for `None`;
 /// placements current): column `c` is `(a x (p - o), a)` for a revolute joint of world axis
 /// `a` through `o`, `(a, 0)` for a prismatic joint.
@@ -288,6 +320,63 @@ pub fn body_origin_jacobian<'a>(
 mod tests {
     use super::*;
     use crate::{BodySpec, ModelBuilder, SpatialInertia};
+
+    /// The angular Jacobian along an axis is the axis times the angular rows of the frame
+    /// Jacobian (bit for bit on the supporting coordinates, zero elsewhere).
+    #[test]
+    fn angular_jacobian_along_an_axis_is_the_projected_frame_jacobian() {
+        let inertia = SpatialInertia::from_com(
+            1.0,
+            Vector3::new(0.1, 0.0, 0.0),
+            nalgebra::Matrix3::identity() * 0.01,
+        );
+        let mut b = ModelBuilder::new();
+        b.add_body(BodySpec::revolute(
+            "a",
+            None,
+            Pose::identity(),
+            Vector3::new(0.0, 0.6, 0.8),
+            inertia,
+        ))
+        .unwrap();
+        let elbow = Pose::from_translation(Vector3::new(0.5, 0.0, 0.0));
+        b.add_body(BodySpec::prismatic(
+            "p",
+            Some("a"),
+            elbow,
+            Vector3::x(),
+            inertia,
+        ))
+        .unwrap();
+        b.add_body(BodySpec::revolute(
+            "b",
+            Some("p"),
+            elbow,
+            Vector3::y(),
+            inertia,
+        ))
+        .unwrap();
+        let tip = Pose::from_translation(Vector3::new(0.2, 0.1, 0.0));
+        b.add_frame("on_a", "a", tip).unwrap();
+        b.add_frame("tip", "b", tip).unwrap();
+        let model = b.build();
+        let mut data = Data::new(&model);
+        let q = [0.4, 0.2, -0.3];
+        let axis = Vector3::new(0.3, -0.5, 0.8).normalize();
+        assert!(model.frames.len() >= 2, "the two frames");
+        for frame in 0..model.frames.len() {
+            let mut row = [f64::NAN; 3];
+            frame_angular_jacobian_along(&model, &mut data, &q, frame, &axis, &mut row).unwrap();
+            let j = frame_jacobian(&model, &mut data, &q, frame).unwrap();
+            for c in 0..3 {
+                let w = Vector3::new(j[(3, c)], j[(4, c)], j[(5, c)]);
+                assert_eq!(row[c], w.dot(&axis), "frame {frame}, coordinate {c}");
+            }
+        }
+        assert!(
+            frame_angular_jacobian_along(&model, &mut data, &q, 0, &axis, &mut [0.0; 2]).is_err()
+        );
+    }
 
     fn arm() -> Model {
         let inertia = SpatialInertia::from_com(

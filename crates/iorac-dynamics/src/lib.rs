@@ -79,8 +79,8 @@ pub use dynamics::{
 pub use error::{DynamicsError, Result};
 pub use forces::{joint_torque_generalized, point_force_generalized};
 pub use kinematics::{
-    body_origin_jacobian, forward_kinematics, frame_jacobian, frame_jdot_qdot, frame_pose,
-    frame_velocity,
+    body_origin_jacobian, forward_kinematics, frame_angular_jacobian_along, frame_jacobian,
+    frame_jdot_qdot, frame_pose, frame_velocity,
 };
 pub use model::{
     check_physical_inertia, Body, BodySpec, Frame, Joint, JointKind, JointLimits, MergedLink,

@@ -8,9 +8,10 @@
 //! torques on the true model. Allocation-free after construction.
 
 use iorac_dynamics::{
-    consistent_state, constrained_forward_dynamics, forward_dynamics, frame_jacobian, frame_pose,
-    inverse_dynamics, reduced_dynamics, ConstrainedDynamicsSettings, ConstraintData, ConstraintSet,
-    Data, DynamicsError, Factorisation, Model, NewtonSettings, ReducedData, Reduction,
+    consistent_state, constrained_forward_dynamics, forward_dynamics, frame_angular_jacobian_along,
+    frame_pose, inverse_dynamics, reduced_dynamics, ConstrainedDynamicsSettings, ConstraintData,
+    ConstraintSet, Data, DynamicsError, Factorisation, Model, NewtonSettings, ReducedData,
+    Reduction,
 };
 use nalgebra::{DMatrix, Vector3};
 
@@ -46,6 +47,8 @@ pub struct SimulatedPlant {
     motor_identity: bool,
     user: Vec<UserTorque>,
     user_jacobian: DMatrix<f64>,
+    /// One row of `user_jacobian` (`axis_k^T J_w`).
+    user_row: Vec<f64>,
     reduced_user: DMatrix<f64>,
     tau: Vec<f64>,
     accel: Vec<f64>,
@@ -77,6 +80,7 @@ impl SimulatedPlant {
             motor_identity,
             user: description.user_torques.clone(),
             user_jacobian: DMatrix::zeros(nu_user, n),
+            user_row: vec![0.0; n],
             reduced_user: DMatrix::zeros(m, nu_user.max(m)),
             tau: vec![0.0; n],
             accel: vec![0.0; m],
@@ -101,20 +105,20 @@ impl SimulatedPlant {
             return Ok(());
         }
         iorac_dynamics::forward_kinematics(&self.model, &mut self.data, q)?;
-        let n = self.model.nq();
-        let mut last_frame = usize::MAX;
         for k in 0..self.user.len() {
             let u = &self.user[k];
             let axis: Vector3<f64> =
                 frame_pose(&self.model, &self.data, u.axis_frame)?.rotation * u.axis;
-            if u.body_frame != last_frame {
-                frame_jacobian(&self.model, &mut self.data, q, u.body_frame)?;
-                last_frame = u.body_frame;
-            }
-            let j = self.data.jacobian();
-            for c in 0..n {
-                let w = Vector3::new(j[(3, c)], j[(4, c)], j[(5, c)]);
-                self.user_jacobian[(k, c)] = w.dot(&axis);
+            frame_angular_jacobian_along(
+                &self.model,
+                &mut self.data,
+                q,
+                u.body_frame,
+                &axis,
+                &mut self.user_row,
+            )?;
+            for (c, &j) in self.user_row.iter().enumerate() {
+                self.user_jacobian[(k, c)] = j;
             }
         }
         Ok(())
