@@ -101,18 +101,27 @@ pub fn constrained_forward_dynamics<'a>(
         cdata.solves.as_mut_slice(),
         width,
     )?;
-    let jacobian = cdata.jacobian.as_slice();
-    let solves = cdata.solves.as_slice();
-    let x = |k: usize, j: usize| solves[k * width + j];
+    // By constraint row: J^T (column i is row i of J) and [X y] (column j is X[:, j], the
+    // last one y), so that each entry below is a dot product of contiguous slices, its sum
+    // over the coordinates k in ascending order.
+    cdata.jacobian.transpose_to(&mut cdata.jacobian_rows);
+    cdata.solves.transpose_to(&mut cdata.solution_columns);
+    let jacobian_rows = cdata.jacobian_rows.as_slice();
+    let solution_columns = cdata.solution_columns.as_slice();
+    let row_of_j = |i: usize| &jacobian_rows[i * n..(i + 1) * n];
+    let column_of_x = |j: usize| &solution_columns[j * n..(j + 1) * n];
+    let dot = |a: &[f64], b: &[f64]| {
+        let mut sum = 0.0;
+        for (x, y) in a.iter().zip(b) {
+            sum += x * y;
+        }
+        sum
+    };
     // Lambda = J X: the lower triangle, all that the Cholesky factorisation reads (the
     // upper one is left as it is).
     for j in 0..m {
         for i in j..m {
-            let mut sum = 0.0;
-            for k in 0..n {
-                sum += jacobian[k * m + i] * x(k, j);
-            }
-            cdata.delassus[(i, j)] = sum;
+            cdata.delassus[(i, j)] = dot(row_of_j(i), column_of_x(j));
         }
     }
     // rhs = -kappa - alpha J qdot - beta r - J y
@@ -121,12 +130,8 @@ pub fn constrained_forward_dynamics<'a>(
         VelocityProduct::Reference => &cdata.reference_velocity_product,
     };
     for i in 0..m {
-        let mut jqd = 0.0;
-        let mut jy = 0.0;
-        for (k, qd) in qdot.iter().enumerate() {
-            jqd += jacobian[k * m + i] * qd;
-            jy += jacobian[k * m + i] * x(k, m);
-        }
+        let jqd = dot(row_of_j(i), qdot);
+        let jy = dot(row_of_j(i), column_of_x(m));
         cdata.multipliers[i] =
             -kappa[i] - s.velocity_gain * jqd - s.position_gain * cdata.residual[i] - jy;
     }

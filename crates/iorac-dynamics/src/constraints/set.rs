@@ -369,6 +369,9 @@ pub struct ConstraintData {
     /// By coordinate (column c): `J[:, c]` and `f_c`, then after the solve `X^T[:, c]`
     /// (`X = M^-1 J^T`) and `(M^-1 f)_c` ([`constrained_forward_dynamics`]).
     pub(crate) solves: DMatrix<f64>,
+    /// `J^T` (n x m) and `solves^T` (n x (m + 1)): the same numbers by constraint row.
+    pub(crate) jacobian_rows: DMatrix<f64>,
+    pub(crate) solution_columns: DMatrix<f64>,
     pub(crate) delassus: DMatrix<f64>,
     pub(crate) multipliers: DVector<f64>,
     pub(crate) qddot: DVector<f64>,
@@ -386,6 +389,8 @@ impl ConstraintData {
             reference_velocity_product: DVector::zeros(m),
             mass_factor: DMatrix::zeros(n, n),
             solves: DMatrix::zeros(m + 1, n),
+            jacobian_rows: DMatrix::zeros(n, m),
+            solution_columns: DMatrix::zeros(n, m + 1),
             delassus: DMatrix::zeros(m, m),
             multipliers: DVector::zeros(m),
             qddot: DVector::zeros(n),
