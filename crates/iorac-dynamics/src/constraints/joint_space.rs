@@ -353,7 +353,8 @@ impl HalfRotationCoupling {
         let mut mu = quat_axis_angle(&self.axes[0], angle(0));
         for k in 1..self.axes.len() {
             mu = quat_mul_constant(mu, &self.placements[k - 1]);
-            mu = quat_mul(mu, quat_axis_angle(&self.axes[k], angle(k)));
+            let (s, c) = angle(k).scale(0.5).sin_cos();
+            mu = quat_mul_axis(mu, &self.axes[k], s, c);
         }
         // Principal square root of mu (products with constants as `scale`, squares as
         // `square`: the numbers of the plain products, with less work for the

@@ -154,6 +154,17 @@ mod tests {
         }
     }
 
+    #[test]
+    fn products_with_axis_quaternions_skip_only_zeros() {
+        let a = quat_normalize([0.3, -0.5, 0.7, 0.4]);
+        let (s, c) = (0.6_f64, 0.8_f64);
+        let general = Vector3::new(0.0, 0.6, 0.8);
+        for axis in [Vector3::x(), Vector3::y(), Vector3::z(), general] {
+            let full = quat_mul(a, [c, s * axis.x, s * axis.y, s * axis.z]);
+            assert_eq!(quat_mul_axis(a, &axis, s, c), full, "{axis:?}");
+        }
+    }
+
     fn quat_constant_for_test<T: Real>(a: &Quaternion) -> [T; 4] {
         a.map(T::constant)
     }

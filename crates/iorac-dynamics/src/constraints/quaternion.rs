@@ -26,6 +26,37 @@ pub(crate) fn quat_mul_constant<T: Real>(a: [T; 4], b: &Quaternion) -> [T; 4] {
     ]
 }
 
+/// `a ⊗ [c, s axis]`, the product with the quaternion of a rotation about the unit `axis`
+/// whose half angle has sine `s` and cosine `c`: for a coordinate axis the four products
+/// with its two zero components are skipped (the numbers of [`quat_mul`] with
+/// `[c, s axis]`, up to the sign of a zero), otherwise [`quat_mul`].
+pub(crate) fn quat_mul_axis<T: Real>(a: [T; 4], axis: &Vector3<f64>, s: T, c: T) -> [T; 4] {
+    if *axis == Vector3::x() {
+        [
+            a[0] * c - a[1] * s,
+            a[0] * s + a[1] * c,
+            a[2] * c + a[3] * s,
+            a[3] * c - a[2] * s,
+        ]
+    } else if *axis == Vector3::y() {
+        [
+            a[0] * c - a[2] * s,
+            a[1] * c - a[3] * s,
+            a[0] * s + a[2] * c,
+            a[1] * s + a[3] * c,
+        ]
+    } else if *axis == Vector3::z() {
+        [
+            a[0] * c - a[3] * s,
+            a[1] * c + a[2] * s,
+            a[2] * c - a[1] * s,
+            a[0] * s + a[3] * c,
+        ]
+    } else {
+        quat_mul(a, [c, s.scale(axis.x), s.scale(axis.y), s.scale(axis.z)])
+    }
+}
+
 /// Quaternion of the rotation by `angle` about the unit `axis`: `[cos a/2, sin a/2 axis]`.
 pub(crate) fn quat_axis_angle<T: Real>(axis: &Vector3<f64>, angle: T) -> [T; 4] {
     let half = angle.scale(0.5);
@@ -102,8 +133,7 @@ pub(crate) fn link_quaternion(
                     let half = q[c] * 0.5;
                     *t = [q[c], half.sin(), half.cos()];
                 }
-                let (s, c) = (t[1], t[2]);
-                quat_mul(p, [c, s * axis.x, s * axis.y, s * axis.z])
+                quat_mul_axis(p, axis, t[1], t[2])
             }
         },
         _ => p,
