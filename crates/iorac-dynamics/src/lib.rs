@@ -79,8 +79,8 @@ pub use dynamics::{
 pub use error::{first_non_finite, DynamicsError, Result};
 pub use forces::{joint_torque_generalized, point_force_generalized};
 pub use kinematics::{
-    body_origin_jacobian, forward_kinematics, frame_jacobian, frame_jdot_qdot, frame_pose,
-    frame_velocity,
+    body_origin_jacobian, forward_kinematics, frame_angular_jacobian_along, frame_jacobian,
+    frame_jdot_qdot, frame_pose, frame_velocity,
 };
 pub use model::{
     check_physical_inertia, Body, BodySpec, Frame, Joint, JointKind, JointLimits, MergedLink,
@@ -100,7 +100,7 @@ pub use spatial::{
     parameter_map, Factorisation, Force, Motion, Pose, SpatialInertia, PARAMETERS_PER_BODY,
     PARAMETER_SUFFIXES,
 };
-pub use tree_factor::{tree_factor_in_place, tree_solve_in_place};
+pub use tree_factor::{tree_factor_in_place, tree_solve_in_place, tree_solve_many_in_place};
 pub use urdf::{
     load_urdf_file, load_urdf_str, model_from_urdf_file, model_from_urdf_str, UrdfModel,
     UrdfOptions,

@@ -21,6 +21,17 @@ pub(crate) trait Real:
     fn sqrt(self) -> Self;
     fn sin(self) -> Self;
     fn cos(self) -> Self;
+    /// `(sin, cos)` of `self`: the numbers of [`Real::sin`] and [`Real::cos`], with the
+    /// sine and cosine of the underlying real computed once.
+    fn sin_cos(self) -> (Self, Self) {
+        (self.sin(), self.cos())
+    }
+    /// `self * constant(x)` without the products with the constant's zero derivatives: the
+    /// same numbers (up to the sign of a zero derivative).
+    fn scale(self, x: f64) -> Self;
+    /// `self * self` with the product rule's two equal terms computed once (`a b + b a` is
+    /// `2 (a b)` exactly): the same numbers.
+    fn square(self) -> Self;
 }
 
 impl Real for f64 {
@@ -35,6 +46,15 @@ impl Real for f64 {
     }
     fn cos(self) -> Self {
         f64::cos(self)
+    }
+    fn sin_cos(self) -> (Self, Self) {
+        f64::sin_cos(self)
+    }
+    fn scale(self, x: f64) -> Self {
+        self * x
+    }
+    fn square(self) -> Self {
+        self * self
     }
 }
 
@@ -115,6 +135,32 @@ impl<T: Real> Real for Dual<T> {
         Dual {
             re: self.re.cos(),
             eps: -(self.re.sin() * self.eps),
+        }
+    }
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.re.sin_cos();
+        (
+            Dual {
+                re: s,
+                eps: c * self.eps,
+            },
+            Dual {
+                re: c,
+                eps: -(s * self.eps),
+            },
+        )
+    }
+    fn scale(self, x: f64) -> Self {
+        Dual {
+            re: self.re.scale(x),
+            eps: self.eps.scale(x),
+        }
+    }
+    fn square(self) -> Self {
+        let cross = self.re * self.eps;
+        Dual {
+            re: self.re.square(),
+            eps: cross + cross,
         }
     }
 }
@@ -204,6 +250,34 @@ impl<T: Real, const N: usize> Real for Jet<T, N> {
         Jet {
             re: self.re.cos(),
             grad: self.grad.map(|g| -(s * g)),
+        }
+    }
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.re.sin_cos();
+        (
+            Jet {
+                re: s,
+                grad: self.grad.map(|g| c * g),
+            },
+            Jet {
+                re: c,
+                grad: self.grad.map(|g| -(s * g)),
+            },
+        )
+    }
+    fn scale(self, x: f64) -> Self {
+        Jet {
+            re: self.re.scale(x),
+            grad: self.grad.map(|g| g.scale(x)),
+        }
+    }
+    fn square(self) -> Self {
+        Jet {
+            re: self.re.square(),
+            grad: self.grad.map(|g| {
+                let cross = self.re * g;
+                cross + cross
+            }),
         }
     }
 }

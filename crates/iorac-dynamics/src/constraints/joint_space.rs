@@ -33,6 +33,20 @@ pub trait JointSpaceFunction: fmt::Debug + Send + Sync {
             *o = self.partial_rate(q, qdot, c);
         }
     }
+    /// [`JointSpaceFunction::value`] (returned), [`JointSpaceFunction::gradient`] into
+    /// `gradient` and [`JointSpaceFunction::gradient_rate`] into `rate` with the same
+    /// numbers; by default the three calls (a function may compute them together).
+    fn value_gradient_rate(
+        &self,
+        q: &[f64],
+        qdot: &[f64],
+        gradient: &mut [f64],
+        rate: &mut [f64],
+    ) -> f64 {
+        self.gradient(q, gradient);
+        self.gradient_rate(q, qdot, rate);
+        self.value(q)
+    }
 }
 
 /// Most coordinates a function's gradient is computed for in one evaluation
@@ -106,7 +120,7 @@ impl<F: JointSpaceFunction + 'static> Constraint for JointConstraint<F> {
         self.check(model, q)?;
         check_len("joint constraint Jacobian rows", out.nrows(), 1)?;
         check_len("joint constraint Jacobian columns", out.ncols(), model.nq())?;
-        out.fill(0.0);
+        zero_rows(&mut out);
         let coordinates = self.function.coordinates();
         if coordinates.len() <= BATCH {
             let mut gradient = [0.0; BATCH];
@@ -138,7 +152,7 @@ impl<F: JointSpaceFunction + 'static> Constraint for JointConstraint<F> {
             out.ncols(),
             model.nq(),
         )?;
-        out.fill(0.0);
+        zero_rows(&mut out);
         let coordinates = self.function.coordinates();
         if coordinates.len() <= BATCH {
             let mut rate = [0.0; BATCH];
@@ -151,6 +165,52 @@ impl<F: JointSpaceFunction + 'static> Constraint for JointConstraint<F> {
             for &c in coordinates {
                 out[(0, c)] = self.function.partial_rate(q, qdot, c);
             }
+        }
+        Ok(())
+    }
+    /// Value, gradient and gradient rate from one
+    /// [`JointSpaceFunction::value_gradient_rate`] (up to `BATCH` coordinates).
+    fn evaluate(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        qdot: &[f64],
+        residual: &mut [f64],
+        mut jacobian: DMatrixViewMut<'_, f64>,
+        mut jacobian_dot: DMatrixViewMut<'_, f64>,
+    ) -> Result<()> {
+        let coordinates = self.function.coordinates();
+        if coordinates.len() > BATCH {
+            self.residual(model, data, q, residual)?;
+            self.jacobian(model, data, q, jacobian)?;
+            return self.jacobian_derivative(model, data, q, qdot, jacobian_dot);
+        }
+        self.check(model, q)?;
+        check_vector("qdot", qdot, model.nq())?;
+        check_len("joint constraint residual", residual.len(), 1)?;
+        check_len("joint constraint Jacobian rows", jacobian.nrows(), 1)?;
+        check_len(
+            "joint constraint Jacobian columns",
+            jacobian.ncols(),
+            model.nq(),
+        )?;
+        check_len("joint constraint derivative rows", jacobian_dot.nrows(), 1)?;
+        check_len(
+            "joint constraint derivative columns",
+            jacobian_dot.ncols(),
+            model.nq(),
+        )?;
+        let (mut gradient, mut rate) = ([0.0; BATCH], [0.0; BATCH]);
+        let n = coordinates.len();
+        residual[0] =
+            self.function
+                .value_gradient_rate(q, qdot, &mut gradient[..n], &mut rate[..n]);
+        zero_rows(&mut jacobian);
+        zero_rows(&mut jacobian_dot);
+        for ((&c, g), r) in coordinates.iter().zip(gradient).zip(rate) {
+            jacobian[(0, c)] = g;
+            jacobian_dot[(0, c)] = r;
         }
         Ok(())
     }
@@ -292,23 +352,25 @@ impl HalfRotationCoupling {
     fn evaluate<T: Real>(&self, angle: impl Fn(usize) -> T) -> T {
         let mut mu = quat_axis_angle(&self.axes[0], angle(0));
         for k in 1..self.axes.len() {
-            mu = quat_mul(mu, quat_constant(&self.placements[k - 1]));
-            mu = quat_mul(mu, quat_axis_angle(&self.axes[k], angle(k)));
+            mu = quat_mul_constant(mu, &self.placements[k - 1]);
+            let (s, c) = angle(k).scale(0.5).sin_cos();
+            mu = quat_mul_axis(mu, &self.axes[k], s, c);
         }
-        // Principal square root of mu.
-        let half = T::constant(0.5);
-        let w = ((T::constant(1.0) + mu[0]) * half).sqrt();
+        // Principal square root of mu (products with constants as `scale`, squares as
+        // `square`: the numbers of the plain products, with less work for the
+        // derivative scalars).
+        let w = (T::constant(1.0) + mu[0]).scale(0.5).sqrt();
         let d = w + w;
         let r = [w, mu[1] / d, mu[2] / d, mu[3] / d];
+        let squares = r.map(T::square);
         // sin(roll) and sin(yaw) of the zyx angles of r (sin atan2(a, b) = a / hypot(a, b)).
-        let two = T::constant(2.0);
-        let ax = two * (r[2] * r[3] + r[0] * r[1]);
-        let bx = r[0] * r[0] - r[1] * r[1] - r[2] * r[2] + r[3] * r[3];
-        let az = two * (r[1] * r[2] + r[0] * r[3]);
-        let bz = r[0] * r[0] + r[1] * r[1] - r[2] * r[2] - r[3] * r[3];
-        let sin_x = ax / (ax * ax + bx * bx).sqrt();
-        let sin_z = az / (az * az + bz * bz).sqrt();
-        T::constant(self.gain) * sin_x * sin_z - mu[2]
+        let ax = (r[2] * r[3] + r[0] * r[1]).scale(2.0);
+        let bx = squares[0] - squares[1] - squares[2] + squares[3];
+        let az = (r[1] * r[2] + r[0] * r[3]).scale(2.0);
+        let bz = squares[0] + squares[1] - squares[2] - squares[3];
+        let sin_x = ax / (ax.square() + bx.square()).sqrt();
+        let sin_z = az / (az.square() + bz.square()).sqrt();
+        sin_x.scale(self.gain) * sin_z - mu[2]
     }
 }
 
@@ -372,6 +434,25 @@ impl JointSpaceFunction for HalfRotationCoupling {
             }
         }
     }
+    fn value_gradient_rate(
+        &self,
+        q: &[f64],
+        qdot: &[f64],
+        gradient: &mut [f64],
+        rate: &mut [f64],
+    ) -> f64 {
+        match self.coordinates.len() {
+            1 => self.value_gradient_rate_of::<1>(q, qdot, gradient, rate),
+            2 => self.value_gradient_rate_of::<2>(q, qdot, gradient, rate),
+            3 => self.value_gradient_rate_of::<3>(q, qdot, gradient, rate),
+            4 => self.value_gradient_rate_of::<4>(q, qdot, gradient, rate),
+            _ => {
+                self.gradient(q, gradient);
+                self.gradient_rate(q, qdot, rate);
+                self.value(q)
+            }
+        }
+    }
 }
 
 impl HalfRotationCoupling {
@@ -389,7 +470,32 @@ impl HalfRotationCoupling {
     /// The gradient rate from one evaluation (per direction the arithmetic of
     /// `partial_rate`).
     fn gradient_rate_of<const N: usize>(&self, q: &[f64], qdot: &[f64], out: &mut [f64]) {
-        let jet: Jet<Dual<f64>, N> = self.evaluate(|j| {
+        let jet = self.rate_jet::<N>(q, qdot);
+        for (o, g) in out.iter_mut().zip(jet.grad) {
+            *o = g.eps;
+        }
+    }
+    /// Value, gradient and gradient rate from the one evaluation of `gradient_rate_of`:
+    /// its real parts are the arithmetic of `value` (`re.re`) and of `gradient_of`
+    /// (`grad[k].re`) operation for operation, so the numbers are theirs.
+    fn value_gradient_rate_of<const N: usize>(
+        &self,
+        q: &[f64],
+        qdot: &[f64],
+        gradient: &mut [f64],
+        rate: &mut [f64],
+    ) -> f64 {
+        let jet = self.rate_jet::<N>(q, qdot);
+        for ((g, r), d) in gradient.iter_mut().zip(rate.iter_mut()).zip(jet.grad) {
+            *g = d.re;
+            *r = d.eps;
+        }
+        jet.re.re
+    }
+    /// `phi` with each coordinate seeded as `(q + qdot t) + e_j`: value in `re.re`,
+    /// gradient in `grad[j].re`, gradient rate in `grad[j].eps`.
+    fn rate_jet<const N: usize>(&self, q: &[f64], qdot: &[f64]) -> Jet<Dual<f64>, N> {
+        self.evaluate(|j| {
             let c = self.coordinates[j];
             Jet {
                 re: Dual {
@@ -401,9 +507,6 @@ impl HalfRotationCoupling {
                     eps: 0.0,
                 }),
             }
-        });
-        for (o, g) in out.iter_mut().zip(jet.grad) {
-            *o = g.eps;
-        }
+        })
     }
 }

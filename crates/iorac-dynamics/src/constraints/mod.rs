@@ -34,7 +34,7 @@ use crate::error::{check_len, check_vector, DynamicsError, Result};
 use crate::kinematics::{update_placements, update_velocities};
 use crate::model::{JointKind, Model};
 use crate::spatial::skew;
-use crate::tree_factor::{tree_factor_in_place, tree_solve_in_place};
+use crate::tree_factor::{tree_factor_in_place, tree_solve_many_in_place};
 
 /// A unit quaternion `[w, x, y, z]` (scalar first, Hamilton product; docs/models/tawe.md#conventions).
 pub type Quaternion = [f64; 4];
@@ -116,6 +116,84 @@ mod tests {
             assert_eq!(gradient[j], coupling.partial(&q, c), "gradient {c}");
             assert_eq!(rate[j], coupling.partial_rate(&q, &qdot, c), "rate {c}");
             assert!(gradient[j] != 0.0 && rate[j] != 0.0);
+        }
+        // All three from one evaluation: the same numbers.
+        let (mut g, mut r) = ([0.0; 3], [0.0; 3]);
+        let value = coupling.value_gradient_rate(&q, &qdot, &mut g, &mut r);
+        assert_eq!(value.to_bits(), coupling.value(&q).to_bits());
+        assert_eq!((g, r), (gradient, rate));
+    }
+
+    #[test]
+    fn dual_shortcuts_equal_the_general_operations() {
+        let j: Jet<Dual<f64>, 2> = Jet {
+            re: Dual { re: 0.7, eps: 1.3 },
+            grad: [Dual { re: -0.4, eps: 2.0 }, Dual { re: 0.5, eps: -1.1 }],
+        };
+        let flat = |x: Jet<Dual<f64>, 2>| {
+            [
+                x.re.re,
+                x.re.eps,
+                x.grad[0].re,
+                x.grad[0].eps,
+                x.grad[1].re,
+                x.grad[1].eps,
+            ]
+        };
+        // == on the numbers (a scale may differ from the product in the sign of a zero)
+        assert_eq!(flat(j.scale(-0.3)), flat(j * Jet::constant(-0.3)));
+        assert_eq!(flat(j.square()), flat(j * j));
+        let a = [j, j.sin(), j.scale(0.2), -j];
+        let b = [0.9, -0.1, 0.3, 0.2];
+        let (p, r) = (
+            quat_mul_constant(a, &b),
+            quat_mul(a, quat_constant_for_test(&b)),
+        );
+        for k in 0..4 {
+            assert_eq!(flat(p[k]), flat(r[k]));
+        }
+    }
+
+    #[test]
+    fn products_with_axis_quaternions_skip_only_zeros() {
+        let a = quat_normalize([0.3, -0.5, 0.7, 0.4]);
+        let (s, c) = (0.6_f64, 0.8_f64);
+        let general = Vector3::new(0.0, 0.6, 0.8);
+        for axis in [Vector3::x(), Vector3::y(), Vector3::z(), general] {
+            let full = quat_mul(a, [c, s * axis.x, s * axis.y, s * axis.z]);
+            assert_eq!(quat_mul_axis(a, &axis, s, c), full, "{axis:?}");
+        }
+    }
+
+    fn quat_constant_for_test<T: Real>(a: &Quaternion) -> [T; 4] {
+        a.map(T::constant)
+    }
+
+    #[test]
+    fn dual_sin_cos_are_sin_and_cos() {
+        let x = Dual {
+            re: Dual { re: 0.7, eps: 1.3 },
+            eps: Dual { re: -0.4, eps: 2.0 },
+        };
+        let (s, c) = x.sin_cos();
+        let (s1, c1) = (x.sin(), x.cos());
+        for (a, b) in [(s, s1), (c, c1)] {
+            assert_eq!(
+                [a.re.re, a.re.eps, a.eps.re, a.eps.eps],
+                [b.re.re, b.re.eps, b.eps.re, b.eps.eps]
+            );
+        }
+        let j: Jet<Dual<f64>, 2> = Jet {
+            re: x.re,
+            grad: [x.eps, Dual { re: 0.5, eps: -1.0 }],
+        };
+        let (s, c) = j.sin_cos();
+        let (s1, c1) = (j.sin(), j.cos());
+        for (a, b) in [(s, s1), (c, c1)] {
+            assert_eq!((a.re.re, a.re.eps), (b.re.re, b.re.eps));
+            for k in 0..2 {
+                assert_eq!((a.grad[k].re, a.grad[k].eps), (b.grad[k].re, b.grad[k].eps));
+            }
         }
     }
 
