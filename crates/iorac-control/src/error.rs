@@ -144,7 +144,11 @@ mod tests {
     fn check_len_names_both_lengths() {
         assert!(check_len("q", 4, 4).is_ok());
         match check_len("q", 3, 4) {
-            Err(ControlError::Dimension { what, expected, got }) => {
+            Err(ControlError::Dimension {
+                what,
+                expected,
+                got,
+            }) => {
                 assert_eq!((what, expected.as_str(), got.as_str()), ("q", "4", "3"));
             }
             other => panic!("{other:?}"),

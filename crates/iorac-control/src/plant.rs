@@ -154,15 +154,20 @@ impl TreePlant {
                 }
                 ParameterBlock::PaperBodyFullInertia { body, .. } => (
                     *body,
-                    ParameterColumns::from_columns(&[0])
-                        .union(ParameterColumns::from_columns(&FULL_INERTIA_STANDARD_COLUMNS)),
+                    ParameterColumns::from_columns(&[0]).union(ParameterColumns::from_columns(
+                        &FULL_INERTIA_STANDARD_COLUMNS,
+                    )),
                 ),
                 _ => continue,
             };
             regressor_columns[body] = regressor_columns[body].union(columns);
         }
         let mut vertex_frames: Vec<usize> = Vec::new();
-        for &v in blocks.iter().filter_map(|b| b.tetrahedron_vertices()).flatten() {
+        for &v in blocks
+            .iter()
+            .filter_map(|b| b.tetrahedron_vertices())
+            .flatten()
+        {
             if !vertex_frames.contains(&v) {
                 vertex_frames.push(v);
             }

@@ -207,7 +207,11 @@ mod finiteness_tests {
                 v[at] = bad;
                 assert_eq!(first_non_finite(&v), Some(at), "{bad} at {at}");
                 v[3] = f64::NAN;
-                assert_eq!(first_non_finite(&v), Some(at.min(3)), "{bad} at {at} and NaN last");
+                assert_eq!(
+                    first_non_finite(&v),
+                    Some(at.min(3)),
+                    "{bad} at {at} and NaN last"
+                );
             }
         }
     }

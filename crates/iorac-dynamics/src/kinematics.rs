@@ -101,7 +101,9 @@ pub(crate) fn update_gravity_in_body(model: &Model, data: &mut Data) {
     for (i, body) in model.bodies.iter().enumerate() {
         data.gravity_in_body[i] = match body.parent {
             Some(p) if model.same_frame_as_parent[i] => data.gravity_in_body[p],
-            Some(p) => data.body_in_parent[i].rotation.tr_mul(&data.gravity_in_body[p]),
+            Some(p) => data.body_in_parent[i]
+                .rotation
+                .tr_mul(&data.gravity_in_body[p]),
             None => data.body_in_parent[i].rotation.tr_mul(&model.gravity),
         };
     }
