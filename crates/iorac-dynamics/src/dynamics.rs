@@ -60,7 +60,12 @@ pub(crate) fn gravity_wrench(
 /// Slotine-Li recursive pass (placements must be current): writes
 /// `M a + C(q, qdot) v` (if `inertial`) plus `g(q)` (if `gravity`) into `data.tau`; with
 /// neither, only the forward pass (velocities and accelerations; `data.tau` untouched).
+///
+/// With `v = qdot` bit for bit and the Christoffel factorisation (ordinary inverse
+/// dynamics) it runs [`recursive_pass`] written for that case: the reference twists are
+/// the twists and are not propagated a second time.
 #[allow(clippy::too_many_arguments)]
+#[inline]
 pub(crate) fn slotine_li_pass(
     model: &Model,
     data: &mut Data,
@@ -72,6 +77,52 @@ pub(crate) fn slotine_li_pass(
     gravity: bool,
     include: Option<&[bool]>,
 ) {
+    let terms = PassTerms {
+        inertial,
+        gravity,
+        include,
+    };
+    if factorisation == Factorisation::Christoffel && same_bits(qdot, v) {
+        recursive_pass::<true>(model, data, qdot, v, Some(a), factorisation, terms);
+    } else {
+        recursive_pass::<false>(model, data, qdot, v, Some(a), factorisation, terms);
+    }
+}
+
+/// `x` and `y` hold the same numbers bit for bit (the same slice, or equal copies).
+#[inline]
+fn same_bits(x: &[f64], y: &[f64]) -> bool {
+    std::ptr::eq(x, y)
+        || (x.len() == y.len() && x.iter().zip(y).all(|(a, b)| a.to_bits() == b.to_bits()))
+}
+
+/// Which terms a [`recursive_pass`] adds into `data.tau`.
+#[derive(Clone, Copy)]
+pub(crate) struct PassTerms<'a> {
+    /// `M a + C(q, qdot) v` of the included massive bodies.
+    inertial: bool,
+    /// `g(q)` of the included bodies and of every point weight.
+    gravity: bool,
+    /// Bodies counted (`None`: all).
+    include: Option<&'a [bool]>,
+}
+
+/// The Slotine-Li recursive Newton-Euler pass behind [`slotine_li_pass`] (placements and
+/// gravity in the bodies current; `a = None` is `a = 0`). With `TWIST_REFERENCE` the
+/// caller guarantees `v = qdot` and the Christoffel factorisation: the reference twists
+/// are the twists (stored as they are) and the velocity product is `v x* I v`, the same
+/// operations on the same numbers as the general form takes for `w = v`, so the same
+/// `data.tau`.
+#[inline]
+fn recursive_pass<const TWIST_REFERENCE: bool>(
+    model: &Model,
+    data: &mut Data,
+    qdot: &[f64],
+    v: &[f64],
+    a: Option<&[f64]>,
+    factorisation: Factorisation,
+    terms: PassTerms,
+) {
     for (i, body) in model.bodies.iter().enumerate() {
         let x = &data.body_in_parent[i];
         let (mut vel, mut wel, mut acc) = match body.parent {
@@ -82,7 +133,11 @@ pub(crate) fn slotine_li_pass(
             ),
             Some(p) => (
                 x.motion_to_child(&data.velocity[p]),
-                x.motion_to_child(&data.reference_velocity[p]),
+                if TWIST_REFERENCE {
+                    Motion::zero()
+                } else {
+                    x.motion_to_child(&data.reference_velocity[p])
+                },
                 x.motion_to_child(&data.acceleration[p]),
             ),
             None => (Motion::zero(), Motion::zero(), Motion::zero()),
@@ -90,20 +145,27 @@ pub(crate) fn slotine_li_pass(
         if let Some(c) = body.joint.coordinate {
             let s = &model.joint_motions[i];
             s.add_scaled(&mut vel, qdot[c]);
-            s.add_scaled(&mut wel, v[c]);
-            s.add_scaled(&mut acc, a[c]);
-            acc = acc + s.cross_scaled(&wel, qdot[c]);
+            if !TWIST_REFERENCE {
+                s.add_scaled(&mut wel, v[c]);
+            }
+            // a = 0 added as a = 0 is (it can turn a -0 into +0)
+            s.add_scaled(&mut acc, a.map_or(0.0, |a| a[c]));
+            let reference = if TWIST_REFERENCE { &vel } else { &wel };
+            acc = acc + s.cross_scaled(reference, qdot[c]);
+        }
+        if TWIST_REFERENCE {
+            wel = vel;
         }
         data.velocity[i] = vel;
         data.reference_velocity[i] = wel;
         data.acceleration[i] = acc;
         let mut f = Force::zero();
-        if inertial && included(include, i) && model.massive[i] {
+        if terms.inertial && included(terms.include, i) && model.massive[i] {
             let inertia = &body.inertia;
             f = match factorisation {
                 // With w = v the Christoffel form is v x* I v (the same numbers: the other
                 // terms are exact zeros and halves).
-                Factorisation::Christoffel if vel == wel => {
+                Factorisation::Christoffel if TWIST_REFERENCE || vel == wel => {
                     inertia.apply(&acc) + vel.cross_force(&inertia.apply(&vel))
                 }
                 // I a + 1/2 [v x* I w + I (v x w) + w x* I v], with the two products of I
@@ -118,12 +180,12 @@ pub(crate) fn slotine_li_pass(
                 }
             };
         }
-        if gravity {
-            f += gravity_wrench(model, data, i, include);
+        if terms.gravity {
+            f += gravity_wrench(model, data, i, terms.include);
         }
         data.force[i] = f;
     }
-    if inertial || gravity {
+    if terms.inertial || terms.gravity {
         backward_pass(model, data);
     }
 }
@@ -211,39 +273,22 @@ pub fn bias_force<'a>(
 }
 
 /// [`slotine_li_pass`] with `v = qdot`, `a = 0`, all bodies, inertial and gravity terms
-/// (local placements and gravity in the bodies current), written for that case: the
-/// reference twists are the twists (not propagated again, stored as they are) and the
-/// velocity product is `v x* I v` (the Christoffel form's shortcut for `w = v`). The same
-/// operations on the same numbers, so the same `data.tau`.
+/// (local placements and gravity in the bodies current), without a vector of zeros.
 pub(crate) fn bias_pass(model: &Model, data: &mut Data, qdot: &[f64]) {
-    for (i, body) in model.bodies.iter().enumerate() {
-        let x = &data.body_in_parent[i];
-        let (mut vel, mut acc) = match body.parent {
-            Some(p) => (
-                x.motion_to_child(&data.velocity[p]),
-                x.motion_to_child(&data.acceleration[p]),
-            ),
-            None => (Motion::zero(), Motion::zero()),
-        };
-        if let Some(c) = body.joint.coordinate {
-            let s = &model.joint_motions[i];
-            s.add_scaled(&mut vel, qdot[c]);
-            // a = 0 added as in the general pass (it can turn a -0 into +0)
-            s.add_scaled(&mut acc, 0.0);
-            acc = acc + s.cross_scaled(&vel, qdot[c]);
-        }
-        data.velocity[i] = vel;
-        data.reference_velocity[i] = vel;
-        data.acceleration[i] = acc;
-        let mut f = Force::zero();
-        if model.massive[i] {
-            let inertia = &body.inertia;
-            f = inertia.apply(&acc) + vel.cross_force(&inertia.apply(&vel));
-        }
-        f += gravity_wrench(model, data, i, None);
-        data.force[i] = f;
-    }
-    backward_pass(model, data);
+    let terms = PassTerms {
+        inertial: true,
+        gravity: true,
+        include: None,
+    };
+    recursive_pass::<true>(
+        model,
+        data,
+        qdot,
+        qdot,
+        None,
+        Factorisation::Christoffel,
+        terms,
+    );
 }
 
 /// Generalized gravity g(q) (left-hand side: `M qddot + C qdot + g = tau`), from the weight
@@ -319,9 +364,11 @@ pub fn inertia_matrix_subset<'a>(
 /// Up to this many coordinates [`inertia_matrix_subset`] runs the CRBA in body
 /// coordinates ([`crba_local_pass`]: no world poses, `I S` a column of the composite for
 /// a coordinate axis, one force transform per (body, ancestor) pair), above it in world
-/// coordinates ([`crba_pass`], one pairing per pair); measured crossover (equal at about
-/// 6 coordinates, the world form 30 % faster at 16).
-const LOCAL_CRBA_MAX_NQ: usize = 4;
+/// coordinates ([`crba_pass`], one pairing per pair). Measured crossover (callgrind,
+/// instructions a call, local / world): serial chains of 4 coordinates 0.85, 8: 1.00,
+/// 16: 1.24; the UR5-like arm (6) 0.92, the upper-limb exoskeleton (7) 0.98, the human
+/// body tree (41) 1.28.
+const LOCAL_CRBA_MAX_NQ: usize = 7;
 
 /// The composite-rigid-body pass in body coordinates into `data.inertia_matrix` (local
 /// poses current; Featherstone 2008, Table 6.2): from the leaves, `F = Ic_b S_b` moved to
@@ -568,33 +615,93 @@ mod tests {
         b.build()
     }
 
-    /// The bias pass gives the numbers of the general Slotine-Li pass with `v = qdot`,
-    /// `a = 0`, bit for bit.
+    /// The pass written for `v = qdot` gives the numbers of the general pass, bit for bit:
+    /// torques, twists, reference twists and accelerations, for `a = 0` (the bias) and a
+    /// general `a`, all bodies and a subset, with and without gravity.
     #[test]
-    fn bias_pass_equals_the_general_pass() {
+    fn twist_reference_pass_equals_the_general_pass() {
         let model = tree();
         let mut data = Data::new(&model);
         let q = [0.3, -0.7, 1.1, 0.4, 0.25, -1.3];
         let qdot = [1.2, -0.4, 0.0, 2.5, -0.8, 0.6];
-        let zeros = [0.0; 6];
+        let a = [0.7, 1.9, -2.2, 0.0, 0.35, -0.1];
+        let subset = [true, false, true, true, false, true];
         update_local_placements(&model, &mut data, &q);
         update_gravity_in_body(&model, &mut data);
-        slotine_li_pass(
+        let bits = |x: &[Motion]| -> Vec<u64> {
+            x.iter()
+                .flat_map(|m| m.w.iter().chain(m.v.iter()))
+                .map(|x| x.to_bits())
+                .collect()
+        };
+        for acceleration in [None, Some(&a[..])] {
+            for include in [None, Some(&subset[..])] {
+                for gravity in [false, true] {
+                    let terms = PassTerms {
+                        inertial: true,
+                        gravity,
+                        include,
+                    };
+                    let run = |data: &mut Data, twist: bool| {
+                        data.tau.fill(f64::NAN);
+                        let f = Factorisation::Christoffel;
+                        if twist {
+                            recursive_pass::<true>(
+                                &model,
+                                data,
+                                &qdot,
+                                &qdot,
+                                acceleration,
+                                f,
+                                terms,
+                            );
+                        } else {
+                            recursive_pass::<false>(
+                                &model,
+                                data,
+                                &qdot,
+                                &qdot,
+                                acceleration,
+                                f,
+                                terms,
+                            );
+                        }
+                        let tau: Vec<u64> = data.tau.iter().map(|x| x.to_bits()).collect();
+                        (
+                            tau,
+                            bits(&data.velocity),
+                            bits(&data.reference_velocity),
+                            bits(&data.acceleration),
+                        )
+                    };
+                    let general = run(&mut data, false);
+                    assert!(general.0.iter().all(|x| !f64::from_bits(*x).is_nan()));
+                    assert_eq!(
+                        run(&mut data, true),
+                        general,
+                        "{acceleration:?} {include:?}"
+                    );
+                }
+            }
+        }
+        // bias_pass is that pass with a = 0.
+        recursive_pass::<false>(
             &model,
             &mut data,
             &qdot,
             &qdot,
-            &zeros,
+            Some(&[0.0; 6]),
             Factorisation::Christoffel,
-            true,
-            true,
-            None,
+            PassTerms {
+                inertial: true,
+                gravity: true,
+                include: None,
+            },
         );
         let general = data.tau.clone();
-        data.tau.fill(f64::NAN);
         bias_pass(&model, &mut data, &qdot);
-        for (a, b) in data.tau.iter().zip(general.iter()) {
-            assert_eq!(a.to_bits(), b.to_bits(), "{} vs {general}", data.tau);
+        for (x, y) in data.tau.iter().zip(general.iter()) {
+            assert_eq!(x.to_bits(), y.to_bits());
         }
     }
 
