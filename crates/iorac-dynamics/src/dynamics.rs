@@ -11,7 +11,7 @@ use crate::articulated::articulated_body_pass;
 pub use crate::coriolis::{coriolis_matrix, coriolis_matrix_subset};
 use crate::data::Data;
 use crate::error::{check_len, check_vector, DynamicsError, Result};
-use crate::kinematics::{update_gravity_in_body, update_local_placements, update_placements};
+use crate::kinematics::{gravity_in_body_of, update_local_placements, update_placements};
 use crate::model::Model;
 use crate::spatial::{Factorisation, Force, Motion, SpatialInertia};
 
@@ -59,7 +59,8 @@ pub(crate) fn gravity_wrench(
 
 /// Slotine-Li recursive pass (placements must be current): writes
 /// `M a + C(q, qdot) v` (if `inertial`) plus `g(q)` (if `gravity`) into `data.tau`; with
-/// neither, only the forward pass (velocities and accelerations; `data.tau` untouched).
+/// neither, only the forward pass (velocities, accelerations and gravity in the body
+/// axes; `data.tau` untouched).
 ///
 /// With `v = qdot` bit for bit and the Christoffel factorisation (ordinary inverse
 /// dynamics) it runs [`recursive_pass`] written for that case: the reference twists are
@@ -124,6 +125,7 @@ fn recursive_pass<const TWIST_REFERENCE: bool>(
     terms: PassTerms,
 ) {
     for (i, body) in model.bodies.iter().enumerate() {
+        data.gravity_in_body[i] = gravity_in_body_of(model, data, i);
         let x = &data.body_in_parent[i];
         let (mut vel, mut wel, mut acc) = match body.parent {
             Some(p) if model.same_frame_as_parent[i] => (
@@ -251,7 +253,6 @@ pub fn inverse_dynamics_subset<'a>(
     check_vector("a", a, model.nq())?;
     check_include(model, include)?;
     update_local_placements(model, data, q);
-    update_gravity_in_body(model, data);
     slotine_li_pass(model, data, qdot, v, a, factorisation, true, true, include);
     Ok(&data.tau)
 }
@@ -267,7 +268,6 @@ pub fn bias_force<'a>(
     data.check_matches(model)?;
     check_state(model, q, qdot)?;
     update_local_placements(model, data, q);
-    update_gravity_in_body(model, data);
     bias_pass(model, data, qdot);
     Ok(&data.tau)
 }
@@ -312,8 +312,8 @@ pub fn generalized_gravity_subset<'a>(
     check_vector("q", q, model.nq())?;
     check_include(model, include)?;
     update_local_placements(model, data, q);
-    update_gravity_in_body(model, data);
     for i in 0..model.bodies.len() {
+        data.gravity_in_body[i] = gravity_in_body_of(model, data, i);
         data.force[i] = gravity_wrench(model, data, i, include);
     }
     backward_pass(model, data);
@@ -627,7 +627,6 @@ mod tests {
         let a = [0.7, 1.9, -2.2, 0.0, 0.35, -0.1];
         let subset = [true, false, true, true, false, true];
         update_local_placements(&model, &mut data, &q);
-        update_gravity_in_body(&model, &mut data);
         let bits = |x: &[Motion]| -> Vec<u64> {
             x.iter()
                 .flat_map(|m| m.w.iter().chain(m.v.iter()))

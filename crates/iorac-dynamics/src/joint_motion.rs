@@ -73,7 +73,7 @@ impl Axis {
     }
 
     /// `x cross (s a)`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn cross_scaled(&self, x: &Vector3<f64>, s: f64) -> Vector3<f64> {
         match self {
             Axis::X => Vector3::new(0.0, x.z * s, -(x.y * s)),
@@ -201,7 +201,7 @@ impl JointMotion {
     }
 
     /// `m x (S s)` (motion cross product).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn cross_scaled(&self, m: &Motion, s: f64) -> Motion {
         match self {
             JointMotion::Revolute(a) => Motion {

@@ -96,16 +96,17 @@ fn compute_local_placements(model: &Model, data: &mut Data, q: &[f64]) {
     }
 }
 
-/// Gravity expressed in every body's axes, by recursion over the local rotations.
-pub(crate) fn update_gravity_in_body(model: &Model, data: &mut Data) {
-    for (i, body) in model.bodies.iter().enumerate() {
-        data.gravity_in_body[i] = match body.parent {
-            Some(p) if model.same_frame_as_parent[i] => data.gravity_in_body[p],
-            Some(p) => data.body_in_parent[i]
-                .rotation
-                .tr_mul(&data.gravity_in_body[p]),
-            None => data.body_in_parent[i].rotation.tr_mul(&model.gravity),
-        };
+/// Gravity in the axes of body `i` from its parent's entry of `data.gravity_in_body` (the
+/// parent's entry and the local placements current): one step of the recursion over the
+/// local rotations, run inside the passes that need it.
+#[inline(always)]
+pub(crate) fn gravity_in_body_of(model: &Model, data: &Data, i: usize) -> Vector3<f64> {
+    match model.bodies[i].parent {
+        Some(p) if model.same_frame_as_parent[i] => data.gravity_in_body[p],
+        Some(p) => data.body_in_parent[i]
+            .rotation
+            .tr_mul(&data.gravity_in_body[p]),
+        None => data.body_in_parent[i].rotation.tr_mul(&model.gravity),
     }
 }
 

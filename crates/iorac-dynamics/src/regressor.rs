@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, Vector3};
 use crate::data::Data;
 use crate::dynamics::slotine_li_pass;
 use crate::error::{check_vector, Result};
-use crate::kinematics::{update_gravity_in_body, update_placements};
+use crate::kinematics::update_placements;
 use crate::model::Model;
 use crate::spatial::{parameter_map, skew, Factorisation, Force, Motion, PARAMETERS_PER_BODY};
 
@@ -130,7 +130,6 @@ pub fn regressor_subset<'a>(
     check_inputs(model, data, [q, qdot, v, a])?;
     check_selection(model, include)?;
     update_placements(model, data, q);
-    update_gravity_in_body(model, data);
     // Forward pass only.
     slotine_li_pass(model, data, qdot, v, a, factorisation, false, false, None);
     regressor_from_forward_pass(model, data, factorisation, Selection::of(include));
@@ -154,7 +153,6 @@ pub fn inverse_dynamics_and_regressor(
     check_inputs(model, data, [q, qdot, v, a])?;
     check_selection(model, include)?;
     update_placements(model, data, q);
-    update_gravity_in_body(model, data);
     slotine_li_pass(model, data, qdot, v, a, factorisation, true, true, None);
     regressor_from_forward_pass(model, data, factorisation, Selection::of(include));
     Ok(())
@@ -179,7 +177,6 @@ pub fn inverse_dynamics_and_regressor_columns(
     check_inputs(model, data, [q, qdot, v, a])?;
     crate::error::check_len("regressor column sets", columns.len(), model.nbodies())?;
     update_placements(model, data, q);
-    update_gravity_in_body(model, data);
     slotine_li_pass(model, data, qdot, v, a, factorisation, true, true, None);
     regressor_from_forward_pass(model, data, factorisation, Selection::Columns(columns));
     Ok(())
