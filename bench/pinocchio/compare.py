@@ -15,6 +15,12 @@ Run from the repository root (see bench/pinocchio/README.md):
     target/pinocchio-venv/bin/python bench/pinocchio/compare.py
 
 Without Pinocchio (any python3) it prints iorac's times alone.
+
+With --instructions it counts instructions instead of timing (valgrind's callgrind, one
+kernel at a time; the count does not depend on the load of the machine, so it compares two
+versions or the two libraries where the times are too noisy): a call's count is the
+difference of two runs that differ by a number of calls, and of a Pinocchio kernel with two
+conventions the smaller count of the two.
 """
 
 import argparse
@@ -46,6 +52,8 @@ PAIRS = [
     ("regressor", "regressor"),
     ("forward_dynamics", "forward_dynamics"),
 ]
+# Pinocchio kernels the probe runs in two conventions (LOCAL, WORLD)
+CONVENTIONS = {"crba": 2, "forward_dynamics": 2}
 
 
 def chain_urdf(n):
@@ -150,6 +158,22 @@ def run(program, urdf, states, batches, calls):
     return times
 
 
+def instructions(program, urdf, states, kernel, calls=(100, 300)):
+    """Instructions of one call of `kernel` (callgrind): two runs of a warm-up batch and one
+    batch of `calls[0]` and `calls[1]` calls, the difference over the extra calls."""
+    counts = []
+    for c in calls:
+        out = WORK / "callgrind.out"
+        subprocess.run(
+            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+             str(program), str(urdf), str(states), "1", str(c), kernel],
+            check=True, capture_output=True, text=True,
+        )
+        summary = [l for l in out.read_text().splitlines() if l.startswith("summary:")]
+        counts.append(int(summary[0].split()[1]))
+    return (counts[1] - counts[0]) / (2 * (calls[1] - calls[0]))
+
+
 def probe_states(states, nq, path):
     """Pinocchio's probe reads q, v (= qdot), a, tau: drop iorac's Slotine-Li v."""
     with open(states) as f, open(path, "w") as g:
@@ -167,6 +191,8 @@ def main():
     parser.add_argument("--calls", type=int, default=2000, help="calls a batch")
     parser.add_argument("--states", type=int, default=64, help="random states a model")
     parser.add_argument("--only", default=None, help="comma-separated model names")
+    parser.add_argument("--instructions", action="store_true",
+                        help="count instructions a call (valgrind) instead of timing")
     args = parser.parse_args()
     WORK.mkdir(parents=True, exist_ok=True)
     models = []
@@ -189,6 +215,18 @@ def main():
         nq = nq_of(urdf)
         states = write_states(WORK / f"{name}.states", nq, args.states, seed=nq)
         pstates = probe_states(states, nq, WORK / f"{name}.probe-states") if probe else None
+        if args.instructions:
+            theirs = {}
+            for kernel, reference in PAIRS:
+                a = instructions(rust, urdf, states, kernel)
+                if probe and reference not in theirs:
+                    theirs[reference] = min(
+                        instructions(probe, urdf, pstates, f"{reference}:{v}")
+                        for v in range(CONVENTIONS.get(reference, 1))
+                    ) if reference in CONVENTIONS else instructions(probe, urdf, pstates, reference)
+                rows.append((name, nq, kernel, reference, a, theirs.get(reference)))
+            print(f"{name}: done", file=sys.stderr)
+            continue
         ours = {}
         theirs = {}
         for r in range(args.rounds):
@@ -205,7 +243,8 @@ def main():
             b = statistics.median(theirs[reference]) if probe else None
             rows.append((name, nq, kernel, reference, a, b))
         print(f"{name}: done", file=sys.stderr)
-    print(f"| model | nq | kernel (Pinocchio's) | iorac ns | Pinocchio ns | ratio |")
+    unit = "instructions" if args.instructions else "ns"
+    print(f"| model | nq | kernel (Pinocchio's) | iorac {unit} | Pinocchio {unit} | ratio |")
     print(f"|---|---|---|---|---|---|")
     worst = 0.0
     for name, nq, kernel, reference, a, b in rows:

@@ -1,6 +1,7 @@
 // Times Pinocchio's kernels on one URDF file for bench/pinocchio/compare.py.
 //
-// Usage: probe URDF STATES BATCHES CALLS [KERNEL]   (KERNEL: time that one only)
+// Usage: probe URDF STATES BATCHES CALLS [KERNEL[:VARIANT]]   (KERNEL: time that one only;
+// VARIANT: of a kernel with two conventions, 0 = LOCAL or 1 = WORLD alone)
 // STATES: one state per line, 4 nv numbers: q, v (= qdot), a, tau.
 // Prints one line per kernel: the kernel name, then the time of each batch in ns per call.
 // Kernels (Pinocchio 4.1 API): crba (the faster of the LOCAL and WORLD conventions, per
@@ -68,7 +69,12 @@ int main(int argc, char **argv) {
     std::cerr << "usage: probe URDF STATES BATCHES CALLS [KERNEL]\n";
     return 2;
   }
-  const std::string only = argc == 6 ? argv[5] : "";
+  std::string only = argc == 6 ? argv[5] : "";
+  int variant = -1;
+  if (const auto colon = only.find(':'); colon != std::string::npos) {
+    variant = std::stoi(only.substr(colon + 1));
+    only = only.substr(0, colon);
+  }
   pin::Model model;
   pin::urdf::buildModel(argv[1], model);
   pin::Data data(model);
@@ -100,6 +106,13 @@ int main(int argc, char **argv) {
   };
   for (auto &[name, variants] : kernels) {
     if (!only.empty() && only != name) continue;
+    if (variant >= 0) {
+      if (variant >= static_cast<int>(variants.size())) {
+        std::cerr << name << " has " << variants.size() << " variant(s)\n";
+        return 2;
+      }
+      variants = {variants[variant]};
+    }
     for (auto &kernel : variants) batch(calls, states, kernel);  // warm-up
     std::cout << name;
     for (int b = 0; b < batches; ++b) {

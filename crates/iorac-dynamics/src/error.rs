@@ -162,6 +162,7 @@ pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Resu
 /// The common all-finite case is one pass without a branch per entry: the sum of `x - x`
 /// is 0 for finite entries and NaN as soon as one is not.
 #[inline]
+#[allow(clippy::eq_op)] // x - x is the point: 0 for a finite x, NaN for an infinite or NaN x
 pub fn first_non_finite(values: &[f64]) -> Option<usize> {
     if values.iter().fold(0.0, |sum, &x| sum + (x - x)) == 0.0 {
         None
