@@ -46,3 +46,22 @@ pub mod wrist_coupling;
 pub use ekf::{Ekf, EkfCovariances, EkfError, EkfModel, EkfOptions, ModelError};
 pub use imu::{ImuError, ImuPose};
 pub use wki::{WkiError, WkiFilter, WkiModel, WkiParameters, WkiSettings, WristGeometry};
+
+/// Deterministic pseudo-random numbers for the unit tests.
+#[cfg(test)]
+pub(crate) mod test_rng {
+    /// Deterministic pseudo-random numbers in [-1, 1] (splitmix64).
+    pub(crate) struct TestRng(pub(crate) u64);
+
+    impl TestRng {
+        /// The next number in [-1, 1].
+        pub(crate) fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+}

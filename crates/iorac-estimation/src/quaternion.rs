@@ -267,18 +267,9 @@ pub fn angle_between(a: &Vector4<f64>, b: &Vector4<f64>) -> f64 {
 mod tests {
     use super::*;
 
-    /// Deterministic pseudo-random numbers in [-1, 1] for tests (splitmix64).
-    struct TestRng(u64);
+    use crate::test_rng::TestRng;
 
     impl TestRng {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
         fn vector4(&mut self) -> Vector4<f64> {
             Vector4::new(self.next(), self.next(), self.next(), self.next())
         }

@@ -601,19 +601,7 @@ impl WkiFilter {
 mod tests {
     use super::*;
 
-    /// Deterministic pseudo-random numbers in [-1, 1] (splitmix64).
-    struct TestRng(u64);
-
-    impl TestRng {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
-    }
+    use crate::test_rng::TestRng;
 
     /// A random state with a non-unit μ0 near the wrist's working range.
     fn random_state(rng: &mut TestRng) -> WkiState {
