@@ -13,10 +13,9 @@
 //!   [`output`] (CSV, figures, summary.json);
 //! * building blocks: [`signals`] (multi-harmonic generators), [`integrate`] (RK4),
 //!   [`recorder`], [`metrics`] (figures of merit over sampled signals), [`plot`] (PNG/SVG
-//!   with an embedded font), [`closure_rate`].
+//!   with an embedded font).
 
 pub mod analysis;
-pub mod closure_rate;
 pub mod control_stage;
 pub mod error;
 pub mod figures;
