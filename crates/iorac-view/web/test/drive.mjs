@@ -75,9 +75,16 @@ try {
     return { time: R.time(), slider: Number(document.getElementById('time').value), objects };
   });
   // Play for a moment at 1x, then pause: the replay's time moves on.
+  // The button toggles, and the replay pauses itself at its last frame: on a slow host
+  // the 700 ms can outlast the rest of the replay, and a second click would then
+  // restart it from the first frame. Click it again only while it still plays.
   await page.click('#play');
   await page.waitForTimeout(700);
-  await page.click('#play');
+  // (Checked and clicked in one task of the page, so the replay cannot end in between.)
+  await page.evaluate(() => {
+    const button = document.getElementById('play');
+    if (button.getAttribute('aria-label') === 'pause') button.click();
+  });
   const played = (await page.evaluate(() => window.ioracReplay.time())) - result.time;
   await page.evaluate((t) => window.ioracReplay.seek(t), result.time);
   await page.evaluate(() => new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done))));
