@@ -191,6 +191,8 @@ def main():
     parser.add_argument("--calls", type=int, default=2000, help="calls a batch")
     parser.add_argument("--states", type=int, default=64, help="random states a model")
     parser.add_argument("--only", default=None, help="comma-separated model names")
+    parser.add_argument("--kernels", default=None,
+                        help="comma-separated iorac kernel names (default: all)")
     parser.add_argument("--instructions", action="store_true",
                         help="count instructions a call (valgrind) instead of timing")
     args = parser.parse_args()
@@ -204,6 +206,14 @@ def main():
     if args.only:
         keep = set(args.only.split(","))
         models = [m for m in models if m[0] in keep]
+    pairs = PAIRS
+    if args.kernels:
+        keep = args.kernels.split(",")
+        unknown = [k for k in keep if k not in dict(PAIRS)]
+        if unknown:
+            parser.error(f"unknown kernel {unknown[0]!r}; the kernels are "
+                         + ", ".join(k for k, _ in PAIRS))
+        pairs = [p for p in PAIRS if p[0] in keep]
     rust = build_rust()
     prefix = cmeel_prefix()
     probe = build_probe(prefix) if prefix else None
@@ -217,7 +227,7 @@ def main():
         pstates = probe_states(states, nq, WORK / f"{name}.probe-states") if probe else None
         if args.instructions:
             theirs = {}
-            for kernel, reference in PAIRS:
+            for kernel, reference in pairs:
                 a = instructions(rust, urdf, states, kernel)
                 if probe and reference not in theirs:
                     theirs[reference] = min(
@@ -238,7 +248,7 @@ def main():
                 target = ours if side == "rust" else theirs
                 for k, v in got.items():
                     target.setdefault(k, []).extend(v)
-        for kernel, reference in PAIRS:
+        for kernel, reference in pairs:
             a = statistics.median(ours[kernel])
             b = statistics.median(theirs[reference]) if probe else None
             rows.append((name, nq, kernel, reference, a, b))

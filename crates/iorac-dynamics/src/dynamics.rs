@@ -60,7 +60,8 @@ pub(crate) fn gravity_wrench(
 /// Slotine-Li recursive pass (placements must be current): writes
 /// `M a + C(q, qdot) v` (if `inertial`) plus `g(q)` (if `gravity`) into `data.tau`; with
 /// neither, only the forward pass (velocities, accelerations and gravity in the body
-/// axes; `data.tau` untouched).
+/// axes; `data.tau` untouched). The forward-pass quantities are left in `data` for the
+/// regressor.
 ///
 /// With `v = qdot` bit for bit and the Christoffel factorisation (ordinary inverse
 /// dynamics) it runs [`recursive_pass`] written for that case: the reference twists are
@@ -84,10 +85,43 @@ pub(crate) fn slotine_li_pass(
         include,
     };
     if factorisation == Factorisation::Christoffel && same_bits(qdot, v) {
-        recursive_pass::<true>(model, data, qdot, v, Some(a), factorisation, terms);
+        recursive_pass::<true, false>(model, data, qdot, v, Some(a), factorisation, terms);
     } else {
-        recursive_pass::<false>(model, data, qdot, v, Some(a), factorisation, terms);
+        recursive_pass::<false, false>(model, data, qdot, v, Some(a), factorisation, terms);
     }
+}
+
+/// `M a + C(q, qdot) v + g(q)` of the bodies in `include` (all for `None`) into `data.tau`
+/// (placements must be current; `a = None` is `a = 0`), by the fastest form of
+/// [`recursive_pass`] that gives it: the reference twists not propagated when they are the
+/// twists, and, when the whole tree's weight counts ([`Model`]'s
+/// `gravity_as_base_acceleration`, every body included), gravity entered as an
+/// acceleration `-g` of the base (Featherstone, "Rigid Body Dynamics Algorithms", 2008,
+/// Sec. 5.3) instead of a weight wrench on every body. The forward-pass quantities left in
+/// `data` are then not the kinematics: use [`slotine_li_pass`] where they are read.
+pub(crate) fn torque_pass(
+    model: &Model,
+    data: &mut Data,
+    qdot: &[f64],
+    v: &[f64],
+    a: Option<&[f64]>,
+    factorisation: Factorisation,
+    include: Option<&[bool]>,
+) {
+    let terms = PassTerms {
+        inertial: true,
+        gravity: true,
+        include,
+    };
+    let twist_reference = factorisation == Factorisation::Christoffel && same_bits(qdot, v);
+    let base_gravity = include.is_none() && model.gravity_as_base_acceleration;
+    let pass = match (twist_reference, base_gravity) {
+        (true, true) => recursive_pass::<true, true>,
+        (true, false) => recursive_pass::<true, false>,
+        (false, true) => recursive_pass::<false, true>,
+        (false, false) => recursive_pass::<false, false>,
+    };
+    pass(model, data, qdot, v, a, factorisation, terms);
 }
 
 /// `x` and `y` hold the same numbers bit for bit (the same slice, or equal copies).
@@ -108,14 +142,21 @@ pub(crate) struct PassTerms<'a> {
     include: Option<&'a [bool]>,
 }
 
-/// The Slotine-Li recursive Newton-Euler pass behind [`slotine_li_pass`] (placements and
-/// gravity in the bodies current; `a = None` is `a = 0`). With `TWIST_REFERENCE` the
-/// caller guarantees `v = qdot` and the Christoffel factorisation: the reference twists
-/// are the twists (stored as they are) and the velocity product is `v x* I v`, the same
-/// operations on the same numbers as the general form takes for `w = v`, so the same
-/// `data.tau`.
+/// The Slotine-Li recursive Newton-Euler pass behind [`slotine_li_pass`] and
+/// [`torque_pass`] (placements current; `a = None` is `a = 0`).
+///
+/// With `TWIST_REFERENCE` the caller guarantees `v = qdot` and the Christoffel
+/// factorisation: the reference twists are the twists (stored as they are) and the
+/// velocity product is `v x* I v`, the same operations on the same numbers as the general
+/// form takes for `w = v`, so the same `data.tau`.
+///
+/// With `BASE_GRAVITY` the caller guarantees both terms, every body included and the
+/// model's `gravity_as_base_acceleration`: the base accelerates at `-g`, so each body's
+/// acceleration carries its `-g` and `I (a - g)` holds the weight wrench
+/// `(h x (-g), -m g)`; `data.gravity_in_body` is not written. The torques are those of the
+/// separate weight wrenches up to rounding (a different order of the same sums).
 #[inline]
-fn recursive_pass<const TWIST_REFERENCE: bool>(
+fn recursive_pass<const TWIST_REFERENCE: bool, const BASE_GRAVITY: bool>(
     model: &Model,
     data: &mut Data,
     qdot: &[f64],
@@ -124,8 +165,14 @@ fn recursive_pass<const TWIST_REFERENCE: bool>(
     factorisation: Factorisation,
     terms: PassTerms,
 ) {
+    let base_acceleration = Motion {
+        w: nalgebra::Vector3::zeros(),
+        v: -model.gravity,
+    };
     for (i, body) in model.bodies.iter().enumerate() {
-        data.gravity_in_body[i] = gravity_in_body_of(model, data, i);
+        if !BASE_GRAVITY {
+            data.gravity_in_body[i] = gravity_in_body_of(model, data, i);
+        }
         let x = &data.body_in_parent[i];
         let (mut vel, mut wel, mut acc) = match body.parent {
             Some(p) if model.same_frame_as_parent[i] => (
@@ -141,6 +188,11 @@ fn recursive_pass<const TWIST_REFERENCE: bool>(
                     x.motion_to_child(&data.reference_velocity[p])
                 },
                 x.motion_to_child(&data.acceleration[p]),
+            ),
+            None if BASE_GRAVITY => (
+                Motion::zero(),
+                Motion::zero(),
+                x.motion_to_child(&base_acceleration),
             ),
             None => (Motion::zero(), Motion::zero(), Motion::zero()),
         };
@@ -182,7 +234,7 @@ fn recursive_pass<const TWIST_REFERENCE: bool>(
                 }
             };
         }
-        if terms.gravity {
+        if terms.gravity && !BASE_GRAVITY {
             f += gravity_wrench(model, data, i, terms.include);
         }
         data.force[i] = f;
@@ -253,7 +305,7 @@ pub fn inverse_dynamics_subset<'a>(
     check_vector("a", a, model.nq())?;
     check_include(model, include)?;
     update_local_placements(model, data, q);
-    slotine_li_pass(model, data, qdot, v, a, factorisation, true, true, include);
+    torque_pass(model, data, qdot, v, Some(a), factorisation, include);
     Ok(&data.tau)
 }
 
@@ -272,22 +324,17 @@ pub fn bias_force<'a>(
     Ok(&data.tau)
 }
 
-/// [`slotine_li_pass`] with `v = qdot`, `a = 0`, all bodies, inertial and gravity terms
-/// (local placements and gravity in the bodies current), without a vector of zeros.
+/// [`torque_pass`] with `v = qdot`, `a = 0`, all bodies (local placements current):
+/// `C(q, qdot) qdot + g(q)` into `data.tau`, without a vector of zeros.
 pub(crate) fn bias_pass(model: &Model, data: &mut Data, qdot: &[f64]) {
-    let terms = PassTerms {
-        inertial: true,
-        gravity: true,
-        include: None,
-    };
-    recursive_pass::<true>(
+    torque_pass(
         model,
         data,
         qdot,
         qdot,
         None,
         Factorisation::Christoffel,
-        terms,
+        None,
     );
 }
 
@@ -579,6 +626,12 @@ mod tests {
 
     /// A branched tree of revolute (coordinate and general axes) and prismatic joints.
     fn tree() -> Model {
+        tree_with(None, false)
+    }
+
+    /// [`tree`] with gravity off on body `without_gravity` and, if `point_weight`, a point
+    /// weight of 0.8 kg on body `b5`.
+    fn tree_with(without_gravity: Option<usize>, point_weight: bool) -> Model {
         let inertia = SpatialInertia::from_com(
             1.5,
             Vector3::new(0.05, -0.02, 0.2),
@@ -610,7 +663,13 @@ mod tests {
             } else {
                 BodySpec::revolute(&name, *p, place, axes[i % 4], inertia)
             };
-            b.add_body(spec).unwrap();
+            b.add_body(spec.with_gravity(without_gravity != Some(i)))
+                .unwrap();
+        }
+        if point_weight {
+            let at = Pose::from_translation(Vector3::new(0.02, 0.1, -0.05));
+            b.add_frame("load", "b5", at).unwrap();
+            b.add_point_weight("load", 0.8).unwrap();
         }
         b.build()
     }
@@ -645,7 +704,7 @@ mod tests {
                         data.tau.fill(f64::NAN);
                         let f = Factorisation::Christoffel;
                         if twist {
-                            recursive_pass::<true>(
+                            recursive_pass::<true, false>(
                                 &model,
                                 data,
                                 &qdot,
@@ -655,7 +714,7 @@ mod tests {
                                 terms,
                             );
                         } else {
-                            recursive_pass::<false>(
+                            recursive_pass::<false, false>(
                                 &model,
                                 data,
                                 &qdot,
@@ -683,24 +742,98 @@ mod tests {
                 }
             }
         }
-        // bias_pass is that pass with a = 0.
-        recursive_pass::<false>(
-            &model,
-            &mut data,
+    }
+
+    /// Gravity entered as the base's acceleration `-g` gives the torques of the separate
+    /// weight wrenches to rounding, for `v = qdot` and a general `v`, both factorisations
+    /// and `a = 0` (the bias pass); it is used only where the whole tree's weight counts.
+    #[test]
+    fn base_gravity_pass_equals_the_weight_wrenches() {
+        let model = tree();
+        assert!(model.gravity_as_base_acceleration);
+        let mut data = Data::new(&model);
+        let q = [0.3, -0.7, 1.1, 0.4, 0.25, -1.3];
+        let qdot = [1.2, -0.4, 0.0, 2.5, -0.8, 0.6];
+        let v = [-0.3, 0.9, 1.4, -2.0, 0.1, 0.5];
+        let a = [0.7, 1.9, -2.2, 0.0, 0.35, -0.1];
+        update_local_placements(&model, &mut data, &q);
+        let terms = PassTerms {
+            inertial: true,
+            gravity: true,
+            include: None,
+        };
+        let close = |x: &DVector<f64>, y: &DVector<f64>| {
+            let scale = y.amax().max(1.0);
+            assert!((x - y).amax() <= 1e-14 * scale, "{x} against {y}");
+        };
+        for f in [Factorisation::Christoffel, Factorisation::BodyJacobian] {
+            for reference in [&qdot, &v] {
+                for acceleration in [None, Some(&a[..])] {
+                    recursive_pass::<false, false>(
+                        &model,
+                        &mut data,
+                        &qdot,
+                        reference,
+                        acceleration,
+                        f,
+                        terms,
+                    );
+                    let separate = data.tau.clone();
+                    recursive_pass::<false, true>(
+                        &model,
+                        &mut data,
+                        &qdot,
+                        reference,
+                        acceleration,
+                        f,
+                        terms,
+                    );
+                    close(&data.tau, &separate);
+                    torque_pass(&model, &mut data, &qdot, reference, acceleration, f, None);
+                    close(&data.tau, &separate);
+                    if acceleration.is_none()
+                        && f == Factorisation::Christoffel
+                        && reference == &qdot
+                    {
+                        bias_pass(&model, &mut data, &qdot);
+                        close(&data.tau, &separate);
+                    }
+                }
+            }
+        }
+    }
+
+    /// A body without gravity or a point weight on a body keeps the weight wrenches (the
+    /// base acceleration would weigh the first and miss the second): the torques are those
+    /// of the general pass bit for bit, and they differ from the tree's without the change.
+    #[test]
+    fn base_gravity_only_where_the_whole_tree_weighs() {
+        let q = [0.3, -0.7, 1.1, 0.4, 0.25, -1.3];
+        let qdot = [1.2, -0.4, 0.0, 2.5, -0.8, 0.6];
+        let a = [0.7, 1.9, -2.2, 0.0, 0.35, -0.1];
+        let mut plain = Data::new(&tree());
+        update_local_placements(&tree(), &mut plain, &q);
+        torque_pass(
+            &tree(),
+            &mut plain,
             &qdot,
             &qdot,
-            Some(&[0.0; 6]),
+            Some(&a),
             Factorisation::Christoffel,
-            PassTerms {
-                inertial: true,
-                gravity: true,
-                include: None,
-            },
+            None,
         );
-        let general = data.tau.clone();
-        bias_pass(&model, &mut data, &qdot);
-        for (x, y) in data.tau.iter().zip(general.iter()) {
-            assert_eq!(x.to_bits(), y.to_bits());
+        for model in [tree_with(Some(3), false), tree_with(None, true)] {
+            assert!(!model.gravity_as_base_acceleration);
+            let mut data = Data::new(&model);
+            update_local_placements(&model, &mut data, &q);
+            let f = Factorisation::Christoffel;
+            slotine_li_pass(&model, &mut data, &qdot, &qdot, &a, f, true, true, None);
+            let general = data.tau.clone();
+            torque_pass(&model, &mut data, &qdot, &qdot, Some(&a), f, None);
+            for (x, y) in data.tau.iter().zip(general.iter()) {
+                assert_eq!(x.to_bits(), y.to_bits());
+            }
+            assert!((&data.tau - &plain.tau).amax() > 1e-3);
         }
     }
 

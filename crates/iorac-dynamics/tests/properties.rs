@@ -73,9 +73,12 @@ proptest! {
             let yp = &y * &pi;
             let scale = 1.0 + tau.amax();
             prop_assert!((&yp - &tau).amax() <= 1e-12 * scale, "{f:?}: {}", (&yp - &tau).amax());
-            // one shared recursion gives the same torque and regressor
+            // one shared recursion gives the same regressor and the same torque (to rounding:
+            // `inverse_dynamics` enters gravity as the base's acceleration, the shared
+            // recursion as weight wrenches, which the regressor's gravity columns need)
             inverse_dynamics_and_regressor(&model, &mut data, &q, &qd, &v, &a, f, None).unwrap();
-            prop_assert!(data.tau() == &tau && data.regressor() == &y);
+            prop_assert!(data.regressor() == &y);
+            prop_assert!((data.tau() - &tau).amax() <= 1e-14 * scale, "{}", (data.tau() - &tau).amax());
             let g = generalized_gravity(&model, &mut data, &q).unwrap().clone();
             let yg = data.regressor_gravity() * &pi;
             prop_assert!((&yg - &g).amax() <= 1e-12 * scale);
