@@ -28,8 +28,7 @@ pub(crate) fn check_include(model: &Model, include: Option<&[bool]>) -> Result<(
 }
 
 /// Gravity wrench (left-hand side, `-weight`) on body `i` in body coordinates, including
-/// the point weights fixed on it: `(h x (-g_b), -m g_b)` plus `(p x (-m_k g_b), -m_k g_b)`
-/// for each point weight `k` at `p`.
+/// the point weights fixed on it: `(h x (-g_b), -m g_b)` plus [`add_point_weights`].
 #[inline]
 pub(crate) fn gravity_wrench(
     model: &Model,
@@ -47,6 +46,15 @@ pub(crate) fn gravity_wrench(
             f: -g * inertia.mass,
         };
     }
+    add_point_weights(model, data, i, &mut f);
+    f
+}
+
+/// Adds to `f` the gravity wrenches (left-hand side) of the point weights fixed on body
+/// `i`, body coordinates: `(p x (-m_k g_b), -m_k g_b)` for each point weight `k` at `p`.
+#[inline]
+fn add_point_weights(model: &Model, data: &Data, i: usize, f: &mut Force) {
+    let g = data.gravity_in_body[i];
     for &k in model.point_weights_of(i) {
         let pw = &model.point_weights[k];
         let p = model.frames[pw.frame].placement.translation;
@@ -54,6 +62,24 @@ pub(crate) fn gravity_wrench(
         f.n += p.cross(&force);
         f.f += force;
     }
+}
+
+/// What the base acceleration `-g` of a [`torque_pass`] leaves out of body `i`'s weight
+/// wrench (gravity in the body current): minus the weight of a massive body with gravity
+/// disabled, `(h x g, m g)`, plus the point weights fixed on it.
+#[inline]
+fn weight_corrections(model: &Model, data: &Data, i: usize) -> Force {
+    let body = &model.bodies[i];
+    let mut f = Force::zero();
+    if !body.gravity_enabled && model.massive[i] {
+        let g = data.gravity_in_body[i];
+        let inertia = &body.inertia;
+        f = Force {
+            n: inertia.first_moment.cross(&g),
+            f: g * inertia.mass,
+        };
+    }
+    add_point_weights(model, data, i, &mut f);
     f
 }
 
@@ -94,11 +120,10 @@ pub(crate) fn slotine_li_pass(
 /// `M a + C(q, qdot) v + g(q)` of the bodies in `include` (all for `None`) into `data.tau`
 /// (placements must be current; `a = None` is `a = 0`), by the fastest form of
 /// [`recursive_pass`] that gives it: the reference twists not propagated when they are the
-/// twists, and, when the whole tree's weight counts ([`Model`]'s
-/// `gravity_as_base_acceleration`, every body included), gravity entered as an
-/// acceleration `-g` of the base (Featherstone, "Rigid Body Dynamics Algorithms", 2008,
-/// Sec. 5.3) instead of a weight wrench on every body. The forward-pass quantities left in
-/// `data` are then not the kinematics: use [`slotine_li_pass`] where they are read.
+/// twists, and, with every body included, gravity entered as an acceleration `-g` of the
+/// base (Featherstone, "Rigid Body Dynamics Algorithms", 2008, Sec. 5.3) instead of a
+/// weight wrench on every body. The forward-pass quantities left in `data` are then not
+/// the kinematics: use [`slotine_li_pass`] where they are read.
 pub(crate) fn torque_pass(
     model: &Model,
     data: &mut Data,
@@ -114,7 +139,7 @@ pub(crate) fn torque_pass(
         include,
     };
     let twist_reference = factorisation == Factorisation::Christoffel && same_bits(qdot, v);
-    let base_gravity = include.is_none() && model.gravity_as_base_acceleration;
+    let base_gravity = include.is_none();
     let pass = match (twist_reference, base_gravity) {
         (true, true) => recursive_pass::<true, true>,
         (true, false) => recursive_pass::<true, false>,
@@ -150,11 +175,13 @@ pub(crate) struct PassTerms<'a> {
 /// velocity product is `v x* I v`, the same operations on the same numbers as the general
 /// form takes for `w = v`, so the same `data.tau`.
 ///
-/// With `BASE_GRAVITY` the caller guarantees both terms, every body included and the
-/// model's `gravity_as_base_acceleration`: the base accelerates at `-g`, so each body's
-/// acceleration carries its `-g` and `I (a - g)` holds the weight wrench
-/// `(h x (-g), -m g)`; `data.gravity_in_body` is not written. The torques are those of the
-/// separate weight wrenches up to rounding (a different order of the same sums).
+/// With `BASE_GRAVITY` the caller guarantees both terms and every body included: the base
+/// accelerates at `-g`, so each body's acceleration carries its `-g` and `I (a - g)` holds
+/// the weight wrench `(h x (-g), -m g)`. Only a model with `gravity_corrections` then
+/// needs gravity in the body axes, to take the weight off the bodies without gravity and
+/// to add the point weights ([`weight_corrections`]); otherwise `data.gravity_in_body` is
+/// not written. The torques are those of the separate weight wrenches up to rounding (a
+/// different order of the same sums).
 #[inline]
 fn recursive_pass<const TWIST_REFERENCE: bool, const BASE_GRAVITY: bool>(
     model: &Model,
@@ -170,7 +197,7 @@ fn recursive_pass<const TWIST_REFERENCE: bool, const BASE_GRAVITY: bool>(
         v: -model.gravity,
     };
     for (i, body) in model.bodies.iter().enumerate() {
-        if !BASE_GRAVITY {
+        if !BASE_GRAVITY || model.gravity_corrections {
             data.gravity_in_body[i] = gravity_in_body_of(model, data, i);
         }
         let x = &data.body_in_parent[i];
@@ -234,7 +261,11 @@ fn recursive_pass<const TWIST_REFERENCE: bool, const BASE_GRAVITY: bool>(
                 }
             };
         }
-        if terms.gravity && !BASE_GRAVITY {
+        if BASE_GRAVITY {
+            if model.gravity_corrections {
+                f += weight_corrections(model, data, i);
+            }
+        } else if terms.gravity {
             f += gravity_wrench(model, data, i, terms.include);
         }
         data.force[i] = f;
@@ -626,12 +657,12 @@ mod tests {
 
     /// A branched tree of revolute (coordinate and general axes) and prismatic joints.
     fn tree() -> Model {
-        tree_with(None, false)
+        tree_with(None, false, false)
     }
 
-    /// [`tree`] with gravity off on body `without_gravity` and, if `point_weight`, a point
-    /// weight of 0.8 kg on body `b5`.
-    fn tree_with(without_gravity: Option<usize>, point_weight: bool) -> Model {
+    /// [`tree`] with gravity off on body `without_gravity` (massless if `massless`) and, if
+    /// `point_weight`, a point weight of 0.8 kg on body `b5`.
+    fn tree_with(without_gravity: Option<usize>, point_weight: bool, massless: bool) -> Model {
         let inertia = SpatialInertia::from_com(
             1.5,
             Vector3::new(0.05, -0.02, 0.2),
@@ -658,6 +689,11 @@ mod tests {
         let mut b = ModelBuilder::new();
         for (i, p) in parents.iter().enumerate() {
             let name = format!("b{i}");
+            let inertia = if massless && without_gravity == Some(i) {
+                SpatialInertia::zero()
+            } else {
+                inertia
+            };
             let spec = if i == 4 {
                 BodySpec::prismatic(&name, *p, place, axes[3], inertia)
             } else {
@@ -746,17 +782,15 @@ mod tests {
 
     /// Gravity entered as the base's acceleration `-g` gives the torques of the separate
     /// weight wrenches to rounding, for `v = qdot` and a general `v`, both factorisations
-    /// and `a = 0` (the bias pass); it is used only where the whole tree's weight counts.
+    /// and `a = 0` (the bias pass); also with a body without gravity and with a point
+    /// weight, whose corrections the pass adds (they change the torques by more than
+    /// rounding, so a missing correction fails).
     #[test]
     fn base_gravity_pass_equals_the_weight_wrenches() {
-        let model = tree();
-        assert!(model.gravity_as_base_acceleration);
-        let mut data = Data::new(&model);
         let q = [0.3, -0.7, 1.1, 0.4, 0.25, -1.3];
         let qdot = [1.2, -0.4, 0.0, 2.5, -0.8, 0.6];
         let v = [-0.3, 0.9, 1.4, -2.0, 0.1, 0.5];
         let a = [0.7, 1.9, -2.2, 0.0, 0.35, -0.1];
-        update_local_placements(&model, &mut data, &q);
         let terms = PassTerms {
             inertial: true,
             gravity: true,
@@ -766,75 +800,93 @@ mod tests {
             let scale = y.amax().max(1.0);
             assert!((x - y).amax() <= 1e-14 * scale, "{x} against {y}");
         };
-        for f in [Factorisation::Christoffel, Factorisation::BodyJacobian] {
-            for reference in [&qdot, &v] {
-                for acceleration in [None, Some(&a[..])] {
-                    recursive_pass::<false, false>(
-                        &model,
-                        &mut data,
-                        &qdot,
-                        reference,
-                        acceleration,
-                        f,
-                        terms,
-                    );
-                    let separate = data.tau.clone();
-                    recursive_pass::<false, true>(
-                        &model,
-                        &mut data,
-                        &qdot,
-                        reference,
-                        acceleration,
-                        f,
-                        terms,
-                    );
-                    close(&data.tau, &separate);
-                    torque_pass(&model, &mut data, &qdot, reference, acceleration, f, None);
-                    close(&data.tau, &separate);
-                    if acceleration.is_none()
-                        && f == Factorisation::Christoffel
-                        && reference == &qdot
-                    {
-                        bias_pass(&model, &mut data, &qdot);
+        let plain = tree();
+        let mut plain_data = Data::new(&plain);
+        update_local_placements(&plain, &mut plain_data, &q);
+        let variants = [
+            (None, false),
+            (Some(3), false),
+            (None, true),
+            (Some(2), true),
+        ];
+        for (without_gravity, point_weight) in variants {
+            let model = tree_with(without_gravity, point_weight, false);
+            let corrected = without_gravity.is_some() || point_weight;
+            assert_eq!(model.gravity_corrections, corrected);
+            let mut data = Data::new(&model);
+            update_local_placements(&model, &mut data, &q);
+            for f in [Factorisation::Christoffel, Factorisation::BodyJacobian] {
+                for reference in [&qdot, &v] {
+                    for acceleration in [None, Some(&a[..])] {
+                        let run = |data: &mut Data, base: bool| {
+                            if base {
+                                recursive_pass::<false, true>(
+                                    &model,
+                                    data,
+                                    &qdot,
+                                    reference,
+                                    acceleration,
+                                    f,
+                                    terms,
+                                );
+                            } else {
+                                recursive_pass::<false, false>(
+                                    &model,
+                                    data,
+                                    &qdot,
+                                    reference,
+                                    acceleration,
+                                    f,
+                                    terms,
+                                );
+                            }
+                            data.tau.clone()
+                        };
+                        let separate = run(&mut data, false);
+                        close(&run(&mut data, true), &separate);
+                        torque_pass(&model, &mut data, &qdot, reference, acceleration, f, None);
                         close(&data.tau, &separate);
+                        let bias = acceleration.is_none()
+                            && f == Factorisation::Christoffel
+                            && reference == &qdot;
+                        if bias {
+                            bias_pass(&model, &mut data, &qdot);
+                            close(&data.tau, &separate);
+                        }
+                        let other = &mut plain_data;
+                        recursive_pass::<false, true>(
+                            &plain,
+                            other,
+                            &qdot,
+                            reference,
+                            acceleration,
+                            f,
+                            terms,
+                        );
+                        assert_eq!((&other.tau - &separate).amax() > 1e-3, corrected);
                     }
                 }
             }
         }
     }
 
-    /// A body without gravity or a point weight on a body keeps the weight wrenches (the
-    /// base acceleration would weigh the first and miss the second): the torques are those
-    /// of the general pass bit for bit, and they differ from the tree's without the change.
+    /// A body without gravity that was massless when the model was built and gets its mass
+    /// from `with_body_inertia` (a controller's adapted body) keeps its weight off.
     #[test]
-    fn base_gravity_only_where_the_whole_tree_weighs() {
+    fn base_gravity_corrects_a_body_given_mass_after_the_build() {
         let q = [0.3, -0.7, 1.1, 0.4, 0.25, -1.3];
         let qdot = [1.2, -0.4, 0.0, 2.5, -0.8, 0.6];
         let a = [0.7, 1.9, -2.2, 0.0, 0.35, -0.1];
-        let mut plain = Data::new(&tree());
-        update_local_placements(&tree(), &mut plain, &q);
-        torque_pass(
-            &tree(),
-            &mut plain,
-            &qdot,
-            &qdot,
-            Some(&a),
-            Factorisation::Christoffel,
-            None,
-        );
-        for model in [tree_with(Some(3), false), tree_with(None, true)] {
-            assert!(!model.gravity_as_base_acceleration);
-            let mut data = Data::new(&model);
-            update_local_placements(&model, &mut data, &q);
-            let f = Factorisation::Christoffel;
-            slotine_li_pass(&model, &mut data, &qdot, &qdot, &a, f, true, true, None);
-            let general = data.tau.clone();
-            torque_pass(&model, &mut data, &qdot, &qdot, Some(&a), f, None);
-            for (x, y) in data.tau.iter().zip(general.iter()) {
-                assert_eq!(x.to_bits(), y.to_bits());
-            }
-            assert!((&data.tau - &plain.tau).amax() > 1e-3);
-        }
+        let model = tree_with(Some(3), false, true)
+            .with_body_inertia(3, tree().bodies[3].inertia)
+            .unwrap();
+        let mut data = Data::new(&model);
+        update_local_placements(&model, &mut data, &q);
+        let f = Factorisation::Christoffel;
+        slotine_li_pass(&model, &mut data, &qdot, &qdot, &a, f, true, true, None);
+        let separate = data.tau.clone();
+        torque_pass(&model, &mut data, &qdot, &qdot, Some(&a), f, None);
+        assert!((&data.tau - &separate).amax() <= 1e-14 * separate.amax().max(1.0));
     }
 
     /// The CRBA in body coordinates and in world coordinates give the same M (to

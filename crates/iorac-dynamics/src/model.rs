@@ -225,10 +225,10 @@ pub struct Model {
     /// twist, acceleration and gravity are its parent's; its wrench adds to the parent's
     /// unchanged), n_bodies.
     pub(crate) same_frame_as_parent: Vec<bool>,
-    /// Derived: every body has gravity enabled and no point weight sits on a body, so the
-    /// weight of the whole tree is the inertial wrench of a base accelerating at `-g`
-    /// (inverse dynamics then adds no separate gravity wrenches).
-    pub(crate) gravity_as_base_acceleration: bool,
+    /// Derived: some body has gravity disabled or some point weight sits on a body.
+    /// Inverse dynamics enters gravity as an acceleration `-g` of the base, which weighs
+    /// every massive body and no point weight; such a model needs corrections to it.
+    pub(crate) gravity_corrections: bool,
     /// Derived: the quaternion of each body's placement rotation (non-negative scalar part).
     pub(crate) body_quaternions: Vec<[f64; 4]>,
     /// Derived: the quaternion of each frame's placement rotation.
@@ -312,8 +312,9 @@ impl Model {
         }
         self.point_weight_start = start;
         self.point_weight_order = order;
-        self.gravity_as_base_acceleration =
-            self.bodies.iter().all(|b| b.gravity_enabled) && self.point_weight_order.is_empty();
+        // (massless bodies included: `with_body_inertia` may give them mass later)
+        self.gravity_corrections =
+            !self.point_weight_order.is_empty() || self.bodies.iter().any(|b| !b.gravity_enabled);
         self.coordinate_parent = self
             .coordinate_body
             .iter()
@@ -662,7 +663,7 @@ impl Model {
             coordinate_parent: Vec::new(),
             massive: Vec::new(),
             same_frame_as_parent: Vec::new(),
-            gravity_as_base_acceleration: false,
+            gravity_corrections: false,
             body_quaternions: Vec::new(),
             frame_quaternions: Vec::new(),
             kinematics_stamp: 0,
@@ -983,7 +984,7 @@ impl ModelBuilder {
                 coordinate_parent: Vec::new(),
                 massive: Vec::new(),
                 same_frame_as_parent: Vec::new(),
-                gravity_as_base_acceleration: false,
+                gravity_corrections: false,
                 body_quaternions: Vec::new(),
                 frame_quaternions: Vec::new(),
                 kinematics_stamp: 0,
