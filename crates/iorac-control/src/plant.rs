@@ -67,6 +67,15 @@ pub trait PlantModel {
     fn inertia_matrix_at(&mut self, q: &[f64], p: &[f64], out: &mut DMatrix<f64>) -> Result<()>;
 }
 
+/// What an evaluation clears in `J_p` before writing the entries of the pattern.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Clear {
+    /// Every entry (a `J_p` given by the caller).
+    Everything,
+    /// Only the entries the evaluation sums onto (a `J_p` already zero outside the pattern).
+    SumsOnly,
+}
+
 /// The plant view of a tree [`Model`] (the controller's model: the known part, with the
 /// uncertain bodies carrying their known inertia, usually zero) plus parameter blocks.
 #[derive(Clone, Debug)]
@@ -335,6 +344,29 @@ impl TreePlant {
         Ok(())
     }
 
+    /// [`PlantModel::evaluate`] for a `jp` that is already zero outside the entries the
+    /// blocks write (e.g. a buffer that only this writes, zeroed once: a body block's rows in
+    /// every column, a damping row or BMFLC channel in the column of its coordinate): writes
+    /// those entries and no other, so that nothing has to be cleared.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn evaluate_pattern(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qdot: &[f64],
+        zeta: &[f64],
+        zeta_dot: &[f64],
+        p_hat: &[f64],
+        feedforward: &mut DVector<f64>,
+        jp: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        self.check_outputs(p_hat, feedforward, jp)?;
+        let f = self.factorisation;
+        let clear = Clear::SumsOnly;
+        self.evaluate_exact(t, q, qdot, zeta, zeta_dot, p_hat, f, clear, feedforward, jp)
+    }
+
+    /// The evaluation: clears `jp` as `clear` says, then writes the entries of the pattern.
     #[allow(clippy::too_many_arguments)]
     fn evaluate_exact(
         &mut self,
@@ -345,6 +377,7 @@ impl TreePlant {
         zeta_dot: &[f64],
         p_hat: &[f64],
         factorisation: Factorisation,
+        clear: Clear,
         feedforward: &mut DVector<f64>,
         jp: &mut DMatrix<f64>,
     ) -> Result<()> {
@@ -383,7 +416,22 @@ impl TreePlant {
         {
             *out = tau + damping;
         }
-        jp.as_mut_slice().fill(0.0);
+        match clear {
+            Clear::Everything => jp.as_mut_slice().fill(0.0),
+            Clear::SumsOnly => {
+                // The inertia rows of paper bodies are sums onto zero (their mass row starts
+                // from the vertex weight of fill_common_rows); every other entry of the
+                // pattern is assigned below.
+                let np = self.np;
+                for (b, &off) in self.blocks.iter().zip(&self.offsets) {
+                    if let Some(first) = b.first_vertex_parameter() {
+                        for column in jp.as_mut_slice().chunks_exact_mut(np.max(1)) {
+                            column[off + 1..off + first].fill(0.0);
+                        }
+                    }
+                }
+            }
+        }
         self.fill_common_rows(t, qdot, jp);
         let y = &self.ws.data;
         for (b, &off) in self.blocks.iter().zip(&self.offsets) {
@@ -425,8 +473,9 @@ impl TreePlant {
             }
         }
         // feedforward += J_p^T p_hat, column c of J_p (contiguous) dotted with p_hat; the terms
-        // are added in the order of p_hat, skipping zero estimates
-        if self.np > 0 {
+        // are added in the order of p_hat, skipping zero estimates (all of them in the
+        // reduced view's evaluation, which passes p_hat = 0)
+        if self.np > 0 && p_hat.iter().any(|&p| p != 0.0) {
             for (out, column) in feedforward
                 .iter_mut()
                 .zip(jp.as_slice().chunks_exact(self.np))
@@ -471,7 +520,8 @@ impl PlantModel for TreePlant {
     ) -> Result<()> {
         self.check_outputs(p_hat, feedforward, jp)?;
         let f = self.factorisation;
-        self.evaluate_exact(t, q, qdot, zeta, zeta_dot, p_hat, f, feedforward, jp)
+        let clear = Clear::Everything;
+        self.evaluate_exact(t, q, qdot, zeta, zeta_dot, p_hat, f, clear, feedforward, jp)
     }
     fn input_jacobian(&self) -> &DMatrix<f64> {
         &self.input_jacobian
@@ -533,5 +583,143 @@ impl PlantModel for TreePlant {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use iorac_dynamics::{BodySpec, ModelBuilder, Pose, SpatialInertia};
+    use nalgebra::Matrix3;
+
+    /// A 4-joint arm with a payload (four vertex frames) on the last link and a tool on the
+    /// third; its plant view has a full-inertia paper body, a rigid body, damping on three
+    /// joints and a two-channel BMFLC.
+    fn plant() -> TreePlant {
+        let mut b = ModelBuilder::new().validate_inertia(false);
+        let axes = [Vector3::z(), Vector3::y(), Vector3::y(), Vector3::x()];
+        let mut parent: Option<String> = None;
+        for (i, axis) in axes.iter().enumerate() {
+            let name = format!("l{i}");
+            let inertia = SpatialInertia::from_com(
+                1.0 + 0.3 * i as f64,
+                Vector3::new(0.0, 0.12, 0.01),
+                Matrix3::from_diagonal(&Vector3::new(0.02, 0.01, 0.02)),
+            );
+            let placement = Pose::from_translation(Vector3::new(0.0, 0.25, 0.0));
+            b.add_body(
+                BodySpec::revolute(&name, parent.as_deref(), placement, *axis, inertia)
+                    .with_damping(0.01),
+            )
+            .unwrap();
+            parent = Some(name);
+        }
+        let at = |y: f64| Pose::from_translation(Vector3::new(0.0, y, 0.0));
+        b.add_body(
+            BodySpec::fixed("payload", Some("l3"), at(0.05), SpatialInertia::zero())
+                .with_gravity(false),
+        )
+        .unwrap();
+        b.add_body(BodySpec::fixed(
+            "tool",
+            Some("l2"),
+            at(0.1),
+            SpatialInertia::zero(),
+        ))
+        .unwrap();
+        for (j, v) in [
+            [0.05, 0.1, -0.02],
+            [0.25, 0.12, 0.01],
+            [0.12, 0.3, 0.03],
+            [0.14, 0.15, 0.22],
+        ]
+        .iter()
+        .enumerate()
+        {
+            let pose = Pose::from_translation(Vector3::new(v[0], v[1], v[2]));
+            b.add_frame(&format!("v{j}"), "payload", pose).unwrap();
+        }
+        let model = b.build();
+        let blocks = vec![
+            ParameterBlock::PaperBodyFullInertia {
+                name: "payload".into(),
+                body: model.body_index("payload").unwrap(),
+                vertices: [0, 1, 2, 3].map(|j| model.frame_index(&format!("v{j}")).unwrap()),
+            },
+            ParameterBlock::JointDamping {
+                name: "damping".into(),
+                coordinates: vec![0, 2, 3],
+            },
+            ParameterBlock::Bmflc {
+                name: "tremor".into(),
+                coordinates: vec![3, 1],
+                frequencies: vec![25.0, 40.0],
+                time_in_regressor: true,
+            },
+            ParameterBlock::RigidBody {
+                name: "tool".into(),
+                body: model.body_index("tool").unwrap(),
+            },
+        ];
+        let mode = CoriolisMode::Exact(Factorisation::Christoffel);
+        TreePlant::new(model, blocks, mode, DMatrix::identity(4, 4)).unwrap()
+    }
+
+    #[test]
+    fn pattern_evaluation_into_a_kept_buffer_equals_the_full_evaluation() {
+        let mut plant = plant();
+        let (nq, np) = (plant.nq(), plant.np());
+        let mut kept = DMatrix::zeros(np, nq);
+        let mut kept_feedforward = DVector::zeros(nq);
+        let mut fresh = DMatrix::from_element(np, nq, f64::NAN);
+        let mut fresh_feedforward = DVector::zeros(nq);
+        let zeros = vec![0.0; np];
+        let p: Vec<f64> = (0..np).map(|i| 0.1 * (i % 5) as f64 - 0.1).collect();
+        for step in 0..20 {
+            let s = f64::from(step);
+            let q = [0.3 * s.sin(), -0.2 + 0.05 * s, 0.7 * (0.3 * s).cos(), 0.1];
+            // zero rates on some steps: written entries that are exact zeros
+            let qdot = [0.4 * (step % 3) as f64, -0.7, 0.0, 0.2 * (step % 2) as f64];
+            let zeta = [0.1, -0.3 * s.cos(), 0.2, 0.05];
+            let zeta_dot = [-0.2, 0.1, 0.3 * s.sin(), -0.4];
+            let t = 0.004 * s;
+            let estimate = if step % 2 == 0 { &zeros } else { &p };
+            plant
+                .evaluate_pattern(
+                    t,
+                    &q,
+                    &qdot,
+                    &zeta,
+                    &zeta_dot,
+                    estimate,
+                    &mut kept_feedforward,
+                    &mut kept,
+                )
+                .unwrap();
+            fresh.fill(f64::NAN);
+            plant
+                .evaluate(
+                    t,
+                    &q,
+                    &qdot,
+                    &zeta,
+                    &zeta_dot,
+                    estimate,
+                    &mut fresh_feedforward,
+                    &mut fresh,
+                )
+                .unwrap();
+            let bits = |m: &[f64]| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(kept.as_slice()),
+                bits(fresh.as_slice()),
+                "J_p, step {step}"
+            );
+            assert_eq!(
+                bits(kept_feedforward.as_slice()),
+                bits(fresh_feedforward.as_slice()),
+                "feed-forward, step {step}"
+            );
+        }
     }
 }

@@ -66,6 +66,8 @@ struct Workspace {
     a: Vec<f64>,
     zeros: Vec<f64>,
     feedforward: DVector<f64>,
+    /// `J_p` of the full model; zero outside the entries the blocks write at all times
+    /// (see `TreePlant::evaluate_pattern`).
     jp: DMatrix<f64>,
     inertia: DMatrix<f64>,
 }
@@ -342,8 +344,9 @@ impl PlantModel for ReducedPlant {
             ws.v[i] = v;
             ws.a[i] = a;
         }
-        // u_f and J_p of the full model (p_hat = 0: the known part only).
-        self.full.evaluate(
+        // u_f and J_p of the full model (p_hat = 0: the known part only). ws.jp is zero
+        // outside the blocks' pattern (zeroed at construction, only the pattern written).
+        self.full.evaluate_pattern(
             t,
             &self.q_full,
             &ws.qdot,
