@@ -27,6 +27,7 @@ pub mod controller;
 pub mod error;
 pub mod feedback;
 pub mod gains;
+mod jacobian_pattern;
 pub mod linalg;
 pub mod monitor;
 pub mod natural;

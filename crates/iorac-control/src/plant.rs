@@ -11,6 +11,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::blocks::{ParameterBlock, FULL_INERTIA_STANDARD_COLUMNS};
 use crate::error::{check_finite, check_len, ControlError, Result};
+use crate::jacobian_pattern::JacobianPattern;
 
 /// The standard-parameter columns a paper body reads from the inertial regressor: mass,
 /// `Ixx`, `Iyy`, `Izz` (paper Eq. 17; its first moment comes from the vertex weights).
@@ -90,6 +91,8 @@ pub struct TreePlant {
     regressor_columns: Vec<ParameterColumns>,
     /// The frames used as tetrahedron vertices by the blocks, each once, in block order.
     vertex_frames: Vec<usize>,
+    /// The entries of `J_p` the blocks write (all others are zero).
+    pattern: JacobianPattern,
     pub(crate) ws: Workspace,
 }
 
@@ -181,10 +184,12 @@ impl TreePlant {
                 vertex_frames.push(v);
             }
         }
+        let pattern = JacobianPattern::of_blocks(&blocks, &offsets, np, nq);
         Ok(Self {
             model,
             blocks,
             vertex_frames,
+            pattern,
             offsets,
             np,
             factorisation,
@@ -223,6 +228,10 @@ impl TreePlant {
     /// Offset of each block's parameters in `p`.
     pub fn block_offsets(&self) -> &[usize] {
         &self.offsets
+    }
+    /// The entries of `J_p` that the evaluation writes; all others are zero.
+    pub(crate) fn jacobian_pattern(&self) -> &JacobianPattern {
+        &self.pattern
     }
     /// The Coriolis mode (always an exact factorisation; the authors' form is
     /// [`crate::ReferencePlant`]).
@@ -344,10 +353,10 @@ impl TreePlant {
         Ok(())
     }
 
-    /// [`PlantModel::evaluate`] for a `jp` that is already zero outside the entries the
-    /// blocks write (e.g. a buffer that only this writes, zeroed once: a body block's rows in
-    /// every column, a damping row or BMFLC channel in the column of its coordinate): writes
-    /// those entries and no other, so that nothing has to be cleared.
+    /// [`PlantModel::evaluate`] for a `jp` that is already zero outside
+    /// [`TreePlant::jacobian_pattern`], the entries the blocks write (e.g. a buffer that only
+    /// this writes, zeroed once): writes those entries and no other, so that nothing has to
+    /// be cleared.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn evaluate_pattern(
         &mut self,
@@ -663,6 +672,42 @@ mod tests {
         ];
         let mode = CoriolisMode::Exact(Factorisation::Christoffel);
         TreePlant::new(model, blocks, mode, DMatrix::identity(4, 4)).unwrap()
+    }
+
+    #[test]
+    fn evaluation_writes_exactly_the_entries_of_the_pattern() {
+        let mut plant = plant();
+        let (nq, np) = (plant.nq(), plant.np());
+        let pattern = plant.jacobian_pattern().clone();
+        // body rows (10 + 10) in all 4 columns, 3 damping entries, 2 channels of 4 rows
+        let listed: usize = (0..nq)
+            .map(|c| pattern.column(c).iter().map(|r| r.len()).sum::<usize>())
+            .sum();
+        assert_eq!(listed, 20 * 4 + 3 + 2 * 4);
+        let mut jp = DMatrix::from_element(np, nq, f64::NAN);
+        let mut feedforward = DVector::zeros(nq);
+        plant
+            .evaluate_pattern(
+                0.37,
+                &[0.3, -0.2, 0.7, 0.1],
+                &[0.4, -0.7, 0.3, 0.2],
+                &[0.1, -0.3, 0.2, 0.05],
+                &[-0.2, 0.1, 0.3, -0.4],
+                &vec![0.0; np],
+                &mut feedforward,
+                &mut jp,
+            )
+            .unwrap();
+        for c in 0..nq {
+            for r in 0..np {
+                assert_eq!(
+                    !jp[(r, c)].is_nan(),
+                    pattern.contains(r, c),
+                    "entry ({r}, {c}) written: {}",
+                    jp[(r, c)]
+                );
+            }
+        }
     }
 
     #[test]

@@ -66,8 +66,8 @@ struct Workspace {
     a: Vec<f64>,
     zeros: Vec<f64>,
     feedforward: DVector<f64>,
-    /// `J_p` of the full model; zero outside the entries the blocks write at all times
-    /// (see `TreePlant::evaluate_pattern`).
+    /// `J_p` of the full model; zero outside the blocks' pattern at all times (see
+    /// `TreePlant::evaluate_pattern`).
     jp: DMatrix<f64>,
     inertia: DMatrix<f64>,
 }
@@ -363,32 +363,22 @@ impl PlantModel for ReducedPlant {
         }
         // feedforward_r = T^T u_f + J_p,r^T p_hat, J_p,r = J_p T (explicit loops on the
         // column-major slices: nalgebra's packed products allocate for larger dynamic
-        // sizes). Each entry is summed over c = 0, 1, .. in order, as `Iterator::sum`.
+        // sizes). Each entry is summed over c = 0, 1, .. in order, as `Iterator::sum`; J_p T
+        // over the blocks' pattern only, with the dense product's result.
         let t_map = self.t_map.as_slice();
         for k in 0..m {
             feedforward[k] = (0..n).map(|i| t_map[k * n + i] * ws.feedforward[i]).sum();
         }
-        let full_jp = ws.jp.as_slice();
+        self.full
+            .jacobian_pattern()
+            .times(ws.jp.as_slice(), t_map, jp.as_mut_slice());
         // Without uncertain parameters J_p,r is empty (and a chunk size of 0 is not allowed).
-        let columns = if np == 0 {
-            None
-        } else {
-            Some(jp.as_mut_slice().chunks_exact_mut(np))
-        };
-        for (k, column) in columns.into_iter().flatten().enumerate() {
-            column.fill(-0.0);
-            for (c, full_column) in full_jp.chunks_exact(np).enumerate() {
-                let t = t_map[k * n + c];
-                for (out, &x) in column.iter_mut().zip(full_column) {
-                    *out += x * t;
-                }
-            }
-        }
-        for i in 0..np {
-            let p = p_hat[i];
-            if p != 0.0 {
-                for k in 0..m {
-                    feedforward[k] += jp[(i, k)] * p;
+        if np > 0 {
+            for (out, column) in feedforward.iter_mut().zip(jp.as_slice().chunks_exact(np)) {
+                for (&x, &p) in column.iter().zip(p_hat) {
+                    if p != 0.0 {
+                        *out += x * p;
+                    }
                 }
             }
         }
