@@ -190,11 +190,39 @@ pub enum EkfError {
     InnovationNotPositiveDefinite,
 }
 
+/// The entries of the four Jacobians of an [`EkfModel`] that can be non-zero at some state
+/// and input (a superset is allowed): the filter clears and reads only these.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct JacobianStructure<const N: usize, const M: usize, const K: usize> {
+    /// Entries of `F_x` (N×N).
+    pub f_x: RowPattern<N, N>,
+    /// Entries of `F_v` (N×M).
+    pub f_v: RowPattern<N, M>,
+    /// Entries of `H_x` (K×N).
+    pub h_x: RowPattern<K, N>,
+    /// Entries of `H_w` (K×M).
+    pub h_w: RowPattern<K, M>,
+}
+
+impl<const N: usize, const M: usize, const K: usize> JacobianStructure<N, M, K> {
+    /// Every entry of every Jacobian.
+    pub fn dense() -> Self {
+        Self {
+            f_x: RowPattern::full(),
+            f_v: RowPattern::full(),
+            h_x: RowPattern::full(),
+            h_w: RowPattern::full(),
+        }
+    }
+}
+
 /// A model for [`Ekf`]: prediction `f`, residual `h` (target 0), their Jacobians and an
 /// optional post-processing of the posterior state. Fixed parameters live in the model.
 ///
-/// The Jacobian outputs arrive zero-filled; implementations write the non-zero entries.
-/// Implementations must not allocate if the filter step is to stay allocation-free.
+/// The Jacobian outputs arrive zero-filled; implementations write the non-zero entries, all
+/// of them inside [`EkfModel::jacobian_structure`] (the filter clears only those entries and
+/// reads no others). Implementations must not allocate if the filter step is to stay
+/// allocation-free.
 pub trait EkfModel<const N: usize, const M: usize, const K: usize> {
     /// Prediction `x⁻ = f(x, u)` from the previous posterior `x` and the current input `u`.
     fn predict(
@@ -227,6 +255,12 @@ pub trait EkfModel<const N: usize, const M: usize, const K: usize> {
         h_x: &mut SMatrix<f64, K, N>,
         h_w: &mut SMatrix<f64, K, M>,
     ) -> Result<(), ModelError>;
+
+    /// The entries of the Jacobians that can be non-zero (default: every entry); read once,
+    /// when the filter is built.
+    fn jacobian_structure(&self) -> JacobianStructure<N, M, K> {
+        JacobianStructure::dense()
+    }
 
     /// Post-processing of the posterior state (default: none).
     fn post_process(&self, x: &mut SVector<f64, N>) -> Result<(), ModelError> {
@@ -297,7 +331,10 @@ struct Workspace<const N: usize, const M: usize, const K: usize> {
     f_v: SMatrix<f64, N, M>,
     h_x: SMatrix<f64, K, N>,
     h_w: SMatrix<f64, K, M>,
-    /// Non-zero patterns of the four Jacobians (found at every step).
+    /// The entries of the Jacobians that can be non-zero ([`EkfModel::jacobian_structure`]);
+    /// the Jacobians above are zero outside them at all times.
+    structure: JacobianStructure<N, M, K>,
+    /// Non-zero patterns of the four Jacobians (found at every step, within `structure`).
     f_x_pattern: RowPattern<N, N>,
     f_v_pattern: RowPattern<N, M>,
     h_x_pattern: RowPattern<K, N>,
@@ -325,13 +362,14 @@ struct Workspace<const N: usize, const M: usize, const K: usize> {
 }
 
 impl<const N: usize, const M: usize, const K: usize> Workspace<N, M, K> {
-    fn zeros() -> Self {
+    fn zeros(structure: JacobianStructure<N, M, K>) -> Self {
         Self {
             x_prior: SVector::zeros(),
             f_x: SMatrix::zeros(),
             f_v: SMatrix::zeros(),
             h_x: SMatrix::zeros(),
             h_w: SMatrix::zeros(),
+            structure,
             f_x_pattern: RowPattern::default(),
             f_v_pattern: RowPattern::default(),
             h_x_pattern: RowPattern::default(),
@@ -386,6 +424,7 @@ where
     ) -> Result<Self, EkfError> {
         check_state(&x0)?;
         covariances.validate()?;
+        let structure = model.jacobian_structure();
         Ok(Self {
             model,
             x: x0,
@@ -397,7 +436,7 @@ where
             options,
             residual: SVector::zeros(),
             steps: 0,
-            work: Workspace::zeros(),
+            work: Workspace::zeros(structure),
         })
     }
 
@@ -411,16 +450,17 @@ where
         let work = &mut self.work;
 
         // 1. Prediction and its Jacobians at the previous posterior.
+        // The Jacobians are zero outside their structure: clearing it zero-fills them.
         work.x_prior = self.model.predict(&self.x, u)?;
-        work.f_x.fill(0.0);
-        work.f_v.fill(0.0);
+        work.structure.f_x.clear_entries(&mut work.f_x);
+        work.structure.f_v.clear_entries(&mut work.f_v);
         self.model
             .predict_jacobians(&self.x, u, &mut work.f_x, &mut work.f_v)?;
 
         // 2. Residual and its Jacobians at the prior.
         let residual = self.model.observe(&work.x_prior, u)?;
-        work.h_x.fill(0.0);
-        work.h_w.fill(0.0);
+        work.structure.h_x.clear_entries(&mut work.h_x);
+        work.structure.h_w.clear_entries(&mut work.h_w);
         self.model
             .observe_jacobians(&work.x_prior, u, &mut work.h_x, &mut work.h_w)?;
         if !all_finite(work.x_prior.as_slice()) {
@@ -436,10 +476,11 @@ where
 
         // 3. Prior covariance, with the Jacobians' non-zero patterns (constant states are
         // identity rows of F_x; see crate::sparse).
-        work.f_x_pattern.update(&work.f_x);
-        work.f_v_pattern.update(&work.f_v);
-        work.h_x_pattern.update(&work.h_x);
-        work.h_w_pattern.update(&work.h_w);
+        let structure = &work.structure;
+        work.f_x_pattern.update_within(&work.f_x, &structure.f_x);
+        work.f_v_pattern.update_within(&work.f_v, &structure.f_v);
+        work.h_x_pattern.update_within(&work.h_x, &structure.h_x);
+        work.h_w_pattern.update_within(&work.h_w, &structure.h_w);
         sparse_times_dense(&work.f_x, &work.f_x_pattern, &self.p, &mut work.f_x_p);
         dense_times_sparse_transpose(&work.f_x_p, &work.f_x, &work.f_x_pattern, &mut work.p_prior);
         sparse_times_dense(&work.f_v, &work.f_v_pattern, &self.q, &mut work.f_v_q);

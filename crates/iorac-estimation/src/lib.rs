@@ -43,7 +43,7 @@ pub mod sparse;
 pub mod wki;
 pub mod wrist_coupling;
 
-pub use ekf::{Ekf, EkfCovariances, EkfError, EkfModel, EkfOptions, ModelError};
+pub use ekf::{Ekf, EkfCovariances, EkfError, EkfModel, EkfOptions, JacobianStructure, ModelError};
 pub use imu::{ImuError, ImuPose};
 pub use wki::{WkiError, WkiFilter, WkiModel, WkiParameters, WkiSettings, WristGeometry};
 

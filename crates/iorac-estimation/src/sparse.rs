@@ -12,11 +12,20 @@ use nalgebra::SMatrix;
 
 /// Column indices of the non-zero entries of each row of an `R × C` matrix, ascending
 /// (fixed capacity: building or updating it never allocates).
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug)]
 pub struct RowPattern<const R: usize, const C: usize> {
     len: [usize; R],
     columns: [[usize; C]; R],
 }
+
+/// Two patterns are equal when they list the same columns in every row.
+impl<const R: usize, const C: usize> PartialEq for RowPattern<R, C> {
+    fn eq(&self, other: &Self) -> bool {
+        (0..R).all(|i| self.row(i) == other.row(i))
+    }
+}
+
+impl<const R: usize, const C: usize> Eq for RowPattern<R, C> {}
 
 impl<const R: usize, const C: usize> Default for RowPattern<R, C> {
     fn default() -> Self {
@@ -44,6 +53,38 @@ impl<const R: usize, const C: usize> RowPattern<R, C> {
                     self.columns[i][self.len[i]] = j;
                     self.len[i] += 1;
                 }
+            }
+        }
+    }
+
+    /// Every entry (the pattern of a matrix without zeros).
+    pub fn full() -> Self {
+        Self {
+            len: [C; R],
+            columns: [std::array::from_fn(|j| j); R],
+        }
+    }
+
+    /// Replaces the pattern by that of `a` read at the entries of `structure` only: the
+    /// same pattern as [`RowPattern::update`] when `a` is zero outside `structure`.
+    pub fn update_within(&mut self, a: &SMatrix<f64, R, C>, structure: &RowPattern<R, C>) {
+        for i in 0..R {
+            let mut len = 0;
+            for &j in structure.row(i) {
+                if a[(i, j)] != 0.0 {
+                    self.columns[i][len] = j;
+                    len += 1;
+                }
+            }
+            self.len[i] = len;
+        }
+    }
+
+    /// Sets the entries of this pattern in `a` to zero.
+    pub fn clear_entries(&self, a: &mut SMatrix<f64, R, C>) {
+        for i in 0..R {
+            for &j in self.row(i) {
+                a[(i, j)] = 0.0;
             }
         }
     }
@@ -190,6 +231,42 @@ mod tests {
             dense_times_sparse_transpose(&b, &a, &pattern_a, &mut bat);
             assert_eq!(bat, b * a.transpose());
         }
+    }
+
+    #[test]
+    fn pattern_within_a_structure_equals_the_full_scan_when_zero_outside_it() {
+        let mut rng = TestRng(9);
+        for density in [0.0, 0.3, 0.7, 1.0] {
+            let structure_mask: SMatrix<f64, 8, 17> = sparse(&mut rng, density);
+            let structure = RowPattern::of(&structure_mask);
+            // Values on the structure, some of them exact zeros; zero elsewhere.
+            let mut a = SMatrix::<f64, 8, 17>::zeros();
+            for i in 0..8 {
+                for &j in structure.row(i) {
+                    let x = rng.next();
+                    a[(i, j)] = if x > 0.5 { 0.0 } else { x };
+                }
+            }
+            let mut within = RowPattern::full();
+            within.update_within(&a, &structure);
+            assert_eq!(within, RowPattern::of(&a));
+            let mut cleared = a;
+            structure.clear_entries(&mut cleared);
+            assert_eq!(cleared, SMatrix::<f64, 8, 17>::zeros());
+        }
+        let full = RowPattern::<3, 4>::full();
+        assert_eq!(full.row(2), &[0, 1, 2, 3]);
+        assert_eq!(full, RowPattern::of(&SMatrix::<f64, 3, 4>::repeat(1.0)));
+    }
+
+    #[test]
+    fn a_structure_that_misses_an_entry_misses_it_in_the_pattern() {
+        // The structure must contain every entry that can be non-zero.
+        let a = nalgebra::Matrix2::new(1.0, 2.0, 0.0, 3.0);
+        let structure = RowPattern::of(&nalgebra::Matrix2::new(1.0, 0.0, 0.0, 1.0));
+        let mut within = RowPattern::full();
+        within.update_within(&a, &structure);
+        assert_ne!(within, RowPattern::of(&a));
     }
 
     #[test]

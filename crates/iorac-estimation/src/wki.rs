@@ -16,13 +16,16 @@
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector4};
 use thiserror::Error;
 
-use crate::ekf::{Ekf, EkfCovariances, EkfError, EkfModel, EkfOptions, ModelError};
+use crate::ekf::{
+    Ekf, EkfCovariances, EkfError, EkfModel, EkfOptions, JacobianStructure, ModelError,
+};
 use crate::quaternion::{
     conjugate, euler_from_quaternion, euler_jacobian, euler_rate_matrix, euler_rotation_matrix,
     hamilton_product, left_product_matrix, quaternion_from_euler, right_product_matrix,
     rotation_matrix, rotation_matrix_derivatives, rotation_x, rotation_x_derivative, rotation_y,
     rotation_y_derivative, rotation_z, rotation_z_derivative, EulerSingularityError,
 };
+use crate::sparse::RowPattern;
 
 /// Number of WKI states.
 pub const STATE_DIM: usize = 17;
@@ -273,9 +276,9 @@ impl EkfModel<STATE_DIM, INPUT_DIM, RESIDUAL_DIM> for WkiModel {
         let dkappa_dq = j_e * left_product_matrix(&mu0_conjugate);
         let dt = self.parameters.dt;
 
-        f_x.fill_with_identity();
-        for i in 0..3 {
-            f_x[(KAPPA + i, KAPPA + i)] = 0.0;
+        // Identity except the κ rows (f_x arrives zero-filled).
+        for i in (0..KAPPA).chain(KAPPA_INTEGRAL..STATE_DIM) {
+            f_x[(i, i)] = 1.0;
         }
         f_x.fixed_view_mut::<3, 4>(KAPPA, MU0)
             .copy_from(&dkappa_dmu0);
@@ -368,6 +371,48 @@ impl EkfModel<STATE_DIM, INPUT_DIM, RESIDUAL_DIM> for WkiModel {
             h_w[(1 + i, 4 + i)] = -1.0;
         }
         Ok(())
+    }
+
+    /// The entries [`WkiModel::predict_jacobians`] and [`WkiModel::observe_jacobians`]
+    /// write: `F_x` the identity on the constant states and on `K`, the κ and `K` rows on
+    /// `μ0`; `F_v` the κ and `K` rows on `q_AB`; `H_x` the 44 structural non-zeros; `H_w`
+    /// `-I3` on `d_AB`.
+    fn jacobian_structure(&self) -> JacobianStructure<STATE_DIM, INPUT_DIM, RESIDUAL_DIM> {
+        let mut f_x = SMatrix::<f64, STATE_DIM, STATE_DIM>::zeros();
+        let mut f_v = SMatrix::<f64, STATE_DIM, INPUT_DIM>::zeros();
+        for i in (0..KAPPA).chain(KAPPA_INTEGRAL..STATE_DIM) {
+            f_x[(i, i)] = 1.0;
+        }
+        for row in (KAPPA..KAPPA + 3).chain(KAPPA_INTEGRAL..KAPPA_INTEGRAL + 3) {
+            for k in 0..4 {
+                f_x[(row, MU0 + k)] = 1.0;
+                f_v[(row, k)] = 1.0;
+            }
+        }
+        let mut h_x = SMatrix::<f64, RESIDUAL_DIM, STATE_DIM>::zeros();
+        let mut h_w = SMatrix::<f64, RESIDUAL_DIM, INPUT_DIM>::zeros();
+        h_x[(0, C_W)] = 1.0;
+        for i in 0..3 {
+            h_x[(0, KAPPA + i)] = 1.0;
+            for j in 0..3 {
+                h_x[(1 + i, D1 + j)] = 1.0;
+                h_x[(1 + i, KAPPA + j)] = 1.0;
+            }
+            h_x[(1 + i, D0 + i)] = 1.0;
+            h_x[(5 + i, KAPPA_INTEGRAL + i)] = 1.0;
+            h_w[(1 + i, 4 + i)] = 1.0;
+        }
+        for row in 1..5 {
+            for k in 0..4 {
+                h_x[(row, MU0 + k)] = 1.0;
+            }
+        }
+        JacobianStructure {
+            f_x: RowPattern::of(&f_x),
+            f_v: RowPattern::of(&f_v),
+            h_x: RowPattern::of(&h_x),
+            h_w: RowPattern::of(&h_w),
+        }
     }
 
     /// docs/estimators.md#step: `μ0 ← μ0 / |μ0|`.
@@ -641,6 +686,86 @@ mod tests {
             dt: 0.004,
         })
         .unwrap()
+    }
+
+    #[test]
+    fn jacobians_are_zero_outside_the_declared_structure() {
+        let model = model();
+        let structure = model.jacobian_structure();
+        assert_eq!(structure.f_x.count(), 11 + 3 + 6 * 4);
+        assert_eq!(structure.f_v.count(), 6 * 4);
+        assert_eq!(structure.h_x.count(), 44);
+        assert_eq!(structure.h_w.count(), 3);
+        let mut rng = TestRng(13);
+        // Entries written by the model (NaN-filled outputs: every written entry is finite).
+        let mut f_x = SMatrix::from_element(f64::NAN);
+        let mut f_v = SMatrix::from_element(f64::NAN);
+        let mut h_x = SMatrix::from_element(f64::NAN);
+        let mut h_w = SMatrix::from_element(f64::NAN);
+        let x = random_state(&mut rng);
+        let u = random_input(&mut rng);
+        model.predict_jacobians(&x, &u, &mut f_x, &mut f_v).unwrap();
+        model.observe_jacobians(&x, &u, &mut h_x, &mut h_w).unwrap();
+        let inside = |pattern: &[usize], j: usize| pattern.contains(&j);
+        for i in 0..STATE_DIM {
+            for j in 0..STATE_DIM {
+                let written = !f_x[(i, j)].is_nan();
+                assert_eq!(written, inside(structure.f_x.row(i), j), "F_x({i},{j})");
+            }
+            for j in 0..INPUT_DIM {
+                assert_eq!(
+                    !f_v[(i, j)].is_nan(),
+                    inside(structure.f_v.row(i), j),
+                    "F_v({i},{j})"
+                );
+            }
+        }
+        for i in 0..RESIDUAL_DIM {
+            for j in 0..STATE_DIM {
+                // The identity block on d0 is written whole, its off-diagonal zeros included.
+                let d0_block = (1..4).contains(&i) && (D0..D0 + 3).contains(&j);
+                let written = !h_x[(i, j)].is_nan();
+                assert_eq!(
+                    written,
+                    inside(structure.h_x.row(i), j) || d0_block,
+                    "H_x({i},{j})"
+                );
+                if d0_block && !inside(structure.h_x.row(i), j) {
+                    assert_eq!(h_x[(i, j)], 0.0);
+                }
+            }
+            for j in 0..INPUT_DIM {
+                assert_eq!(
+                    !h_w[(i, j)].is_nan(),
+                    inside(structure.h_w.row(i), j),
+                    "H_w({i},{j})"
+                );
+            }
+        }
+        // Over many states and inputs, from zero-filled outputs: no non-zero outside (the
+        // prediction Jacobians fail at the Euler singularity; such draws are left out).
+        let mut checked = 0;
+        for _ in 0..200 {
+            let x = random_state(&mut rng);
+            let u = random_input(&mut rng);
+            let (mut f_x, mut f_v) = (SMatrix::zeros(), SMatrix::zeros());
+            let (mut h_x, mut h_w) = (SMatrix::zeros(), SMatrix::zeros());
+            if model.predict_jacobians(&x, &u, &mut f_x, &mut f_v).is_err() {
+                continue;
+            }
+            checked += 1;
+            model.observe_jacobians(&x, &u, &mut h_x, &mut h_w).unwrap();
+            let mut within = structure.clone();
+            within.f_x.update_within(&f_x, &structure.f_x);
+            within.f_v.update_within(&f_v, &structure.f_v);
+            within.h_x.update_within(&h_x, &structure.h_x);
+            within.h_w.update_within(&h_w, &structure.h_w);
+            assert_eq!(within.f_x, RowPattern::of(&f_x));
+            assert_eq!(within.f_v, RowPattern::of(&f_v));
+            assert_eq!(within.h_x, RowPattern::of(&h_x));
+            assert_eq!(within.h_w, RowPattern::of(&h_w));
+        }
+        assert!(checked > 150, "{checked} draws checked");
     }
 
     #[test]
