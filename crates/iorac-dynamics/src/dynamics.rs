@@ -139,14 +139,23 @@ pub(crate) fn torque_pass(
         include,
     };
     let twist_reference = factorisation == Factorisation::Christoffel && same_bits(qdot, v);
-    let base_gravity = include.is_none();
-    let pass = match (twist_reference, base_gravity) {
+    let pass = recursive_pass_of(twist_reference, include.is_none());
+    pass(model, data, qdot, v, a, factorisation, terms);
+}
+
+/// A [`recursive_pass`] (its arguments after the two constant ones).
+type RecursivePass =
+    fn(&Model, &mut Data, &[f64], &[f64], Option<&[f64]>, Factorisation, PassTerms);
+
+/// The [`recursive_pass`] with `TWIST_REFERENCE = twist_reference` and
+/// `BASE_GRAVITY = base_gravity`.
+fn recursive_pass_of(twist_reference: bool, base_gravity: bool) -> RecursivePass {
+    match (twist_reference, base_gravity) {
         (true, true) => recursive_pass::<true, true>,
         (true, false) => recursive_pass::<true, false>,
         (false, true) => recursive_pass::<false, true>,
         (false, false) => recursive_pass::<false, false>,
-    };
-    pass(model, data, qdot, v, a, factorisation, terms);
+    }
 }
 
 /// `x` and `y` hold the same numbers bit for bit (the same slice, or equal copies).
@@ -739,27 +748,8 @@ mod tests {
                     let run = |data: &mut Data, twist: bool| {
                         data.tau.fill(f64::NAN);
                         let f = Factorisation::Christoffel;
-                        if twist {
-                            recursive_pass::<true, false>(
-                                &model,
-                                data,
-                                &qdot,
-                                &qdot,
-                                acceleration,
-                                f,
-                                terms,
-                            );
-                        } else {
-                            recursive_pass::<false, false>(
-                                &model,
-                                data,
-                                &qdot,
-                                &qdot,
-                                acceleration,
-                                f,
-                                terms,
-                            );
-                        }
+                        let pass = recursive_pass_of(twist, false);
+                        pass(&model, data, &qdot, &qdot, acceleration, f, terms);
                         let tau: Vec<u64> = data.tau.iter().map(|x| x.to_bits()).collect();
                         (
                             tau,
@@ -819,27 +809,8 @@ mod tests {
                 for reference in [&qdot, &v] {
                     for acceleration in [None, Some(&a[..])] {
                         let run = |data: &mut Data, base: bool| {
-                            if base {
-                                recursive_pass::<false, true>(
-                                    &model,
-                                    data,
-                                    &qdot,
-                                    reference,
-                                    acceleration,
-                                    f,
-                                    terms,
-                                );
-                            } else {
-                                recursive_pass::<false, false>(
-                                    &model,
-                                    data,
-                                    &qdot,
-                                    reference,
-                                    acceleration,
-                                    f,
-                                    terms,
-                                );
-                            }
+                            let pass = recursive_pass_of(false, base);
+                            pass(&model, data, &qdot, reference, acceleration, f, terms);
                             data.tau.clone()
                         };
                         let separate = run(&mut data, false);
@@ -854,15 +825,8 @@ mod tests {
                             close(&data.tau, &separate);
                         }
                         let other = &mut plain_data;
-                        recursive_pass::<false, true>(
-                            &plain,
-                            other,
-                            &qdot,
-                            reference,
-                            acceleration,
-                            f,
-                            terms,
-                        );
+                        let pass = recursive_pass_of(false, true);
+                        pass(&plain, other, &qdot, reference, acceleration, f, terms);
                         assert_eq!((&other.tau - &separate).amax() > 1e-3, corrected);
                     }
                 }
