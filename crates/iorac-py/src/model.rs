@@ -7,8 +7,8 @@ use iorac_dynamics::model_file::{constrained_model_from_toml_str, load_constrain
 use iorac_dynamics::reduction::{reduced_dynamics, tangent_basis, ReducedData, Reduction};
 use iorac_dynamics::{
     coriolis_matrix, forward_dynamics, frame_jacobian, frame_pose, generalized_gravity,
-    inertia_matrix, inverse_dynamics, inverse_dynamics_and_regressor, load_urdf_file,
-    load_urdf_str, regressor, Data, Factorisation, Model, UrdfOptions,
+    inertia_matrix, inverse_dynamics, load_urdf_file, load_urdf_str, regressor, Data,
+    Factorisation, Model, UrdfOptions,
 };
 use numpy::PyArrayDyn;
 use pyo3::exceptions::PyValueError;
@@ -492,11 +492,12 @@ impl PyModel {
                     .map_err(error::dynamics)?
                     .as_slice(),
             );
-            // tau and Y from one shared recursion
-            inverse_dynamics_and_regressor(model, data, qk, qdk, v.row(k), a.row(k), f, None)
-                .map_err(error::dynamics)?;
-            tau_out.push(data.tau().as_slice());
-            y_out.push_matrix(data.regressor());
+            // tau as `inverse_dynamics` gives it (gravity as the base's acceleration where
+            // the model allows: the shared recursion of the regressor rounds differently)
+            let (vk, ak) = (v.row(k), a.row(k));
+            let tau = inverse_dynamics(model, data, qk, qdk, vk, ak, f).map_err(error::dynamics)?;
+            tau_out.push(tau.as_slice());
+            y_out.push_matrix(regressor(model, data, qk, qdk, vk, ak, f).map_err(error::dynamics)?);
         }
         let d = PyDict::new(py);
         d.set_item("M", m_out.into_py(py)?)?;
