@@ -41,17 +41,21 @@ DESCRIPTIONS = [
     ("human_body", ROOT / "crates/iorac-dynamics/tests/data/human_body.urdf"),
 ]
 CHAINS = [2, 4, 8, 16, 32]
-# iorac kernel -> Pinocchio kernel it is compared with
+# iorac kernel -> Pinocchio kernel it is compared with. Pinocchio has no Slotine-Li kernel:
+# slotine_li_2rnea is the same torque from two rnea calls (probe.cpp), and the row against
+# one rnea, which computes less (M a + C qdot + g), is a bound (BOUNDS), not an equivalent.
 PAIRS = [
     ("crba", "crba"),
     ("coriolis_christoffel", "coriolis"),
     ("coriolis_body_jacobian", "coriolis"),
     ("rnea", "rnea"),
+    ("slotine_li", "slotine_li_2rnea"),
     ("slotine_li", "rnea"),
     ("gravity", "gravity"),
     ("regressor", "regressor"),
     ("forward_dynamics", "forward_dynamics"),
 ]
+BOUNDS = {("slotine_li", "rnea")}
 # Pinocchio kernels the probe runs in two conventions (LOCAL, WORLD)
 CONVENTIONS = {"crba": 2, "forward_dynamics": 2}
 
@@ -174,16 +178,6 @@ def instructions(program, urdf, states, kernel, calls=(100, 300)):
     return (counts[1] - counts[0]) / (2 * (calls[1] - calls[0]))
 
 
-def probe_states(states, nq, path):
-    """Pinocchio's probe reads q, v (= qdot), a, tau: drop iorac's Slotine-Li v."""
-    with open(states) as f, open(path, "w") as g:
-        for line in f:
-            x = line.split()
-            if x:
-                g.write(" ".join(x[:2 * nq] + x[3 * nq:]) + "\n")
-    return path
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=3, help="interleaved runs of each side")
@@ -214,6 +208,7 @@ def main():
             parser.error(f"unknown kernel {unknown[0]!r}; the kernels are "
                          + ", ".join(k for k, _ in PAIRS))
         pairs = [p for p in PAIRS if p[0] in keep]
+    kernels = list(dict.fromkeys(k for k, _ in pairs))  # each iorac kernel once
     rust = build_rust()
     prefix = cmeel_prefix()
     probe = build_probe(prefix) if prefix else None
@@ -224,23 +219,22 @@ def main():
     for name, urdf in models:
         nq = nq_of(urdf)
         states = write_states(WORK / f"{name}.states", nq, args.states, seed=nq)
-        pstates = probe_states(states, nq, WORK / f"{name}.probe-states") if probe else None
         if args.instructions:
+            ours = {k: instructions(rust, urdf, states, k) for k in kernels}
             theirs = {}
             for kernel, reference in pairs:
-                a = instructions(rust, urdf, states, kernel)
                 if probe and reference not in theirs:
                     theirs[reference] = min(
-                        instructions(probe, urdf, pstates, f"{reference}:{v}")
+                        instructions(probe, urdf, states, f"{reference}:{v}")
                         for v in range(CONVENTIONS.get(reference, 1))
-                    ) if reference in CONVENTIONS else instructions(probe, urdf, pstates, reference)
-                rows.append((name, nq, kernel, reference, a, theirs.get(reference)))
+                    ) if reference in CONVENTIONS else instructions(probe, urdf, states, reference)
+                rows.append((name, nq, kernel, reference, ours[kernel], theirs.get(reference)))
             print(f"{name}: done", file=sys.stderr)
             continue
         ours = {}
         theirs = {}
         for r in range(args.rounds):
-            sides = [("rust", rust, states)] + ([("pin", probe, pstates)] if probe else [])
+            sides = [("rust", rust, states)] + ([("pin", probe, states)] if probe else [])
             if r % 2 == 1:
                 sides.reverse()
             for side, program, st in sides:
@@ -259,12 +253,16 @@ def main():
     worst = 0.0
     for name, nq, kernel, reference, a, b in rows:
         if b is None:
-            print(f"| {name} | {nq} | {kernel} | {a:.0f} | | |")
+            if (kernel, reference) not in BOUNDS:
+                print(f"| {name} | {nq} | {kernel} | {a:.0f} | | |")
         else:
-            worst = max(worst, a / b)
-            print(f"| {name} | {nq} | {kernel} ({reference}) | {a:.0f} | {b:.0f} | {a / b:.2f} |")
+            bound = (kernel, reference) in BOUNDS
+            if not bound:
+                worst = max(worst, a / b)
+            label = f"{reference}, a bound: computes less" if bound else reference
+            print(f"| {name} | {nq} | {kernel} ({label}) | {a:.0f} | {b:.0f} | {a / b:.2f} |")
     if probe:
-        print(f"\nlargest ratio: {worst:.2f}")
+        print(f"\nlargest ratio against an equivalent kernel: {worst:.2f}")
 
 
 if __name__ == "__main__":

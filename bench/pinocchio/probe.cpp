@@ -2,12 +2,20 @@
 //
 // Usage: probe URDF STATES BATCHES CALLS [KERNEL[:VARIANT]]   (KERNEL: time that one only;
 // VARIANT: of a kernel with two conventions, 0 = LOCAL or 1 = WORLD alone)
-// STATES: one state per line, 4 nv numbers: q, v (= qdot), a, tau.
+// STATES: one state per line, 5 nv numbers: q, qdot, v, a, tau (the file of kernel_times).
 // Prints one line per kernel: the kernel name, then the time of each batch in ns per call.
 // Kernels (Pinocchio 4.1 API): crba (the faster of the LOCAL and WORLD conventions, per
-// batch), computeCoriolisMatrix, rnea (with v as the velocity), computeGeneralizedGravity,
-// computeJointTorqueRegressor, aba (the faster convention, per batch).
+// batch), computeCoriolisMatrix, rnea (with qdot as the velocity), computeGeneralizedGravity,
+// computeJointTorqueRegressor, aba (the faster convention, per batch), and slotine_li_2rnea:
+// the Slotine-Li torque M(q) a + C(q, qdot) v + g(q) with the Christoffel C, which Pinocchio
+// has no kernel for, in the fewest Pinocchio calls we know: C(q, qdot) v = G(qdot, v) with G
+// the symmetric bilinear form of the Christoffel symbols and G(x, x) = C(q, x) x, so by
+// polarisation, G(qdot, v) = (G(qdot + v, qdot + v) - G(qdot - v, qdot - v)) / 4, and
+//   tau = 2 rnea(q, (qdot + v) / (2 sqrt 2), a) - rnea(q, (qdot - v) / 2, a).
+// Before timing, the probe checks that composition against crba, computeCoriolisMatrix and
+// computeGeneralizedGravity on the first state (relative 1e-10) and exits with 3 if it fails.
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <fstream>
 #include <iostream>
@@ -26,7 +34,7 @@ namespace pin = pinocchio;
 using Vector = Eigen::VectorXd;
 
 struct State {
-  Vector q, v, a, tau;
+  Vector q, qdot, v, a, tau;
 };
 
 static std::vector<State> read_states(const std::string &path, int nv) {
@@ -39,15 +47,16 @@ static std::vector<State> read_states(const std::string &path, int nv) {
     double value;
     while (s >> value) x.push_back(value);
     if (x.empty()) continue;
-    if (static_cast<int>(x.size()) != 4 * nv) {
-      std::cerr << "a state line has " << x.size() << " numbers, expected " << 4 * nv << "\n";
+    if (static_cast<int>(x.size()) != 5 * nv) {
+      std::cerr << "a state line has " << x.size() << " numbers, expected " << 5 * nv << "\n";
       std::exit(2);
     }
     State st;
     st.q = Eigen::Map<Vector>(x.data(), nv);
-    st.v = Eigen::Map<Vector>(x.data() + nv, nv);
-    st.a = Eigen::Map<Vector>(x.data() + 2 * nv, nv);
-    st.tau = Eigen::Map<Vector>(x.data() + 3 * nv, nv);
+    st.qdot = Eigen::Map<Vector>(x.data() + nv, nv);
+    st.v = Eigen::Map<Vector>(x.data() + 2 * nv, nv);
+    st.a = Eigen::Map<Vector>(x.data() + 3 * nv, nv);
+    st.tau = Eigen::Map<Vector>(x.data() + 4 * nv, nv);
     states.push_back(st);
   }
   return states;
@@ -86,23 +95,51 @@ int main(int argc, char **argv) {
     std::cerr << "no states\n";
     return 2;
   }
+  // The Slotine-Li torque from two rnea calls (polarisation; see the head of this file), in
+  // buffers allocated once.
+  Vector sum_velocity(nv), difference_velocity(nv), slotine_li_tau(nv);
+  const double sum_scale = 1.0 / (2.0 * std::sqrt(2.0));
+  auto slotine_li_2rnea = [&](const State &s) -> const Vector & {
+    sum_velocity.noalias() = sum_scale * (s.qdot + s.v);
+    difference_velocity.noalias() = 0.5 * (s.qdot - s.v);
+    slotine_li_tau.noalias() = 2.0 * pin::rnea(model, data, s.q, sum_velocity, s.a);
+    slotine_li_tau -= pin::rnea(model, data, s.q, difference_velocity, s.a);
+    return slotine_li_tau;
+  };
+  {
+    const State &s = states[0];
+    const Vector tau = slotine_li_2rnea(s);
+    Eigen::MatrixXd mass = pin::crba(model, data, s.q);
+    mass.triangularView<Eigen::StrictlyLower>() = mass.transpose();
+    data.C.setZero();
+    const Eigen::MatrixXd coriolis = pin::computeCoriolisMatrix(model, data, s.q, s.qdot);
+    const Vector gravity = pin::computeGeneralizedGravity(model, data, s.q);
+    const Vector expected = mass * s.a + coriolis * s.v + gravity;
+    const double error = (tau - expected).cwiseAbs().maxCoeff();
+    const double scale = std::max(expected.cwiseAbs().maxCoeff(), 1.0);
+    if (!(error <= 1e-10 * scale)) {
+      std::cerr << "slotine_li_2rnea differs from M a + C v + g by " << error << "\n";
+      return 3;
+    }
+  }
   using Kernel = std::function<double(const State &)>;
   std::vector<std::pair<std::string, std::vector<Kernel>>> kernels = {
       {"crba",
        {[&](const State &s) { return pin::crba(model, data, s.q, pin::Convention::LOCAL)(0, 0); },
         [&](const State &s) { return pin::crba(model, data, s.q, pin::Convention::WORLD)(0, 0); }}},
       {"coriolis",
-       {[&](const State &s) { return pin::computeCoriolisMatrix(model, data, s.q, s.v)(0, 0); }}},
-      {"rnea", {[&](const State &s) { return pin::rnea(model, data, s.q, s.v, s.a)[0]; }}},
+       {[&](const State &s) { return pin::computeCoriolisMatrix(model, data, s.q, s.qdot)(0, 0); }}},
+      {"rnea", {[&](const State &s) { return pin::rnea(model, data, s.q, s.qdot, s.a)[0]; }}},
+      {"slotine_li_2rnea", {[&](const State &s) { return slotine_li_2rnea(s)[0]; }}},
       {"gravity",
        {[&](const State &s) { return pin::computeGeneralizedGravity(model, data, s.q)[0]; }}},
       {"regressor",
        {[&](const State &s) {
-         return pin::computeJointTorqueRegressor(model, data, s.q, s.v, s.a)(0, 0);
+         return pin::computeJointTorqueRegressor(model, data, s.q, s.qdot, s.a)(0, 0);
        }}},
       {"forward_dynamics",
-       {[&](const State &s) { return pin::aba(model, data, s.q, s.v, s.tau, pin::Convention::LOCAL)[0]; },
-        [&](const State &s) { return pin::aba(model, data, s.q, s.v, s.tau, pin::Convention::WORLD)[0]; }}},
+       {[&](const State &s) { return pin::aba(model, data, s.q, s.qdot, s.tau, pin::Convention::LOCAL)[0]; },
+        [&](const State &s) { return pin::aba(model, data, s.q, s.qdot, s.tau, pin::Convention::WORLD)[0]; }}},
   };
   for (auto &[name, variants] : kernels) {
     if (!only.empty() && only != name) continue;

@@ -8,7 +8,8 @@ human descriptions) it compares, state by state:
 * M(q), g(q), C(q, qdot) (Pinocchio's computeCoriolisMatrix against iorac's Christoffel
   factorisation; the body-Jacobian factorisation is reported, not required to match),
 * the Slotine-Li torque tau = M a + C v + g for v != qdot (iorac's O(n) recursion against
-  Pinocchio's matrices),
+  Pinocchio's matrices, and against two Pinocchio rnea calls combined by polarisation,
+  the baseline of bench/pinocchio/compare.py),
 * the regressor at v = qdot column by column (Pinocchio's computeJointTorqueRegressor; one
   block of ten per joint, in the same parameter order (m, mx, my, mz, Ixx, Ixy, Iyy, Ixz,
   Iyz, Izz) as iorac's bodies), the parameters, and the per-link columns of merged links
@@ -220,6 +221,15 @@ def compare(binary, urdf, rng, checker, nstates=3):
         tau = M @ a_k + C @ v_k + g
         tau_scale = m_scale * largest(a_k) + c_scale * largest(v_k) + g_scale
         checker.check("Slotine-Li tau", sc["tau"], tau, where, floor=tau_scale)
+        # the same torque from two rnea calls (the polarisation of the Christoffel form,
+        # C(q, qdot) v = (C(q, qdot + v)(qdot + v) - C(q, qdot - v)(qdot - v)) / 4): the
+        # Pinocchio baseline of bench/pinocchio/compare.py's slotine_li row
+        sum_velocity = (qd + va) / (2.0 * math.sqrt(2.0))
+        difference_velocity = (qd - va) / 2.0
+        tau_2rnea = 2.0 * np.array(pin.rnea(model, data, q, sum_velocity, acc))
+        tau_2rnea -= np.array(pin.rnea(model, data, q, difference_velocity, acc))
+        checker.check("Slotine-Li tau (two rnea, polarisation)", sc["tau"], tau_2rnea[perm],
+                      where, floor=tau_scale)
         if sc["v"] == sc["qdot"]:
             Y = np.asarray(pin.computeJointTorqueRegressor(model, data, q, qd, acc))
             Y = Y.reshape(nv, -1)
