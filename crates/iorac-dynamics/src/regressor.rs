@@ -315,28 +315,59 @@ fn rotational_inertia_wrenches(
     columns: ParameterColumns,
     out: &mut [Force; PARAMETERS_PER_BODY],
 ) {
-    const PAIRS: [(usize, usize); 6] = [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)];
     let all = columns == ParameterColumns::ALL;
-    for (k, &(r, c)) in PAIRS.iter().enumerate() {
+    for k in 0..6 {
         if !all && !columns.contains(4 + k) {
             continue;
         }
-        let e = |x: &Vector3<f64>| {
-            let mut y = Vector3::zeros();
-            y[r] += x[c];
-            if r != c {
-                y[c] += x[r];
-            }
-            y
-        };
         let n = match factorisation {
-            Factorisation::Christoffel => e(ix) + (iz.cross(&e(iy)) + iy.cross(&e(iz))) * 0.5,
-            Factorisation::BodyJacobian => e(ix) + iz.cross(&e(iy)),
+            Factorisation::Christoffel => {
+                unit_inertia_times(k, ix)
+                    + (cross_unit_inertia_times(k, iz, iy) + cross_unit_inertia_times(k, iy, iz))
+                        * 0.5
+            }
+            Factorisation::BodyJacobian => {
+                unit_inertia_times(k, ix) + cross_unit_inertia_times(k, iz, iy)
+            }
         };
         out[4 + k] = Force {
             n,
             f: Vector3::zeros(),
         };
+    }
+}
+
+/// `E_k x` for the unit symmetric matrix `E_k` of rotational-inertia parameter `k` (0-5:
+/// Ixx, Ixy, Iyy, Ixz, Iyz, Izz; `E` has ones at `(r, c)` and `(c, r)`).
+#[inline(always)]
+fn unit_inertia_times(k: usize, x: &Vector3<f64>) -> Vector3<f64> {
+    match k {
+        0 => Vector3::new(x[0], 0.0, 0.0),
+        1 => Vector3::new(x[1], x[0], 0.0),
+        2 => Vector3::new(0.0, x[1], 0.0),
+        3 => Vector3::new(x[2], 0.0, x[0]),
+        4 => Vector3::new(0.0, x[2], x[1]),
+        _ => Vector3::new(0.0, 0.0, x[2]),
+    }
+}
+
+/// `a x (E_k x)` with the products by the zeros of `E_k x` left out (the same values as
+/// the full cross product, up to the sign of a zero).
+#[inline(always)]
+fn cross_unit_inertia_times(k: usize, a: &Vector3<f64>, x: &Vector3<f64>) -> Vector3<f64> {
+    match k {
+        // E x = (x0, 0, 0)
+        0 => Vector3::new(0.0, a[2] * x[0], -(a[1] * x[0])),
+        // E x = (x1, x0, 0)
+        1 => Vector3::new(-(a[2] * x[0]), a[2] * x[1], a[0] * x[0] - a[1] * x[1]),
+        // E x = (0, x1, 0)
+        2 => Vector3::new(-(a[2] * x[1]), 0.0, a[0] * x[1]),
+        // E x = (x2, 0, x0)
+        3 => Vector3::new(a[1] * x[0], a[2] * x[2] - a[0] * x[0], -(a[1] * x[2])),
+        // E x = (0, x2, x1)
+        4 => Vector3::new(a[1] * x[1] - a[2] * x[2], -(a[0] * x[1]), a[0] * x[2]),
+        // E x = (0, 0, x2)
+        _ => Vector3::new(a[1] * x[2], -(a[0] * x[2]), 0.0),
     }
 }
 
@@ -457,4 +488,52 @@ pub fn link_regressor(model: &Model, data: &Data, out: &mut DMatrix<f64>) -> Res
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{cross_unit_inertia_times, unit_inertia_times};
+    use nalgebra::{Matrix3, Vector3};
+
+    /// The unit symmetric matrix of rotational-inertia parameter `k` (Ixx, Ixy, Iyy, Ixz,
+    /// Iyz, Izz).
+    fn unit_inertia(k: usize) -> Matrix3<f64> {
+        let (r, c) = [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)][k];
+        let mut e = Matrix3::zeros();
+        e[(r, c)] = 1.0;
+        e[(c, r)] = 1.0;
+        e
+    }
+
+    /// The closed forms equal the full products `E_k x` and `a x (E_k x)` bit for bit (on
+    /// vectors without zeros, where only the sign of a zero could differ).
+    #[test]
+    fn closed_forms_equal_the_full_products() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+        };
+        for _ in 0..200 {
+            let a = Vector3::new(next(), next(), next());
+            let x = Vector3::new(next(), next(), next());
+            for k in 0..6 {
+                let ex = unit_inertia(k) * x;
+                assert_eq!(unit_inertia_times(k, &x), ex, "E_{k} x");
+                let full = a.cross(&ex);
+                let closed = cross_unit_inertia_times(k, &a, &x);
+                for i in 0..3 {
+                    assert!(
+                        closed[i] == full[i]
+                            && (full[i] == 0.0 || closed[i].to_bits() == full[i].to_bits()),
+                        "a x E_{k} x, entry {i}: {} against {}",
+                        closed[i],
+                        full[i]
+                    );
+                }
+            }
+        }
+    }
 }
