@@ -341,7 +341,10 @@ pub fn inverse_dynamics_subset<'a>(
 ) -> Result<&'a DVector<f64>> {
     data.check_matches(model)?;
     check_state(model, q, qdot)?;
-    check_vector("v", v, model.nq())?;
+    if !std::ptr::eq(v, qdot) {
+        // (v = qdot, the same slice, is checked)
+        check_vector("v", v, model.nq())?;
+    }
     check_vector("a", a, model.nq())?;
     check_include(model, include)?;
     update_local_placements(model, data, q);

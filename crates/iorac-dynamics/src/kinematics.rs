@@ -75,7 +75,7 @@ pub(crate) fn update_local_placements(model: &Model, data: &mut Data, q: &[f64])
 fn compute_local_placements(model: &Model, data: &mut Data, q: &[f64]) {
     for (i, body) in model.bodies.iter().enumerate() {
         let placement = &body.placement;
-        data.body_in_parent[i] = match (model.joint_motions[i], body.joint.coordinate) {
+        data.body_in_parent[i] = match (&model.joint_motions[i], body.joint.coordinate) {
             (JointMotion::Revolute(axis), Some(c)) => {
                 let trigonometry = &mut data.joint_trigonometry[c];
                 if trigonometry[0].to_bits() != q[c].to_bits() {
