@@ -709,25 +709,25 @@ pub const MAX_LENGTH_M: f64 = 1e3;
 /// [`MAX_MASS_KG`] at [`MAX_LENGTH_M`] from the origin.
 pub const MAX_INERTIA_KGM2: f64 = MAX_MASS_KG * MAX_LENGTH_M * MAX_LENGTH_M;
 
-/// The translation's coordinates, then the rotation's entries.
-fn translation_then_rotation(placement: &Pose) -> impl Iterator<Item = f64> + '_ {
-    placement
-        .translation
-        .iter()
-        .chain(placement.rotation.iter())
-        .copied()
+/// The translation's coordinates, then the rotation's entries (column by column).
+fn translation_then_rotation(placement: &Pose) -> [f64; 12] {
+    let mut values = [0.0; 12];
+    values[..3].copy_from_slice(placement.translation.as_slice());
+    values[3..].copy_from_slice(placement.rotation.as_slice());
+    values
 }
 
 /// Checks that a placement is finite with a proper rotation and coordinates at most
 /// [`MAX_LENGTH_M`] in magnitude.
 fn check_placement(placement: &Pose, what: &str) -> Result<()> {
     let r = &placement.rotation;
-    // the first value that is not finite is shown as it is (inf stays inf)
-    let not_finite = translation_then_rotation(placement).find(|x| !x.is_finite());
-    if let Some(value) = not_finite {
+    // the first value that is not finite is shown as it is (inf stays inf); one pass
+    // without a branch per entry (a placement is checked at every geometry update)
+    let values = translation_then_rotation(placement);
+    if let Some(index) = crate::error::first_non_finite(&values) {
         return Err(DynamicsError::InvalidValue {
             what: what.to_string(),
-            value,
+            value: values[index],
             allowed: "finite numbers",
         });
     }
@@ -1187,5 +1187,39 @@ impl ModelBuilder {
     /// The model built so far.
     pub fn build(self) -> Model {
         self.model.index()
+    }
+}
+
+#[cfg(test)]
+mod placement_check_tests {
+    use super::check_placement;
+    use crate::error::DynamicsError;
+    use crate::spatial::Pose;
+    use nalgebra::Vector3;
+
+    /// A placement with a value that is not finite is refused with that value, the first
+    /// in the order translation, then rotation column by column; a finite proper one
+    /// passes.
+    #[test]
+    fn a_placement_that_is_not_finite_is_refused_with_its_first_bad_value() {
+        let good = Pose::from_translation(Vector3::new(0.1, -0.2, 0.3));
+        assert!(check_placement(&good, "body placement").is_ok());
+        for (at, bad) in [(0, f64::INFINITY), (2, f64::NAN), (7, f64::NEG_INFINITY)] {
+            let mut placement = good;
+            if at < 3 {
+                placement.translation[at] = bad;
+            } else {
+                placement.rotation.as_mut_slice()[at - 3] = bad;
+            }
+            // a later bad value is not the one shown
+            placement.rotation.as_mut_slice()[8] = f64::NAN;
+            match check_placement(&placement, "body placement") {
+                Err(DynamicsError::InvalidValue { what, value, .. }) => {
+                    assert_eq!(what, "body placement");
+                    assert_eq!(value.to_bits(), bad.to_bits(), "entry {at}");
+                }
+                other => panic!("entry {at}: {other:?}"),
+            }
+        }
     }
 }
