@@ -14,30 +14,19 @@
 //!   forward-dynamics evaluations with the user torques).
 
 use std::hint::black_box;
-use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use iorac_control::Reference;
 use iorac_sim::control_stage::{ControlStage, Sensed};
 use iorac_sim::integrate::Rk4;
-use iorac_sim::scenario::{compile, parse, RunDescription};
 use iorac_sim::sim_plant::SimulatedPlant;
 use iorac_sim::warmup::warm_up;
 use iorac_sim::wrist_estimator::WristEstimator;
 use nalgebra::{DVector, Vector3, Vector6};
 
-fn scenario(name: &str) -> RunDescription {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios")
-        .join(format!("{name}.toml"));
-    let text = std::fs::read_to_string(&path).expect("scenario");
-    let mut file = parse(&text, name).expect("parses");
-    if let Some(e) = &mut file.estimator {
-        // worst case: the controller's model follows the filter at every step
-        e.geometry_tolerance = Some(f64::MIN_POSITIVE);
-    }
-    compile(file, &path, &text, None).expect("compiles")
-}
+#[path = "../examples/shared/tawe_setup.rs"]
+mod tawe_setup;
+use tawe_setup::{measured_state, plant_rk4_step, scenario};
 
 fn bench_control_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("tawe_control_step");
@@ -45,9 +34,7 @@ fn bench_control_step(c: &mut Criterion) {
     let d = scenario("fig6f");
     let warmup = warm_up(&d).expect("warm-up");
     let mut plant = SimulatedPlant::new(&d.plant, &d.controller.controlled);
-    let (q, qdot) = plant
-        .consistent_state(&[0.1, -0.2], &[0.4, 0.7])
-        .expect("state");
+    let (q, qdot) = measured_state(&mut plant);
     let model = plant.model().clone();
     let e = d.estimator.as_ref().expect("estimator");
     let mut estimator = WristEstimator::new(e, &model, Some(&warmup)).expect("filter");
@@ -122,9 +109,7 @@ fn bench_geometry_update(c: &mut Criterion) {
 fn bench_plant_step(c: &mut Criterion) {
     let d = scenario("fig6e");
     let mut plant = SimulatedPlant::new(&d.plant, &d.controller.controlled);
-    let (q, qdot) = plant
-        .consistent_state(&[0.1, -0.2], &[0.4, 0.7])
-        .expect("state");
+    let (q, qdot) = measured_state(&mut plant);
     let n = q.len();
     let x0 = DVector::from_iterator(2 * n, q.iter().chain(&qdot).copied());
     let mut x = x0.clone();
@@ -132,27 +117,7 @@ fn bench_plant_step(c: &mut Criterion) {
     c.bench_function("tawe_plant_rk4_step", |b| {
         b.iter(|| {
             x.copy_from(&x0);
-            let r = rk4.try_step(
-                |_, x, dx| {
-                    plant
-                        .derivative(
-                            x.as_slice(),
-                            &[0.1, 0.05],
-                            &[0.05, -0.03],
-                            dx.as_mut_slice(),
-                        )
-                        .map_err(|_| iorac_sim::error::SimError::InvalidParameter {
-                            context: "bench",
-                            name: "state",
-                            value: String::new(),
-                            allowed: "a state the plant accepts",
-                        })
-                },
-                0.0,
-                0.002,
-                &mut x,
-            );
-            black_box(r.is_ok())
+            black_box(plant_rk4_step(&mut plant, &mut rk4, &mut x))
         })
     });
 }

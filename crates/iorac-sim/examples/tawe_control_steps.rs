@@ -8,28 +8,17 @@
 //! `cargo run --release -p iorac-sim --example tawe_control_steps -- 2000`
 
 use std::hint::black_box;
-use std::path::PathBuf;
 
 use iorac_control::Reference;
 use iorac_sim::control_stage::{ControlStage, Sensed};
-use iorac_sim::scenario::{compile, parse, RunDescription};
 use iorac_sim::sim_plant::SimulatedPlant;
 use iorac_sim::warmup::warm_up;
 use iorac_sim::wrist_estimator::WristEstimator;
 use nalgebra::{Vector3, Vector6};
 
-fn scenario(name: &str) -> RunDescription {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios")
-        .join(format!("{name}.toml"));
-    let text = std::fs::read_to_string(&path).expect("scenario");
-    let mut file = parse(&text, name).expect("parses");
-    if let Some(e) = &mut file.estimator {
-        // as the bench: the controller's model follows the filter at every step
-        e.geometry_tolerance = Some(f64::MIN_POSITIVE);
-    }
-    compile(file, &path, &text, None).expect("compiles")
-}
+#[path = "shared/tawe_setup.rs"]
+mod tawe_setup;
+use tawe_setup::{measured_state, scenario};
 
 /// The measured loop (callgrind: `--toggle-collect='*measured_loop*'` counts only it).
 #[inline(never)]
@@ -72,9 +61,7 @@ fn main() {
     let d = scenario("fig6f");
     let warmup = warm_up(&d).expect("warm-up");
     let mut plant = SimulatedPlant::new(&d.plant, &d.controller.controlled);
-    let (q, qdot) = plant
-        .consistent_state(&[0.1, -0.2], &[0.4, 0.7])
-        .expect("state");
+    let (q, qdot) = measured_state(&mut plant);
     let model = plant.model().clone();
     let e = d.estimator.as_ref().expect("estimator");
     let mut estimator = WristEstimator::new(e, &model, Some(&warmup)).expect("filter");
