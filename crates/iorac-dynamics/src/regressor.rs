@@ -185,10 +185,14 @@ pub fn inverse_dynamics_and_regressor_columns(
 /// Checks the workspace and the four joint-space vectors.
 fn check_inputs(model: &Model, data: &Data, vectors: [&[f64]; 4]) -> Result<()> {
     data.check_matches(model)?;
-    for (what, x) in ["q", "qdot", "v", "a"].into_iter().zip(vectors) {
-        check_vector(what, x, model.nq())?;
+    let [q, qdot, v, a] = vectors;
+    check_vector("q", q, model.nq())?;
+    check_vector("qdot", qdot, model.nq())?;
+    if !std::ptr::eq(v, qdot) {
+        // (v = qdot, the same slice, is checked)
+        check_vector("v", v, model.nq())?;
     }
-    Ok(())
+    check_vector("a", a, model.nq())
 }
 
 /// Checks the body selection (one flag per body).
