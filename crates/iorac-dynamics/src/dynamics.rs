@@ -160,7 +160,7 @@ fn recursive_pass_of(twist_reference: bool, base_gravity: bool) -> RecursivePass
 
 /// `x` and `y` hold the same numbers bit for bit (the same slice, or equal copies).
 #[inline]
-fn same_bits(x: &[f64], y: &[f64]) -> bool {
+pub(crate) fn same_bits(x: &[f64], y: &[f64]) -> bool {
     std::ptr::eq(x, y)
         || (x.len() == y.len() && x.iter().zip(y).all(|(a, b)| a.to_bits() == b.to_bits()))
 }

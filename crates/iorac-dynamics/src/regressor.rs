@@ -9,7 +9,7 @@
 use nalgebra::{DMatrix, Vector3};
 
 use crate::data::Data;
-use crate::dynamics::slotine_li_pass;
+use crate::dynamics::{same_bits, slotine_li_pass};
 use crate::error::{check_vector, Result};
 use crate::kinematics::update_placements;
 use crate::model::Model;
@@ -132,7 +132,7 @@ pub fn regressor_subset<'a>(
     update_placements(model, data, q);
     // Forward pass only.
     slotine_li_pass(model, data, qdot, v, a, factorisation, false, false, None);
-    regressor_from_forward_pass(model, data, factorisation, Selection::of(include));
+    regressor_from_forward_pass(model, data, qdot, v, factorisation, Selection::of(include));
     Ok(&data.regressor)
 }
 
@@ -154,7 +154,7 @@ pub fn inverse_dynamics_and_regressor(
     check_selection(model, include)?;
     update_placements(model, data, q);
     slotine_li_pass(model, data, qdot, v, a, factorisation, true, true, None);
-    regressor_from_forward_pass(model, data, factorisation, Selection::of(include));
+    regressor_from_forward_pass(model, data, qdot, v, factorisation, Selection::of(include));
     Ok(())
 }
 
@@ -178,7 +178,14 @@ pub fn inverse_dynamics_and_regressor_columns(
     crate::error::check_len("regressor column sets", columns.len(), model.nbodies())?;
     update_placements(model, data, q);
     slotine_li_pass(model, data, qdot, v, a, factorisation, true, true, None);
-    regressor_from_forward_pass(model, data, factorisation, Selection::Columns(columns));
+    regressor_from_forward_pass(
+        model,
+        data,
+        qdot,
+        v,
+        factorisation,
+        Selection::Columns(columns),
+    );
     Ok(())
 }
 
@@ -203,13 +210,17 @@ fn check_selection(model: &Model, include: Option<&[bool]>) -> Result<()> {
     Ok(())
 }
 
-/// Regressor columns from the twists and accelerations of the last forward pass.
+/// Regressor columns from the twists and accelerations of the last forward pass (its
+/// rates `qdot` and `v`).
 fn regressor_from_forward_pass(
     model: &Model,
     data: &mut Data,
+    qdot: &[f64],
+    v: &[f64],
     factorisation: Factorisation,
     selection: Selection,
 ) {
+    let twist_reference = factorisation == Factorisation::Christoffel && same_bits(qdot, v);
     for i in 0..model.bodies.len() {
         let columns = selection.columns(i);
         if columns.is_empty() {
@@ -217,6 +228,7 @@ fn regressor_from_forward_pass(
         }
         parameter_wrenches(
             factorisation,
+            twist_reference,
             &data.velocity[i],
             &data.reference_velocity[i],
             &data.acceleration[i],
@@ -229,10 +241,13 @@ fn regressor_from_forward_pass(
 
 /// The wrench `I(e_k) a + B(I(e_k), v) w` of each unit standard parameter `e_k` in
 /// `columns`, in closed form (the wrench is linear in the parameters), into `out[k]`; the
-/// other entries are left as they are.
+/// other entries are left as they are. With `twist_reference` the caller guarantees the
+/// Christoffel factorisation and `w = v`: the symmetric halves `(X + X) / 2` are formed
+/// once as `X` and `v x v` is left out, the same numbers up to the sign of a zero.
 #[inline]
 pub(crate) fn parameter_wrenches(
     factorisation: Factorisation,
+    twist_reference: bool,
     v: &Motion,
     w: &Motion,
     a: &Motion,
@@ -242,6 +257,7 @@ pub(crate) fn parameter_wrenches(
     if !columns.has_first_moment() {
         // Mass and rotational inertia only: no first-moment matrices.
         let (mass_force, ix, iy, iz) = match factorisation {
+            Factorisation::Christoffel if twist_reference => (a.v + v.w.cross(&v.v), a.w, v.w, v.w),
             Factorisation::Christoffel => {
                 let u = *a + v.cross_motion(w) * 0.5;
                 let mf = u.v + (v.w.cross(&w.v) + w.w.cross(&v.v)) * 0.5;
@@ -258,12 +274,23 @@ pub(crate) fn parameter_wrenches(
                 f: mass_force,
             };
         }
-        rotational_inertia_wrenches(factorisation, &ix, &iy, &iz, columns, out);
+        rotational_inertia_wrenches(factorisation, twist_reference, &ix, &iy, &iz, columns, out);
         return;
     }
     // Wrench of the first moment h: n = N h, f = F h; of the rotational inertia E:
     // n = E x + c x (E y) + y x (E c) pattern below.
     let (nh, fh, mass_force, ix, iy, iz) = match factorisation {
+        Factorisation::Christoffel if twist_reference => {
+            // the general form below with w = v, u = a
+            let om = v.w;
+            let nh = skew(&(-a.v + v.v.cross(&om)));
+            let mut fh = skew(&a.w) + om * om.transpose();
+            let d = om.dot(&om);
+            for k in 0..3 {
+                fh[(k, k)] -= d;
+            }
+            (nh, fh, a.v + om.cross(&v.v), a.w, om, om)
+        }
         Factorisation::Christoffel => {
             // f = I u + 1/2 [v x* (I w) + w x* (I v)],  u = a + 1/2 v x w.
             // First moment: n = N h, f = F h with (S(a) S(b) = b a^T - (a.b) I)
@@ -304,15 +331,17 @@ pub(crate) fn parameter_wrenches(
             f: fh.column(k).into(),
         };
     }
-    rotational_inertia_wrenches(factorisation, &ix, &iy, &iz, columns, out);
+    rotational_inertia_wrenches(factorisation, twist_reference, &ix, &iy, &iz, columns, out);
 }
 
 /// The moments of the six unit rotational-inertia parameters in `columns` (columns 4-9,
 /// symmetric basis order Ixx, Ixy, Iyy, Ixz, Iyz, Izz): `n = E ix + 1/2 (iz x E iy + iy x E
-/// iz)` for the Christoffel form, `n = E ix + iz x E iy` for the body-Jacobian form.
+/// iz)` for the Christoffel form (`E ix + iz x E iz` with `twist_reference`, where `iy =
+/// iz`), `n = E ix + iz x E iy` for the body-Jacobian form.
 #[inline(always)]
 fn rotational_inertia_wrenches(
     factorisation: Factorisation,
+    twist_reference: bool,
     ix: &Vector3<f64>,
     iy: &Vector3<f64>,
     iz: &Vector3<f64>,
@@ -325,6 +354,9 @@ fn rotational_inertia_wrenches(
             continue;
         }
         let n = match factorisation {
+            Factorisation::Christoffel if twist_reference => {
+                unit_inertia_times(k, ix) + cross_unit_inertia_times(k, iz, iz)
+            }
             Factorisation::Christoffel => {
                 unit_inertia_times(k, ix)
                     + (cross_unit_inertia_times(k, iz, iy) + cross_unit_inertia_times(k, iy, iz))
@@ -496,8 +528,62 @@ pub fn link_regressor(model: &Model, data: &Data, out: &mut DMatrix<f64>) -> Res
 
 #[cfg(test)]
 mod tests {
-    use super::{cross_unit_inertia_times, unit_inertia_times};
+    use super::{cross_unit_inertia_times, parameter_wrenches, unit_inertia_times};
+    use super::{ParameterColumns, PARAMETERS_PER_BODY};
+    use crate::spatial::{Factorisation, Force, Motion};
     use nalgebra::{Matrix3, Vector3};
+
+    /// A xorshift sequence of numbers in [-2, 2).
+    fn numbers(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+        }
+    }
+
+    /// With `w = v` the parameter wrenches written for that case equal those of the general
+    /// Christoffel form bit for bit (values without zeros, where only the sign of a zero
+    /// could differ), with and without the first-moment columns.
+    #[test]
+    fn twist_reference_wrenches_equal_the_general_form() {
+        let mut next = numbers(0x2545_f491_4f6c_dd1d);
+        let mut vector = || Vector3::new(next(), next(), next());
+        for _ in 0..100 {
+            let v = Motion {
+                w: vector(),
+                v: vector(),
+            };
+            let a = Motion {
+                w: vector(),
+                v: vector(),
+            };
+            for columns in [
+                ParameterColumns::ALL,
+                ParameterColumns::from_columns(&[0, 4, 6, 9]),
+            ] {
+                let mut general = [Force::zero(); PARAMETERS_PER_BODY];
+                let mut twist = general;
+                let f = Factorisation::Christoffel;
+                parameter_wrenches(f, false, &v, &v, &a, columns, &mut general);
+                parameter_wrenches(f, true, &v, &v, &a, columns, &mut twist);
+                for k in 0..PARAMETERS_PER_BODY {
+                    let (x, y) = (&twist[k], &general[k]);
+                    for (p, q) in
+                        x.n.iter()
+                            .chain(x.f.iter())
+                            .zip(y.n.iter().chain(y.f.iter()))
+                    {
+                        assert!(
+                            p == q && (*q == 0.0 || p.to_bits() == q.to_bits()),
+                            "parameter {k}: {p} against {q}"
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     /// The unit symmetric matrix of rotational-inertia parameter `k` (Ixx, Ixy, Iyy, Ixz,
     /// Iyz, Izz).
@@ -513,13 +599,7 @@ mod tests {
     /// vectors without zeros, where only the sign of a zero could differ).
     #[test]
     fn closed_forms_equal_the_full_products() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
-        };
+        let mut next = numbers(0x9e37_79b9_7f4a_7c15);
         for _ in 0..200 {
             let a = Vector3::new(next(), next(), next());
             let x = Vector3::new(next(), next(), next());
