@@ -16,58 +16,28 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use iorac_control::Reference;
 use iorac_sim::control_stage::{ControlStage, Sensed};
 use iorac_sim::integrate::Rk4;
 use iorac_sim::sim_plant::SimulatedPlant;
-use iorac_sim::warmup::warm_up;
-use iorac_sim::wrist_estimator::WristEstimator;
-use nalgebra::{DVector, Vector3, Vector6};
+use nalgebra::{DVector, Vector3};
 
 #[path = "../examples/shared/tawe_setup.rs"]
 mod tawe_setup;
-use tawe_setup::{measured_state, plant_rk4_step, scenario};
+use tawe_setup::{measured_state, plant_rk4_step, reference, scenario, ControlSetup};
 
 fn bench_control_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("tawe_control_step");
     // Fig. 6(f) with the filter after the full 30 s warm-up.
-    let d = scenario("fig6f");
-    let warmup = warm_up(&d).expect("warm-up");
-    let mut plant = SimulatedPlant::new(&d.plant, &d.controller.controlled);
-    let (q, qdot) = measured_state(&mut plant);
-    let model = plant.model().clone();
-    let e = d.estimator.as_ref().expect("estimator");
-    let mut estimator = WristEstimator::new(e, &model, Some(&warmup)).expect("filter");
-    let start = estimator.estimate(&Vector3::zeros()).expect("estimate");
-    let mut stage = ControlStage::new(&d, 0, Some(&start)).expect("controller");
-    let noise = Vector6::new(1e-4, -2e-4, 0.0, 1e-3, 0.0, -1e-3);
-    let (u, omega) = estimator.measure(&model, &q, &qdot, &noise).expect("IMU");
-    let r = [0.1, -0.2];
-    let reference = Reference {
-        r: &r,
-        rdot: &[0.0; 2],
-        rddot: &[0.0; 2],
-    };
+    let mut setup = ControlSetup::fig6f();
+    let reference = reference();
     let mut t = 0.0;
     group.bench_function("wki_bmflc", |b| {
         b.iter(|| {
             t += 0.004;
-            estimator.update(black_box(&u)).expect("filter step");
-            let est = estimator.estimate(&omega).expect("estimate");
-            let sensed = Sensed {
-                t,
-                measured_at: t,
-                q: black_box(&q),
-                qdot: &qdot,
-                constraint_residual: None,
-            };
-            black_box(
-                stage
-                    .step(&sensed, Some(&est), &reference)
-                    .map(|()| stage.torque()[0]),
-            )
+            black_box(setup.control_instant(t, &reference))
         })
     });
+    let (q, qdot) = (&setup.q, &setup.qdot);
     let known = scenario("fig6abc");
     let mut stage = ControlStage::new(&known, 0, None).expect("controller");
     group.bench_function("known", |b| {
@@ -75,8 +45,8 @@ fn bench_control_step(c: &mut Criterion) {
             let sensed = Sensed {
                 t: 0.0,
                 measured_at: 0.0,
-                q: black_box(&q),
-                qdot: &qdot,
+                q: black_box(q),
+                qdot,
                 constraint_residual: None,
             };
             black_box(

@@ -15,7 +15,7 @@ use nalgebra::DVector;
 
 #[path = "shared/tawe_setup.rs"]
 mod tawe_setup;
-use tawe_setup::{measured_state, plant_rk4_step, scenario};
+use tawe_setup::{measured_state, plant_rk4_step, scenario, step_count};
 
 /// The measured loop (callgrind: `--toggle-collect='*measured_loop*'` counts only it).
 #[inline(never)]
@@ -36,9 +36,7 @@ fn measured_loop(
 }
 
 fn main() {
-    let steps: usize = std::env::args()
-        .nth(1)
-        .map_or(1000, |s| s.parse().expect("a step count"));
+    let steps = step_count();
     let d = scenario("fig6e");
     let mut plant = SimulatedPlant::new(&d.plant, &d.controller.controlled);
     let (q, qdot) = measured_state(&mut plant);
