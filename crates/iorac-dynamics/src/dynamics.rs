@@ -309,6 +309,23 @@ pub(crate) fn check_state(model: &Model, q: &[f64], qdot: &[f64]) -> Result<()> 
     check_vector("qdot", qdot, model.nq())
 }
 
+/// Checks the four joint-space vectors of Slotine-Li inverse dynamics and of the regressor,
+/// in the order q, qdot, v, a; `v` is not checked again when it is `qdot` (the same slice).
+#[inline]
+pub(crate) fn check_slotine_li_inputs(
+    model: &Model,
+    q: &[f64],
+    qdot: &[f64],
+    v: &[f64],
+    a: &[f64],
+) -> Result<()> {
+    check_state(model, q, qdot)?;
+    if !std::ptr::eq(v, qdot) {
+        check_vector("v", v, model.nq())?;
+    }
+    check_vector("a", a, model.nq())
+}
+
 /// Slotine-Li inverse dynamics `tau = M(q) a + C(q, qdot) v + g(q)` for arbitrary `v`, `a`
 /// (with `v = qdot` it is the ordinary inverse dynamics). O(n) recursive Newton-Euler.
 /// Damping is not included (see [`damping_force`]).
@@ -340,12 +357,7 @@ pub fn inverse_dynamics_subset<'a>(
     include: Option<&[bool]>,
 ) -> Result<&'a DVector<f64>> {
     data.check_matches(model)?;
-    check_state(model, q, qdot)?;
-    if !std::ptr::eq(v, qdot) {
-        // (v = qdot, the same slice, is checked)
-        check_vector("v", v, model.nq())?;
-    }
-    check_vector("a", a, model.nq())?;
+    check_slotine_li_inputs(model, q, qdot, v, a)?;
     check_include(model, include)?;
     update_local_placements(model, data, q);
     torque_pass(model, data, qdot, v, Some(a), factorisation, include);

@@ -9,8 +9,8 @@
 use nalgebra::{DMatrix, Vector3};
 
 use crate::data::Data;
-use crate::dynamics::{same_bits, slotine_li_pass};
-use crate::error::{check_vector, Result};
+use crate::dynamics::{check_slotine_li_inputs, same_bits, slotine_li_pass};
+use crate::error::Result;
 use crate::kinematics::update_placements;
 use crate::model::Model;
 use crate::spatial::{parameter_map, skew, Factorisation, Force, Motion, PARAMETERS_PER_BODY};
@@ -193,13 +193,7 @@ pub fn inverse_dynamics_and_regressor_columns(
 fn check_inputs(model: &Model, data: &Data, vectors: [&[f64]; 4]) -> Result<()> {
     data.check_matches(model)?;
     let [q, qdot, v, a] = vectors;
-    check_vector("q", q, model.nq())?;
-    check_vector("qdot", qdot, model.nq())?;
-    if !std::ptr::eq(v, qdot) {
-        // (v = qdot, the same slice, is checked)
-        check_vector("v", v, model.nq())?;
-    }
-    check_vector("a", a, model.nq())
+    check_slotine_li_inputs(model, q, qdot, v, a)
 }
 
 /// Checks the body selection (one flag per body).
