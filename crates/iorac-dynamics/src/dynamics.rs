@@ -247,7 +247,10 @@ fn recursive_pass<const TWIST_REFERENCE: bool, const BASE_GRAVITY: bool>(
             wel = vel;
         }
         data.velocity[i] = vel;
-        data.reference_velocity[i] = wel;
+        if !TWIST_REFERENCE {
+            // (with TWIST_REFERENCE the reference twists are the twists: not stored, not read)
+            data.reference_velocity[i] = wel;
+        }
         data.acceleration[i] = acc;
         let mut f = Force::zero();
         if terms.inertial && included(terms.include, i) && model.massive[i] {
@@ -476,21 +479,33 @@ const LOCAL_CRBA_MAX_NQ: usize = 7;
 /// poses current; Featherstone 2008, Table 6.2): from the leaves, `F = Ic_b S_b` moved to
 /// each ancestor `a` by its joint transform, `M[a, c] = S_a . F`, and the composite moved
 /// to the parent and added; the upper triangle is written, then mirrored.
+///
+/// A root body's composite is read only for its own diagonal entry `S . Ic S`, so a child
+/// of a root adds `s . Ic_child s` (`s`: the root's `S` in the child's axes) to that entry
+/// instead of moving its whole composite (the same matrix up to rounding).
 pub(crate) fn crba_local_pass(model: &Model, data: &mut Data, include: Option<&[bool]>) {
+    let n = model.nq();
+    let m = data.inertia_matrix.as_mut_slice();
     for (i, body) in model.bodies.iter().enumerate() {
         data.composite[i] = if included(include, i) && model.massive[i] {
             body.inertia
         } else {
             SpatialInertia::zero()
         };
+        if let (None, Some(c)) = (body.parent, body.joint.coordinate) {
+            m[c * n + c] = 0.0;
+        }
     }
-    let n = model.nq();
-    let m = data.inertia_matrix.as_mut_slice();
     for (i, body) in model.bodies.iter().enumerate().rev() {
         if let Some(c) = body.joint.coordinate {
             let column = &mut m[c * n..(c + 1) * n];
             let mut f = model.joint_motions[i].inertia_times(&data.composite[i]);
-            column[c] = model.joint_motions[i].dot(&f);
+            let diagonal = model.joint_motions[i].dot(&f);
+            if body.parent.is_none() {
+                column[c] += diagonal;
+            } else {
+                column[c] = diagonal;
+            }
             let mut j = i;
             while let Some(p) = model.bodies[j].parent {
                 f = data.body_in_parent[j].force_to_parent(&f);
@@ -501,8 +516,18 @@ pub(crate) fn crba_local_pass(model: &Model, data: &mut Data, include: Option<&[
             }
         }
         if let Some(p) = body.parent {
-            let c = data.composite[i].to_parent(&data.body_in_parent[i]);
-            data.composite[p] += c;
+            let x = &data.body_in_parent[i];
+            match (model.bodies[p].parent, model.bodies[p].joint.coordinate) {
+                (Some(_), _) => {
+                    let c = data.composite[i].to_parent(x);
+                    data.composite[p] += c;
+                }
+                (None, Some(a)) => {
+                    let s = model.joint_motions[p].in_child(x);
+                    m[a * n + a] += s.dot(&data.composite[i].apply(&s));
+                }
+                (None, None) => {}
+            }
         }
     }
     mirror_upper_triangle(m, n);

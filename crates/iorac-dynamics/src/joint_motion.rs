@@ -83,6 +83,17 @@ impl Axis {
         }
     }
 
+    /// `a x x` (the same values as the general cross product, up to the sign of a zero).
+    #[inline(always)]
+    pub(crate) fn cross(&self, x: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            Axis::X => Vector3::new(0.0, -x.z, x.y),
+            Axis::Y => Vector3::new(x.z, 0.0, -x.x),
+            Axis::Z => Vector3::new(-x.y, x.x, 0.0),
+            Axis::General(a) => a.cross(x),
+        }
+    }
+
     /// `r a` (a column of `r` for a coordinate axis).
     #[inline]
     pub(crate) fn rotated(&self, r: &Matrix3<f64>) -> Vector3<f64> {
@@ -91,6 +102,17 @@ impl Axis {
             Axis::Y => r.column(1).into_owned(),
             Axis::Z => r.column(2).into_owned(),
             Axis::General(a) => r * a,
+        }
+    }
+
+    /// `r^T a` (a row of `r` for a coordinate axis).
+    #[inline]
+    pub(crate) fn rotated_back(&self, r: &Matrix3<f64>) -> Vector3<f64> {
+        match self {
+            Axis::X => r.row(0).transpose(),
+            Axis::Y => r.row(1).transpose(),
+            Axis::Z => r.row(2).transpose(),
+            Axis::General(a) => r.tr_mul(a),
         }
     }
 
@@ -216,6 +238,25 @@ impl JointMotion {
         }
     }
 
+    /// `S` expressed in the axes of a child frame at pose `pose` in this joint's body
+    /// frame (about the child origin): `(R^T a, R^T (a x t))` for a revolute joint (a row
+    /// of `R` for a coordinate axis), `(0, R^T a)` for a prismatic one.
+    #[inline]
+    pub(crate) fn in_child(&self, pose: &Pose) -> Motion {
+        let r = &pose.rotation;
+        match self {
+            JointMotion::Revolute(a) => Motion {
+                w: a.rotated_back(r),
+                v: r.tr_mul(&a.cross(&pose.translation)),
+            },
+            JointMotion::Prismatic(a) => Motion {
+                w: Vector3::zeros(),
+                v: a.rotated_back(r),
+            },
+            JointMotion::Fixed => Motion::zero(),
+        }
+    }
+
     /// `S` in world coordinates (about the world origin) for a body at world pose `pose`:
     /// `(R a, o x R a)` for a revolute joint, `(0, R a)` for a prismatic one.
     #[inline]
@@ -265,9 +306,16 @@ mod tests {
                 j.add_scaled(&mut sum, 0.7);
                 assert_eq!(sum, m + s * 0.7, "{kind:?}");
                 assert_eq!(j.dot(&f), s.dot(&f), "{kind:?}");
+                if let JointMotion::Revolute(a) | JointMotion::Prismatic(a) = j {
+                    assert_eq!(a.cross(&m.v), a.vector().cross(&m.v), "{kind:?}");
+                }
                 let cross = m.cross_motion(&(s * 0.7));
                 assert!((j.cross_scaled(&m, 0.7).w - cross.w).norm() < 1e-15);
                 assert!((j.cross_scaled(&m, 0.7).v - cross.v).norm() < 1e-15);
+                let child = j.in_child(&pose);
+                let expected_child = pose.motion_to_child(&s);
+                assert!((child.w - expected_child.w).norm() < 1e-15, "{kind:?}");
+                assert!((child.v - expected_child.v).norm() < 1e-15, "{kind:?}");
                 let world = j.in_world(&pose);
                 // S in world coordinates is the body-frame S moved out of the body frame.
                 let expected = Pose::new(r.transpose(), -(r.transpose() * pose.translation))

@@ -11,6 +11,7 @@ use nalgebra::{DMatrix, Vector3};
 use crate::data::Data;
 use crate::dynamics::{check_slotine_li_inputs, same_bits, slotine_li_pass};
 use crate::error::Result;
+use crate::joint_motion::JointMotion;
 use crate::kinematics::update_placements;
 use crate::model::Model;
 use crate::spatial::{parameter_map, skew, Factorisation, Force, Motion, PARAMETERS_PER_BODY};
@@ -235,7 +236,9 @@ fn regressor_from_forward_pass(
 
 /// The wrench `I(e_k) a + B(I(e_k), v) w` of each unit standard parameter `e_k` in
 /// `columns`, in closed form (the wrench is linear in the parameters), into `out[k]`; the
-/// other entries are left as they are. With `twist_reference` the caller guarantees the
+/// other entries are left as they are. The moment of the mass wrench (`out[0].n`) and the
+/// forces of the rotational-inertia wrenches (`out[4..].f`) are zero and are not written:
+/// `out` holds zeros there from its creation (nothing else writes these arrays). With `twist_reference` the caller guarantees the
 /// Christoffel factorisation and `w = v`: the symmetric halves `(X + X) / 2` are formed
 /// once as `X` and `v x v` is left out, the same numbers up to the sign of a zero.
 #[inline]
@@ -263,10 +266,7 @@ pub(crate) fn parameter_wrenches(
             }
         };
         if columns.contains(0) {
-            out[0] = Force {
-                n: Vector3::zeros(),
-                f: mass_force,
-            };
+            out[0].f = mass_force;
         }
         rotational_inertia_wrenches(factorisation, twist_reference, &ix, &iy, &iz, columns, out);
         return;
@@ -315,10 +315,7 @@ pub(crate) fn parameter_wrenches(
             (nh, fh, lin, a.w + om.cross(&w.w), w.w, om)
         }
     };
-    out[0] = Force {
-        n: Vector3::zeros(),
-        f: mass_force,
-    };
+    out[0].f = mass_force;
     for k in 0..3 {
         out[1 + k] = Force {
             n: nh.column(k).into(),
@@ -360,10 +357,7 @@ fn rotational_inertia_wrenches(
                 unit_inertia_times(k, ix) + cross_unit_inertia_times(k, iz, iy)
             }
         };
-        out[4 + k] = Force {
-            n,
-            f: Vector3::zeros(),
-        };
+        out[4 + k].n = n;
     }
 }
 
@@ -410,6 +404,7 @@ fn project_parameter_forces(model: &Model, data: &mut Data, selection: Selection
     // columns of inertia entries, bodies without weight) are zero from `Data::new` and are
     // never written, so no fill is needed; columns a previous call wrote and this one does
     // not compute are zeroed once.
+    let nq = model.nq();
     for b in 0..model.bodies.len() {
         let col0 = b * PARAMETERS_PER_BODY;
         let columns = selection.columns(b);
@@ -430,48 +425,127 @@ fn project_parameter_forces(model: &Model, data: &mut Data, selection: Selection
         let pose_b = &data.body_in_world[b];
         let g = data.gravity_in_body[b];
         let weight = model.bodies[b].gravity_enabled;
+        let own = model.bodies[b].joint.coordinate;
+        let forces = &data.parameter_force[b];
         for &c in &model.support[b] {
-            let bc = model.coordinate_body[c];
-            let pose_c = &data.body_in_world[bc];
-            // World twist of unit joint rate (about the axis through o_c, or along the axis),
-            // then in body-b axes at o_b.
-            if model.bodies[bc].joint.coordinate.is_none() {
-                continue;
-            }
-            let vw = model.joint_motions[bc].in_world(pose_c);
-            let s = pose_b.motion_to_child(&vw);
-            let mut gravity = [0.0; 4];
-            if weight {
-                gravity[0] = -s.v.dot(&g);
-                let wg = s.w.cross(&g);
-                gravity[1..4].copy_from_slice(wg.as_slice());
-            }
-            let forces = &data.parameter_force[b];
-            let (inertial, full, gravity_part) = (
-                &mut data.regressor_inertial,
-                &mut data.regressor,
-                &mut data.regressor_gravity,
-            );
-            let mut write = |k: usize, f: &Force| {
-                let yi = s.dot(f);
-                let yg = if k < 4 { gravity[k] } else { 0.0 };
-                inertial[(c, col0 + k)] = yi;
-                full[(c, col0 + k)] = yi + yg;
-                if k < 4 {
-                    gravity_part[(c, col0 + k)] = yg;
-                }
-            };
-            if columns == ParameterColumns::ALL {
-                // all columns: a loop of fixed length the compiler unrolls
-                for (k, f) in forces.iter().enumerate() {
-                    write(k, f);
+            // Y_I's entries s . F_k of the columns and the gravity entries (columns 0-3).
+            let mut yi = [0.0; PARAMETERS_PER_BODY];
+            let gravity = if Some(c) == own {
+                // The body's own joint: S in body axes as it is (no transforms), its
+                // specialised products.
+                let joint = &model.joint_motions[b];
+                project_columns(columns, forces, &mut yi, |_, f| joint.dot(f));
+                if weight {
+                    joint_gravity_columns(joint, &g)
+                } else {
+                    [0.0; 4]
                 }
             } else {
-                for k in columns.iter() {
-                    write(k, &forces[k]);
+                // An ancestor's joint: its world twist of unit rate (about the axis through
+                // o_c, or along the axis), in body-b axes at o_b.
+                let bc = model.coordinate_body[c];
+                let s = pose_b
+                    .motion_to_child(&model.joint_motions[bc].in_world(&data.body_in_world[bc]));
+                project_columns(columns, forces, &mut yi, |k, f| {
+                    motion_dot_parameter_wrench(&s, k, f)
+                });
+                let mut gravity = [0.0; 4];
+                if weight {
+                    gravity[0] = -s.v.dot(&g);
+                    let wg = s.w.cross(&g);
+                    gravity[1..4].copy_from_slice(wg.as_slice());
                 }
-            }
+                gravity
+            };
+            write_cells(
+                [
+                    data.regressor_inertial.as_mut_slice(),
+                    data.regressor.as_mut_slice(),
+                    data.regressor_gravity.as_mut_slice(),
+                ],
+                c + col0 * nq,
+                nq,
+                columns,
+                &yi,
+                &gravity,
+            );
         }
+    }
+}
+
+/// Writes one row's cells of one body's columns: `Y_I = yi`, `Y_g = gravity` (columns
+/// 0-3) and `Y = Y_I + Y_g`, into the column-major storage `[Y_I, Y, Y_g]` (`nq` rows)
+/// from the flat index `first` of the body's first column on that row.
+#[inline(always)]
+fn write_cells(
+    [inertial, full, gravity_part]: [&mut [f64]; 3],
+    first: usize,
+    nq: usize,
+    columns: ParameterColumns,
+    yi: &[f64; PARAMETERS_PER_BODY],
+    gravity: &[f64; 4],
+) {
+    let mut write = |k: usize, yi: f64| {
+        let at = first + k * nq;
+        let yg = if k < 4 { gravity[k] } else { 0.0 };
+        inertial[at] = yi;
+        full[at] = yi + yg;
+        if k < 4 {
+            gravity_part[at] = yg;
+        }
+    };
+    if columns == ParameterColumns::ALL {
+        // all columns: a loop of fixed length the compiler unrolls
+        for (k, &y) in yi.iter().enumerate() {
+            write(k, y);
+        }
+    } else {
+        for k in columns.iter() {
+            write(k, yi[k]);
+        }
+    }
+}
+
+/// `out[k] = project(k, forces[k])` for each column `k` of the set.
+#[inline(always)]
+fn project_columns(
+    columns: ParameterColumns,
+    forces: &[Force; PARAMETERS_PER_BODY],
+    out: &mut [f64; PARAMETERS_PER_BODY],
+    project: impl Fn(usize, &Force) -> f64,
+) {
+    if columns == ParameterColumns::ALL {
+        *out = std::array::from_fn(|k| project(k, &forces[k]));
+    } else {
+        for k in columns.iter() {
+            out[k] = project(k, &forces[k]);
+        }
+    }
+}
+
+/// `s . F_k` of the parameter wrenches, with the zero halves left out: the mass wrench is
+/// a force only, the rotational-inertia wrenches are moments only (the same numbers up to
+/// the sign of a zero).
+#[inline(always)]
+fn motion_dot_parameter_wrench(s: &Motion, k: usize, force: &Force) -> f64 {
+    match k {
+        0 => s.v.dot(&force.f),
+        1..=3 => s.dot(force),
+        _ => s.w.dot(&force.n),
+    }
+}
+
+/// The gravity entries `(-s_v . g, s_w x g)` of the mass and first-moment columns for the
+/// motion subspace `joint` (body axes), with its specialised products.
+#[inline(always)]
+fn joint_gravity_columns(joint: &JointMotion, g: &Vector3<f64>) -> [f64; 4] {
+    match joint {
+        JointMotion::Revolute(axis) => {
+            let wg = axis.cross(g);
+            [-0.0, wg.x, wg.y, wg.z]
+        }
+        JointMotion::Prismatic(axis) => [-axis.dot(g), 0.0, 0.0, 0.0],
+        JointMotion::Fixed => [0.0; 4],
     }
 }
 
