@@ -70,7 +70,8 @@ fn gravity_wrench_in_world(
 }
 
 /// The articulated-body algorithm (module doc) into `data.qddot`; world poses current,
-/// arguments checked by the caller. A joint whose articulated inertia `S^T IA S` is not
+/// arguments checked by the caller. A root body's articulated inertia and bias are left
+/// without its own joint's projection (nothing reads them). A joint whose articulated inertia `S^T IA S` is not
 /// positive (a massless end of a chain) is [`DynamicsError::SingularInertia`].
 pub(crate) fn articulated_body_pass(
     model: &Model,
@@ -126,6 +127,10 @@ pub(crate) fn articulated_body_pass(
             data.joint_force[c] = u;
             data.joint_inertia[c] = d;
             data.joint_bias[c] = torque;
+            if body.parent.is_none() {
+                // a root's articulated inertia and bias go nowhere further
+                continue;
+            }
             ia -= u * (u.transpose() / d);
             pa += ia * motion_vector(&data.acceleration[i]) + u * (torque / d);
         } else {
