@@ -240,8 +240,11 @@ fn recursive_pass<const TWIST_REFERENCE: bool, const BASE_GRAVITY: bool>(
             }
             // a = 0 added as a = 0 is (it can turn a -0 into +0)
             s.add_scaled(&mut acc, a.map_or(0.0, |a| a[c]));
-            let reference = if TWIST_REFERENCE { &vel } else { &wel };
-            acc = acc + s.cross_scaled(reference, qdot[c]);
+            if body.parent.is_some() {
+                // (at a root both twists are along S, and S x S = 0)
+                let reference = if TWIST_REFERENCE { &vel } else { &wel };
+                acc = acc + s.cross_scaled(reference, qdot[c]);
+            }
         }
         if TWIST_REFERENCE {
             wel = vel;
