@@ -71,8 +71,9 @@ fn gravity_wrench_in_world(
 
 /// The articulated-body algorithm (module doc) into `data.qddot`; world poses current,
 /// arguments checked by the caller. A root body's articulated inertia and bias are left
-/// without its own joint's projection (nothing reads them). A joint whose articulated inertia `S^T IA S` is not
-/// positive (a massless end of a chain) is [`DynamicsError::SingularInertia`].
+/// without its own joint's projection (nothing reads them). A joint whose articulated
+/// inertia `S^T IA S` is not positive (a massless end of a chain) is
+/// [`DynamicsError::SingularInertia`].
 pub(crate) fn articulated_body_pass(
     model: &Model,
     data: &mut Data,

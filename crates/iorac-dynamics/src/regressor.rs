@@ -238,9 +238,10 @@ fn regressor_from_forward_pass(
 /// `columns`, in closed form (the wrench is linear in the parameters), into `out[k]`; the
 /// other entries are left as they are. The moment of the mass wrench (`out[0].n`) and the
 /// forces of the rotational-inertia wrenches (`out[4..].f`) are zero and are not written:
-/// `out` holds zeros there from its creation (nothing else writes these arrays). With `twist_reference` the caller guarantees the
-/// Christoffel factorisation and `w = v`: the symmetric halves `(X + X) / 2` are formed
-/// once as `X` and `v x v` is left out, the same numbers up to the sign of a zero.
+/// `out` holds zeros there from its creation (nothing else writes these arrays). With
+/// `twist_reference` the caller guarantees the Christoffel factorisation and `w = v`: the
+/// symmetric halves `(X + X) / 2` are formed once as `X` and `v x v` is left out, the same
+/// numbers up to the sign of a zero.
 #[inline]
 pub(crate) fn parameter_wrenches(
     factorisation: Factorisation,
