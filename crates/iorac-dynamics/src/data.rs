@@ -47,7 +47,8 @@ pub struct Data {
     pub(crate) joint_bias: Vec<f64>,
     /// Body twists (body coordinates) for `qdot`.
     pub(crate) velocity: Vec<Motion>,
-    /// Body "reference" twists for the Slotine-Li vector `v`.
+    /// Body "reference" twists for the Slotine-Li vector `v` (not written by a pass with
+    /// `v = qdot` and the Christoffel factorisation, where they are the twists).
     pub(crate) reference_velocity: Vec<Motion>,
     /// Body spatial accelerations `J a + Jdot v`.
     pub(crate) acceleration: Vec<Motion>,

@@ -221,11 +221,17 @@ fn regressor_from_forward_pass(
         if columns.is_empty() {
             continue;
         }
+        // (with twist_reference the pass stored no reference twists: they are the twists)
+        let reference = if twist_reference {
+            &data.velocity[i]
+        } else {
+            &data.reference_velocity[i]
+        };
         parameter_wrenches(
             factorisation,
             twist_reference,
             &data.velocity[i],
-            &data.reference_velocity[i],
+            reference,
             &data.acceleration[i],
             columns,
             &mut data.parameter_force[i],
