@@ -56,6 +56,9 @@ pub struct Data {
     pub(crate) force: Vec<Force>,
     /// Composite inertias (CRBA).
     pub(crate) composite: Vec<SpatialInertia>,
+    /// Of a body whose parent is a root with a coordinate: the root's motion subspace `S`
+    /// in the body's axes (body-frame CRBA; the other entries are not read).
+    pub(crate) root_motion_in_child: Vec<Motion>,
     /// Per-body wrench of each unit inertial parameter (regressor).
     pub(crate) parameter_force: Vec<[Force; PARAMETERS_PER_BODY]>,
     /// The regressor columns of each body that hold values (the others are zero).
@@ -111,6 +114,7 @@ impl Data {
             acceleration: vec![Motion::zero(); nb],
             force: vec![Force::zero(); nb],
             composite: vec![SpatialInertia::zero(); nb],
+            root_motion_in_child: vec![Motion::zero(); nb],
             parameter_force: vec![[Force::zero(); PARAMETERS_PER_BODY]; nb],
             gravity_in_body: vec![Vector3::zeros(); nb],
             regressor_written: vec![crate::regressor::ParameterColumns::NONE; nb],

@@ -471,12 +471,12 @@ pub fn inertia_matrix_subset<'a>(
 
 /// Up to this many coordinates [`inertia_matrix_subset`] runs the CRBA in body
 /// coordinates ([`crba_local_pass`]: no world poses, `I S` a column of the composite for
-/// a coordinate axis, one force transform per (body, ancestor) pair), above it in world
-/// coordinates ([`crba_pass`], one pairing per pair). Measured crossover (callgrind,
-/// instructions a call, local / world): serial chains of 4 coordinates 0.85, 8: 1.00,
-/// 16: 1.24; the UR5-like arm (6) 0.92, the upper-limb exoskeleton (7) 0.98, the human
-/// body tree (41) 1.28.
-const LOCAL_CRBA_MAX_NQ: usize = 7;
+/// a coordinate axis, one force transform per (body, ancestor) pair below a root), above
+/// it in world coordinates ([`crba_pass`], one pairing per pair). Measured crossover
+/// (callgrind, instructions a call, local / world): serial chains of 4 coordinates 0.77,
+/// 8: 0.95, 16: 1.22; the UR5-like arm (6) 0.86, the upper-limb exoskeleton (7) 0.93, the
+/// human body tree (41) 1.26.
+const LOCAL_CRBA_MAX_NQ: usize = 8;
 
 /// The composite-rigid-body pass in body coordinates into `data.inertia_matrix` (local
 /// poses current; Featherstone 2008, Table 6.2): from the leaves, `F = Ic_b S_b` moved to
@@ -485,7 +485,9 @@ const LOCAL_CRBA_MAX_NQ: usize = 7;
 ///
 /// A root body's composite is read only for its own diagonal entry `S . Ic S`, so a child
 /// of a root adds `s . Ic_child s` (`s`: the root's `S` in the child's axes) to that entry
-/// instead of moving its whole composite (the same matrix up to rounding).
+/// instead of moving its whole composite, and a column's entry of a root is `s . F` with
+/// `F` in the axes of the root's child, instead of `S . (X F)` (the same matrix up to
+/// rounding).
 pub(crate) fn crba_local_pass(model: &Model, data: &mut Data, include: Option<&[bool]>) {
     let n = model.nq();
     let m = data.inertia_matrix.as_mut_slice();
@@ -495,8 +497,18 @@ pub(crate) fn crba_local_pass(model: &Model, data: &mut Data, include: Option<&[
         } else {
             SpatialInertia::zero()
         };
-        if let (None, Some(c)) = (body.parent, body.joint.coordinate) {
-            m[c * n + c] = 0.0;
+        match body.parent {
+            None => {
+                if let Some(c) = body.joint.coordinate {
+                    m[c * n + c] = 0.0;
+                }
+            }
+            Some(p) => {
+                if model.bodies[p].parent.is_none() && model.bodies[p].joint.coordinate.is_some() {
+                    data.root_motion_in_child[i] =
+                        model.joint_motions[p].in_child(&data.body_in_parent[i]);
+                }
+            }
         }
     }
     for (i, body) in model.bodies.iter().enumerate().rev() {
@@ -511,23 +523,31 @@ pub(crate) fn crba_local_pass(model: &Model, data: &mut Data, include: Option<&[
             }
             let mut j = i;
             while let Some(p) = model.bodies[j].parent {
-                f = data.body_in_parent[j].force_to_parent(&f);
-                if let Some(a) = model.bodies[p].joint.coordinate {
-                    column[a] = model.joint_motions[p].dot(&f);
+                match (model.bodies[p].parent, model.bodies[p].joint.coordinate) {
+                    (Some(_), coordinate) => {
+                        f = data.body_in_parent[j].force_to_parent(&f);
+                        if let Some(a) = coordinate {
+                            column[a] = model.joint_motions[p].dot(&f);
+                        }
+                        j = p;
+                    }
+                    (None, Some(a)) => {
+                        column[a] = data.root_motion_in_child[j].dot(&f);
+                        break;
+                    }
+                    (None, None) => break,
                 }
-                j = p;
             }
         }
         if let Some(p) = body.parent {
-            let x = &data.body_in_parent[i];
             match (model.bodies[p].parent, model.bodies[p].joint.coordinate) {
                 (Some(_), _) => {
-                    let c = data.composite[i].to_parent(x);
+                    let c = data.composite[i].to_parent(&data.body_in_parent[i]);
                     data.composite[p] += c;
                 }
                 (None, Some(a)) => {
-                    let s = model.joint_motions[p].in_child(x);
-                    m[a * n + a] += s.dot(&data.composite[i].apply(&s));
+                    let s = &data.root_motion_in_child[i];
+                    m[a * n + a] += s.dot(&data.composite[i].apply(s));
                 }
                 (None, None) => {}
             }
