@@ -472,11 +472,15 @@ pub fn inertia_matrix_subset<'a>(
 /// Up to this many coordinates [`inertia_matrix_subset`] runs the CRBA in body
 /// coordinates ([`crba_local_pass`]: no world poses, `I S` a column of the composite for
 /// a coordinate axis, one force transform per (body, ancestor) pair below a root), above
-/// it in world coordinates ([`crba_pass`], one pairing per pair). Measured crossover
-/// (callgrind, instructions a call, local / world): serial chains of 4 coordinates 0.77,
-/// 8: 0.95, 16: 1.22; the UR5-like arm (6) 0.86, the upper-limb exoskeleton (7) 0.93, the
-/// human body tree (41) 1.26.
-const LOCAL_CRBA_MAX_NQ: usize = 8;
+/// it in world coordinates ([`crba_pass`], one pairing per pair). Measured (callgrind,
+/// instructions a call, local / world): serial chains of 4 coordinates 0.77, 8: 0.95,
+/// 16: 1.22; the UR5-like arm (6) 0.86, the upper-limb exoskeleton (7) 0.93, the human
+/// body tree (41) 1.26. In time the body-coordinate pass loses earlier than in
+/// instructions (each composite waits for its child's transform; the world transforms are
+/// independent): the fastest batch (of about 100, `kernel_times` with each pass forced,
+/// interleaved) took 1.43x the world pass's on the 8-joint chain, 0.85x on the UR5-like
+/// arm.
+const LOCAL_CRBA_MAX_NQ: usize = 7;
 
 /// The composite-rigid-body pass in body coordinates into `data.inertia_matrix` (local
 /// poses current; Featherstone 2008, Table 6.2): from the leaves, `F = Ic_b S_b` moved to
