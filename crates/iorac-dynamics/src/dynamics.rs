@@ -561,9 +561,10 @@ pub(crate) fn crba_local_pass(model: &Model, data: &mut Data, include: Option<&[
 }
 
 /// The composite-rigid-body pass into `data.inertia_matrix` (world poses current): column
-/// c, rows of the coordinates supporting it (the upper triangle, ancestors first),
-/// `M[a, c] = S_a . (Ic_c S_c)` in world coordinates (Featherstone 2008, Sec. 6.2), then
-/// the lower triangle mirrored.
+/// c, rows of the coordinates supporting it (ancestors first),
+/// `M[a, c] = S_a . (Ic_c S_c)` in world coordinates (Featherstone 2008, Sec. 6.2), each
+/// written to both triangles (the entries of coordinates on different branches are the
+/// zeros the matrix holds from its creation: nothing else writes it).
 pub(crate) fn crba_pass(model: &Model, data: &mut Data, include: Option<&[bool]>) {
     composite_inertias_in_world(model, data, include);
     update_world_motions(model, data);
@@ -571,12 +572,12 @@ pub(crate) fn crba_pass(model: &Model, data: &mut Data, include: Option<&[bool]>
     let m = data.inertia_matrix.as_mut_slice();
     for (c, &b) in model.coordinate_body.iter().enumerate() {
         let momentum = data.composite[b].apply(&data.world_motion[c]);
-        let column = &mut m[c * n..(c + 1) * n];
         for &a in &model.support[b] {
-            column[a] = data.world_motion[a].dot(&momentum);
+            let entry = data.world_motion[a].dot(&momentum);
+            m[c * n + a] = entry;
+            m[a * n + c] = entry;
         }
     }
-    mirror_upper_triangle(m, n);
 }
 
 /// Copies the upper triangle of the column-major `n x n` matrix `m` onto its lower one.
