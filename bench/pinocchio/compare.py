@@ -4,8 +4,9 @@
 Serial chains of n = 2, 4, 8, 16, 32 revolute joints (written here; axes z, y, x and a
 general one in turn, rotated joint origins, offset centres of mass) and the repository's
 descriptions with fixed links and massless frames. Both sides load the same file and run
-the same random states; each kernel is timed in BATCHES batches of CALLS calls, the Rust
-and the C++ program alternating ROUNDS times; the table gives the median batch of each side
+the same random states; in each of ROUNDS rounds every kernel is timed in BATCHES batches of
+CALLS calls by the Rust and then the C++ program (or the other way round, alternating by
+round), one process a kernel; the table gives the median batch of each side
 and the ratio iorac / Pinocchio (below 1: iorac is faster).
 
 Run from the repository root (see bench/pinocchio/README.md):
@@ -150,9 +151,10 @@ def write_states(path, nq, count, seed):
     return path
 
 
-def run(program, urdf, states, batches, calls):
+def run(program, urdf, states, batches, calls, kernel):
+    """Times one kernel: the batches of one run of `program`, by kernel name."""
     out = subprocess.run(
-        [str(program), str(urdf), str(states), str(batches), str(calls)],
+        [str(program), str(urdf), str(states), str(batches), str(calls), kernel],
         check=True, capture_output=True, text=True,
     ).stdout
     times = {}
@@ -180,7 +182,8 @@ def instructions(program, urdf, states, kernel, calls=(100, 300)):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rounds", type=int, default=3, help="interleaved runs of each side")
+    parser.add_argument("--rounds", type=int, default=3,
+                        help="rounds; in each, every kernel is timed on both sides back to back")
     parser.add_argument("--batches", type=int, default=41, help="batches a kernel a round")
     parser.add_argument("--calls", type=int, default=2000, help="calls a batch")
     parser.add_argument("--states", type=int, default=64, help="random states a model")
@@ -233,15 +236,20 @@ def main():
             continue
         ours = {}
         theirs = {}
+        # Kernel by kernel, the two sides back to back (their order alternating by round),
+        # so that a drift of the host's speed between runs falls on both sides of a ratio.
+        references = {k: [r for kk, r in pairs if kk == k] for k in kernels}
         for r in range(args.rounds):
-            sides = [("rust", rust, states)] + ([("pin", probe, states)] if probe else [])
-            if r % 2 == 1:
-                sides.reverse()
-            for side, program, st in sides:
-                got = run(program, urdf, st, args.batches, args.calls)
-                target = ours if side == "rust" else theirs
-                for k, v in got.items():
-                    target.setdefault(k, []).extend(v)
+            for kernel in kernels:
+                sides = [(ours, rust, kernel)]
+                if probe:
+                    sides += [(theirs, probe, ref) for ref in references[kernel]]
+                if r % 2 == 1:
+                    sides.reverse()
+                for target, program, name_run in sides:
+                    got = run(program, urdf, states, args.batches, args.calls, name_run)
+                    for k, v in got.items():
+                        target.setdefault(k, []).extend(v)
         for kernel, reference in pairs:
             a = statistics.median(ours[kernel])
             b = statistics.median(theirs[reference]) if probe else None
