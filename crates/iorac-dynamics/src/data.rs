@@ -57,7 +57,7 @@ pub struct Data {
     /// Composite inertias (CRBA).
     pub(crate) composite: Vec<SpatialInertia>,
     /// Of a body whose parent is a root with a coordinate: the root's motion subspace `S`
-    /// in the body's axes (body-frame CRBA; the other entries are not read).
+    /// in the body's axes (body-frame CRBA; the other entries are not read), n_bodies.
     pub(crate) root_motion_in_child: Vec<Motion>,
     /// Per-body wrench of each unit inertial parameter (regressor).
     pub(crate) parameter_force: Vec<[Force; PARAMETERS_PER_BODY]>,
