@@ -108,7 +108,12 @@ def host():
 
 
 def format_time(ns):
-    return f"{ns / 1000:.2f} µs" if ns < 1e6 else f"{ns / 1e9:.1f} s"
+    """A duration in ns in µs, ms or s."""
+    if ns < 1e6:
+        return f"{ns / 1e3:.2f} µs"
+    if ns < 1e9:
+        return f"{ns / 1e6:.2f} ms"
+    return f"{ns / 1e9:.1f} s"
 
 
 def main():

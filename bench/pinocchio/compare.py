@@ -238,6 +238,8 @@ def main():
         theirs = {}
         # Kernel by kernel, the two sides back to back (their order alternating by round),
         # so that a drift of the host's speed between runs falls on both sides of a ratio.
+        # A Pinocchio kernel compared with two of iorac's (coriolis, rnea) is timed next to
+        # each, and its median is over all of its batches.
         references = {k: [r for kk, r in pairs if kk == k] for k in kernels}
         for r in range(args.rounds):
             for kernel in kernels:

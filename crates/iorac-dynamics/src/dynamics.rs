@@ -564,7 +564,8 @@ pub(crate) fn crba_local_pass(model: &Model, data: &mut Data, include: Option<&[
 /// c, rows of the coordinates supporting it (ancestors first),
 /// `M[a, c] = S_a . (Ic_c S_c)` in world coordinates (Featherstone 2008, Sec. 6.2), each
 /// written to both triangles (the entries of coordinates on different branches are the
-/// zeros the matrix holds from its creation: nothing else writes it).
+/// zeros the matrix holds from its creation: only the CRBA writes it, always these
+/// entries of the model the workspace was made for).
 pub(crate) fn crba_pass(model: &Model, data: &mut Data, include: Option<&[bool]>) {
     composite_inertias_in_world(model, data, include);
     update_world_motions(model, data);
