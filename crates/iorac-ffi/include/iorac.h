@@ -24,6 +24,9 @@ typedef enum {
   IORAC_STATUS_PLANT = 5,
   // An internal error (a caught panic); please report it.
   IORAC_STATUS_PANIC = 6,
+  // A dynamics kernel refused its inputs or failed: a non-finite state, a workspace made
+  // for another model, a singular inertia matrix in forward dynamics.
+  IORAC_STATUS_DYNAMICS = 7,
 } IoracStatus;
 
 // The quantities of the last controller step that [`iorac_controller_output`] copies out
@@ -55,8 +58,44 @@ typedef enum {
   IORAC_QUANTITY_PARAMETER_JACOBIAN = 11,
 } IoracQuantity;
 
+// Which result of the workspace [`crate::iorac_dynamics_result`] reads (numbers are
+// stable; new results are appended).
+typedef enum {
+  // `M(q)` of [`crate::iorac_inertia_matrix`]: `nq x nq`, column-major.
+  IORAC_DYNAMICS_RESULT_INERTIA_MATRIX = 0,
+  // `C(q, qdot)` of [`crate::iorac_coriolis_matrix`]: `nq x nq`, column-major.
+  IORAC_DYNAMICS_RESULT_CORIOLIS_MATRIX = 1,
+  // `tau = M a + C(q, qdot) v + g` of [`crate::iorac_inverse_dynamics`]: `nq`.
+  IORAC_DYNAMICS_RESULT_TORQUE = 2,
+  // `g(q)` of [`crate::iorac_generalized_gravity`]: `nq`.
+  IORAC_DYNAMICS_RESULT_GRAVITY = 3,
+  // `Y` of [`crate::iorac_regressor`] (paper Eq. 16, `Y pi = tau`): `nq x 10 n_bodies`,
+  // column-major, ten columns a body (m, m c, rotational inertia about the body origin).
+  IORAC_DYNAMICS_RESULT_REGRESSOR = 4,
+  // The inertial part `Y_I` of the regressor (`Y = Y_I + Y_g`): as [`Self::Regressor`].
+  IORAC_DYNAMICS_RESULT_REGRESSOR_INERTIAL = 5,
+  // The gravity part `Y_g` of the regressor: as [`Self::Regressor`].
+  IORAC_DYNAMICS_RESULT_REGRESSOR_GRAVITY = 6,
+  // `qddot` of [`crate::iorac_forward_dynamics`]: `nq`.
+  IORAC_DYNAMICS_RESULT_QDDOT = 7,
+} IoracDynamicsResult;
+
+// The factorisation of the Coriolis matrix (a number of the C interface).
+typedef enum {
+  // The Christoffel-consistent `C` (`Mdot - 2 C` skew-symmetric; paper Eq. 1).
+  IORAC_FACTORISATION_CHRISTOFFEL = 0,
+  // The body-Jacobian form `C = sum J^T (H Jdot + omega x H J)`.
+  IORAC_FACTORISATION_BODY_JACOBIAN = 1,
+} IoracFactorisation;
+
 // The controller of one feedback variant of a scenario (opaque).
 typedef struct IoracController IoracController;
+
+// The workspace of one model's kernels, holding their last results (opaque).
+typedef struct IoracDynamicsData IoracDynamicsData;
+
+// A multibody model (opaque), immutable once loaded.
+typedef struct IoracModel IoracModel;
 
 // The simulated plant of a scenario with its state (opaque).
 typedef struct IoracPlant IoracPlant;
@@ -93,6 +132,16 @@ typedef struct {
   // The controller runs at the samples n = k, 2k, ... with k = control_every.
   size_t control_every;
 } IoracTiming;
+
+// Sizes of a model.
+typedef struct {
+  // Coordinates (moving joints): the length of `q`, `qdot`, `v`, `a`, `tau`.
+  size_t n_coordinates;
+  // Bodies (links on fixed joints merged into the body they are fixed to).
+  size_t n_bodies;
+  // Regressor columns, ten a body.
+  size_t n_parameters;
+} IoracModelDimensions;
 
 #ifdef __cplusplus
 extern "C" {
@@ -233,6 +282,91 @@ IoracStatus iorac_plant_set_state(IoracPlant *plant,
 // motor torques `motor` (`n_motors`: command plus any disturbance) held over the step. On
 // a failure the state is unchanged. Allocation-free.
 IoracStatus iorac_plant_step(IoracPlant *plant, const double *motor, size_t n_motors, double h);
+
+// Loads the URDF file at `path` (links on fixed joints merged into the body they are
+// fixed to; the rules of `iorac dynamics --help`). On success `*out` is the new model.
+IoracStatus iorac_model_load_urdf(const char *path, IoracModel **out);
+
+// Frees a model (NULL is accepted). Free its workspaces first or after: they do not
+// refer to it.
+void iorac_model_destroy(IoracModel *model);
+
+// The model's sizes into `*out`.
+IoracStatus iorac_model_dimensions(const IoracModel *model, IoracModelDimensions *out);
+
+// A workspace for the kernels of `model` (allocates once; the kernels then allocate
+// nothing). On success `*out` is the new workspace.
+IoracStatus iorac_dynamics_data_create(const IoracModel *model, IoracDynamicsData **out);
+
+// Frees a workspace (NULL is accepted).
+void iorac_dynamics_data_destroy(IoracDynamicsData *data);
+
+// The joint-space inertia matrix `M(q)` (CRBA), into the workspace
+// ([`IoracDynamicsResult::InertiaMatrix`]). Allocation-free.
+IoracStatus iorac_inertia_matrix(const IoracModel *model,
+                                 IoracDynamicsData *data,
+                                 const double *q,
+                                 size_t n_coordinates);
+
+// The Coriolis matrix `C(q, qdot)` of the factorisation `factorisation` (an
+// [`IoracFactorisation`] number), into the workspace
+// ([`IoracDynamicsResult::CoriolisMatrix`]). Allocation-free.
+IoracStatus iorac_coriolis_matrix(const IoracModel *model,
+                                  IoracDynamicsData *data,
+                                  const double *q,
+                                  const double *qdot,
+                                  size_t n_coordinates,
+                                  uint32_t factorisation);
+
+// The Slotine-Li inverse dynamics `tau = M(q) a + C(q, qdot) v + g(q)` (`v = qdot`: the
+// RNEA torque), into the workspace ([`IoracDynamicsResult::Torque`]). Allocation-free.
+IoracStatus iorac_inverse_dynamics(const IoracModel *model,
+                                   IoracDynamicsData *data,
+                                   const double *q,
+                                   const double *qdot,
+                                   const double *v,
+                                   const double *a,
+                                   size_t n_coordinates,
+                                   uint32_t factorisation);
+
+// The generalized gravity `g(q)`, into the workspace ([`IoracDynamicsResult::Gravity`]).
+// Allocation-free.
+IoracStatus iorac_generalized_gravity(const IoracModel *model,
+                                      IoracDynamicsData *data,
+                                      const double *q,
+                                      size_t n_coordinates);
+
+// The regressor `Y(q, qdot, v, a)` of the Slotine-Li torque (paper Eq. 16,
+// `Y pi = M a + C(q, qdot) v + g`), with its inertial and gravity parts, into the
+// workspace ([`IoracDynamicsResult::Regressor`], `RegressorInertial`,
+// `RegressorGravity`). Allocation-free.
+IoracStatus iorac_regressor(const IoracModel *model,
+                            IoracDynamicsData *data,
+                            const double *q,
+                            const double *qdot,
+                            const double *v,
+                            const double *a,
+                            size_t n_coordinates,
+                            uint32_t factorisation);
+
+// The forward dynamics `qddot = M^-1 (tau - C qdot - g - D qdot)` (articulated-body
+// algorithm), into the workspace ([`IoracDynamicsResult::Qddot`]). Allocation-free.
+IoracStatus iorac_forward_dynamics(const IoracModel *model,
+                                   IoracDynamicsData *data,
+                                   const double *q,
+                                   const double *qdot,
+                                   const double *tau,
+                                   size_t n_coordinates);
+
+// Points `*values` at a result of the workspace (an [`IoracDynamicsResult`] number), in
+// place: `*rows x *cols` doubles, column-major (`*cols` is 1 for a vector), valid until
+// the next kernel call on the workspace or its destruction; zeros before the kernel's
+// first call. `rows` and `cols` may be NULL. Allocation-free.
+IoracStatus iorac_dynamics_result(const IoracDynamicsData *data,
+                                  uint32_t which,
+                                  const double **values,
+                                  size_t *rows,
+                                  size_t *cols);
 
 #ifdef __cplusplus
 }  // extern "C"
