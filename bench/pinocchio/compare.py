@@ -4,10 +4,14 @@
 Serial chains of n = 2, 4, 8, 16, 32 revolute joints (written here; axes z, y, x and a
 general one in turn, rotated joint origins, offset centres of mass) and the repository's
 descriptions with fixed links and massless frames. Both sides load the same file and run
-the same random states; in each of ROUNDS rounds every kernel is timed in BATCHES batches of
-CALLS calls by the Rust and then the C++ program (or the other way round, alternating by
-round), one process a kernel; the table gives the median batch of each side
-and the ratio iorac / Pinocchio (below 1: iorac is faster).
+the same random states. By default the two are timed in one process: the C++ probe is built
+a second time, linked with iorac's static library (`cargo build --release -p iorac-ffi`),
+and in each of ROUNDS rounds every kernel pair is timed in BATCHES batches of CALLS calls a
+side, the two sides batch by batch in turn (iorac through its C interface). With
+--separate-processes each kernel is timed by the Rust program (`kernel_times`) and then by
+the C++ probe (or the other way round, alternating by round), one process a kernel. The
+table gives the median batch of each side and the ratio iorac / Pinocchio (below 1: iorac
+is faster).
 
 Run from the repository root (see bench/pinocchio/README.md):
 
@@ -101,9 +105,16 @@ def build_probe(prefix):
     src = Path(__file__).with_name("probe.cpp")
     if out.exists() and out.stat().st_mtime > src.stat().st_mtime:
         return out
+    print("building the Pinocchio probe (g++ -O3, about a minute)", file=sys.stderr)
+    subprocess.run(probe_command(prefix, src, out), check=True)
+    return out
+
+
+def probe_command(prefix, src, out):
+    """The g++ command that builds the probe `src` into `out` against the wheel at `prefix`."""
     inc = prefix / "include"
     lib = prefix / "lib"
-    cmd = [
+    return [
         "g++", "-O3", "-DNDEBUG", "-std=c++17",
         "-DPINOCCHIO_WITH_URDFDOM",
         "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
@@ -117,8 +128,26 @@ def build_probe(prefix):
         "-lpinocchio_parsers", "-lpinocchio_default", "-lurdfdom_model",
         "-lconsole_bridge", "-ltinyxml2",
     ]
-    print("building the Pinocchio probe (g++ -O3, about a minute)", file=sys.stderr)
-    subprocess.run(cmd, check=True)
+
+
+def build_iorac_probe(prefix):
+    """The probe built with -DPROBE_WITH_IORAC and linked with iorac's static library
+    (rebuilt when probe.cpp or the library is newer)."""
+    subprocess.run(
+        ["cargo", "build", "--release", "--quiet", "-p", "iorac-ffi"], cwd=ROOT, check=True
+    )
+    library = ROOT / "target/release/libiorac_ffi.a"
+    out = WORK / "pinocchio-iorac-probe"
+    src = Path(__file__).with_name("probe.cpp")
+    newest = max(src.stat().st_mtime, library.stat().st_mtime)
+    if out.exists() and out.stat().st_mtime > newest:
+        return out
+    command = probe_command(prefix, src, out)
+    at = command.index("-o")
+    command[at:at] = ["-DPROBE_WITH_IORAC", f"-I{ROOT / 'crates/iorac-ffi/include'}"]
+    command += [str(library), "-lpthread", "-ldl", "-lm"]
+    print("building the Pinocchio probe with iorac (g++ -O3, about a minute)", file=sys.stderr)
+    subprocess.run(command, check=True)
     return out
 
 
@@ -151,10 +180,11 @@ def write_states(path, nq, count, seed):
     return path
 
 
-def run(program, urdf, states, batches, calls, kernel):
-    """Times one kernel: the batches of one run of `program`, by kernel name."""
+def run(program, urdf, states, batches, calls, kernel, *more):
+    """Times one kernel (and, with `more`, the iorac kernel the probe times beside it): the
+    batches of one run of `program`, by kernel name."""
     out = subprocess.run(
-        [str(program), str(urdf), str(states), str(batches), str(calls), kernel],
+        [str(program), str(urdf), str(states), str(batches), str(calls), kernel, *more],
         check=True, capture_output=True, text=True,
     ).stdout
     times = {}
@@ -192,6 +222,9 @@ def main():
                         help="comma-separated iorac kernel names (default: all)")
     parser.add_argument("--instructions", action="store_true",
                         help="count instructions a call (valgrind) instead of timing")
+    parser.add_argument("--separate-processes", action="store_true",
+                        help="time iorac (kernel_times) and Pinocchio (the probe) in separate "
+                             "processes, back to back, instead of batch by batch in one")
     args = parser.parse_args()
     WORK.mkdir(parents=True, exist_ok=True)
     models = []
@@ -215,6 +248,8 @@ def main():
     rust = build_rust()
     prefix = cmeel_prefix()
     probe = build_probe(prefix) if prefix else None
+    together = bool(probe) and not args.instructions and not args.separate_processes
+    joint_probe = build_iorac_probe(prefix) if together else None
     if probe is None:
         print("Pinocchio not found (pip install pin cmeel-eigen cmeel-urdfdom-headers): "
               "iorac's times only", file=sys.stderr)
@@ -232,6 +267,20 @@ def main():
                         for v in range(CONVENTIONS.get(reference, 1))
                     ) if reference in CONVENTIONS else instructions(probe, urdf, states, reference)
                 rows.append((name, nq, kernel, reference, ours[kernel], theirs.get(reference)))
+            print(f"{name}: done", file=sys.stderr)
+            continue
+        if together:
+            # Each pair in one process, the two sides batch by batch in turn; each ratio
+            # from the batches of its own runs.
+            for kernel, reference in pairs:
+                a, b = [], []
+                for _ in range(args.rounds):
+                    got = run(joint_probe, urdf, states, args.batches, args.calls, reference,
+                              kernel)
+                    b.extend(got[reference])
+                    a.extend(got[f"iorac:{kernel}"])
+                rows.append((name, nq, kernel, reference, statistics.median(a),
+                             statistics.median(b)))
             print(f"{name}: done", file=sys.stderr)
             continue
         ours = {}

@@ -14,6 +14,14 @@
 //   tau = 2 rnea(q, (qdot + v) / (2 sqrt 2), a) - rnea(q, (qdot - v) / 2, a).
 // Before timing, the probe checks that composition against crba, computeCoriolisMatrix and
 // computeGeneralizedGravity on the first state (relative 1e-10) and exits with 3 if it fails.
+//
+// Built with -DPROBE_WITH_IORAC and linked with iorac's static library (libiorac_ffi.a), the
+// probe also takes IORAC_KERNEL (a kernel name of kernel_times: crba, coriolis_christoffel,
+// coriolis_body_jacobian, rnea, slotine_li, gravity, regressor, forward_dynamics) after
+// KERNEL and times the two in one process, batch by batch in turn (iorac first in even
+// batches, Pinocchio first in odd ones), through iorac's C interface on the same URDF file
+// and states: a drift of the host's speed then falls on both sides of each pair of batches.
+// It prints the Pinocchio line and then "iorac:IORAC_KERNEL t1 t2 ...".
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -29,6 +37,10 @@
 #include "pinocchio/algorithm/rnea.hpp"
 #include "pinocchio/multibody.hpp"
 #include "pinocchio/parsers/urdf.hpp"
+
+#ifdef PROBE_WITH_IORAC
+#include "iorac.h"
+#endif
 
 namespace pin = pinocchio;
 using Vector = Eigen::VectorXd;
@@ -73,12 +85,101 @@ static double batch(int calls, const std::vector<State> &states, F &&kernel) {
   return std::chrono::duration<double, std::nano>(stop - start).count() / calls;
 }
 
+#ifdef PROBE_WITH_IORAC
+static int iorac_failures = 0;
+
+// iorac's kernel `name` on the URDF file at `path` through its C interface, as kernel_times
+// calls it (the result's first entry, read in place); an empty function after printing
+// the error if the model does not load or the name is unknown. The model and workspace
+// live to the end of the process.
+static std::function<double(const State &)> iorac_side(const char *path, const std::string &name,
+                                                       int nv) {
+  IoracModel *model = nullptr;
+  IoracDynamicsData *data = nullptr;
+  if (iorac_model_load_urdf(path, &model) != IORAC_STATUS_OK ||
+      iorac_dynamics_data_create(model, &data) != IORAC_STATUS_OK) {
+    std::cerr << "iorac: " << iorac_last_error_message() << "\n";
+    return {};
+  }
+  IoracModelDimensions dims{};
+  iorac_model_dimensions(model, &dims);
+  if (static_cast<int>(dims.n_coordinates) != nv) {
+    std::cerr << "iorac has " << dims.n_coordinates << " coordinates, Pinocchio " << nv << "\n";
+    return {};
+  }
+  const size_t n = dims.n_coordinates;
+  const uint32_t christoffel = IORAC_FACTORISATION_CHRISTOFFEL;
+  const uint32_t body_jacobian = IORAC_FACTORISATION_BODY_JACOBIAN;
+  auto place = [&](IoracDynamicsResult which) {
+    const double *values = nullptr;
+    iorac_dynamics_result(data, which, &values, nullptr, nullptr);
+    return values;
+  };
+  const double *mass = place(IORAC_DYNAMICS_RESULT_INERTIA_MATRIX);
+  const double *coriolis = place(IORAC_DYNAMICS_RESULT_CORIOLIS_MATRIX);
+  const double *torque = place(IORAC_DYNAMICS_RESULT_TORQUE);
+  const double *gravity = place(IORAC_DYNAMICS_RESULT_GRAVITY);
+  const double *regressor = place(IORAC_DYNAMICS_RESULT_REGRESSOR);
+  const double *qddot = place(IORAC_DYNAMICS_RESULT_QDDOT);
+  // Each call's status is or-ed into iorac_failures (checked after the batches).
+  std::vector<std::pair<std::string, std::function<double(const State &)>>> kernels = {
+      {"crba", [=](const State &s) { iorac_failures |= iorac_inertia_matrix(model, data, s.q.data(), n); return mass[0]; }},
+      {"coriolis_christoffel",
+       [=](const State &s) {
+         iorac_failures |= iorac_coriolis_matrix(model, data, s.q.data(), s.qdot.data(), n, christoffel);
+         return coriolis[0];
+       }},
+      {"coriolis_body_jacobian",
+       [=](const State &s) {
+         iorac_failures |= iorac_coriolis_matrix(model, data, s.q.data(), s.qdot.data(), n, body_jacobian);
+         return coriolis[0];
+       }},
+      {"rnea",
+       [=](const State &s) {
+         iorac_failures |= iorac_inverse_dynamics(model, data, s.q.data(), s.qdot.data(), s.qdot.data(), s.a.data(), n,
+                                christoffel);
+         return torque[0];
+       }},
+      {"slotine_li",
+       [=](const State &s) {
+         iorac_failures |= iorac_inverse_dynamics(model, data, s.q.data(), s.qdot.data(), s.v.data(), s.a.data(), n,
+                                christoffel);
+         return torque[0];
+       }},
+      {"gravity", [=](const State &s) { iorac_failures |= iorac_generalized_gravity(model, data, s.q.data(), n); return gravity[0]; }},
+      {"regressor",
+       [=](const State &s) {
+         iorac_failures |= iorac_regressor(model, data, s.q.data(), s.qdot.data(), s.qdot.data(), s.a.data(), n,
+                         christoffel);
+         return regressor[0];
+       }},
+      {"forward_dynamics",
+       [=](const State &s) {
+         iorac_failures |= iorac_forward_dynamics(model, data, s.q.data(), s.qdot.data(), s.tau.data(), n);
+         return qddot[0];
+       }},
+  };
+  for (auto &[kernel_name, kernel] : kernels) {
+    if (kernel_name == name) return kernel;
+  }
+  std::cerr << "unknown iorac kernel " << name << "\n";
+  return {};
+}
+#endif
+
 int main(int argc, char **argv) {
-  if (argc != 5 && argc != 6) {
-    std::cerr << "usage: probe URDF STATES BATCHES CALLS [KERNEL]\n";
+#ifdef PROBE_WITH_IORAC
+  const int max_args = 7;
+#else
+  const int max_args = 6;
+#endif
+  if (argc < 5 || argc > max_args) {
+    std::cerr << "usage: probe URDF STATES BATCHES CALLS [KERNEL"
+              << (max_args == 7 ? " [IORAC_KERNEL]" : "") << "]\n";
     return 2;
   }
-  std::string only = argc == 6 ? argv[5] : "";
+  std::string only = argc >= 6 ? argv[5] : "";
+  const std::string iorac_kernel = argc == 7 ? argv[6] : "";
   int variant = -1;
   if (const auto colon = only.find(':'); colon != std::string::npos) {
     variant = std::stoi(only.substr(colon + 1));
@@ -150,14 +251,37 @@ int main(int argc, char **argv) {
       }
       variants = {variants[variant]};
     }
+    Kernel ours;
+#ifdef PROBE_WITH_IORAC
+    if (!iorac_kernel.empty()) {
+      ours = iorac_side(argv[1], iorac_kernel, nv);
+      if (!ours) return 2;
+      batch(calls, states, ours);  // warm-up
+    }
+#endif
     for (auto &kernel : variants) batch(calls, states, kernel);  // warm-up
-    std::cout << name;
+    std::vector<double> times, our_times;
     for (int b = 0; b < batches; ++b) {
+      if (ours && b % 2 == 0) our_times.push_back(batch(calls, states, ours));
       double best = 1e300;
       for (auto &kernel : variants) best = std::min(best, batch(calls, states, kernel));
-      std::cout << ' ' << best;
+      times.push_back(best);
+      if (ours && b % 2 == 1) our_times.push_back(batch(calls, states, ours));
     }
+    std::cout << name;
+    for (double t : times) std::cout << ' ' << t;
     std::cout << '\n';
+    if (ours) {
+#ifdef PROBE_WITH_IORAC
+      if (iorac_failures != 0) {
+        std::cerr << "an iorac kernel call failed: " << iorac_last_error_message() << "\n";
+        return 3;
+      }
+#endif
+      std::cout << "iorac:" << iorac_kernel;
+      for (double t : our_times) std::cout << ' ' << t;
+      std::cout << '\n';
+    }
   }
   return 0;
 }

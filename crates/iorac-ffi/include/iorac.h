@@ -359,9 +359,10 @@ IoracStatus iorac_forward_dynamics(const IoracModel *model,
                                    size_t n_coordinates);
 
 // Points `*values` at a result of the workspace (an [`IoracDynamicsResult`] number), in
-// place: `*rows x *cols` doubles, column-major (`*cols` is 1 for a vector), valid until
-// the next kernel call on the workspace or its destruction; zeros before the kernel's
-// first call. `rows` and `cols` may be NULL. Allocation-free.
+// place: `*rows x *cols` doubles, column-major (`*cols` is 1 for a vector). The pointer
+// stays valid as long as the workspace exists (the kernels write into the same storage);
+// the values are those of the latest call of the result's kernel, zeros before its first
+// call. `rows` and `cols` may be NULL. Allocation-free.
 IoracStatus iorac_dynamics_result(const IoracDynamicsData *data,
                                   uint32_t which,
                                   const double **values,

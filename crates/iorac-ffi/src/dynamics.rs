@@ -1,12 +1,9 @@
-//! The multibody kernels from C: a model loaded from a URDF file, its workspace, and the
-//! kernels of `iorac-dynamics` computing into the workspace, where
-//! [`crate::iorac_dynamics_result`] reads each result in place (no copy: what the C
-//! functions of `lib.rs` wrap).
+//! The types of the multibody kernels' C interface: a model loaded from a URDF file, its
+//! workspace (where the kernels of `iorac-dynamics` compute, wrapped by the C functions of
+//! the crate root), and the codes of the results [`crate::iorac_dynamics_result`] reads in
+//! place and of the Coriolis factorisations.
 
-use iorac_dynamics::{
-    coriolis_matrix, forward_dynamics, generalized_gravity, inertia_matrix, inverse_dynamics,
-    model_from_urdf_file, regressor, Data, DynamicsError, Factorisation, Model,
-};
+use iorac_dynamics::{model_from_urdf_file, Data, DynamicsError, Factorisation, Model};
 
 /// Which result of the workspace [`crate::iorac_dynamics_result`] reads (numbers are
 /// stable; new results are appended).
@@ -131,73 +128,6 @@ impl IoracDynamicsData {
             Torque => (d.tau().as_slice(), d.tau().len(), 1),
             Gravity => (d.gravity().as_slice(), d.gravity().len(), 1),
             Qddot => (d.qddot().as_slice(), d.qddot().len(), 1),
-        }
-    }
-}
-
-/// One kernel's call on a model and its workspace (the inputs are `nq` long, checked by
-/// the kernels).
-pub(crate) enum KernelCall<'a> {
-    InertiaMatrix {
-        q: &'a [f64],
-    },
-    CoriolisMatrix {
-        q: &'a [f64],
-        qdot: &'a [f64],
-        factorisation: Factorisation,
-    },
-    InverseDynamics {
-        q: &'a [f64],
-        qdot: &'a [f64],
-        v: &'a [f64],
-        a: &'a [f64],
-        factorisation: Factorisation,
-    },
-    Gravity {
-        q: &'a [f64],
-    },
-    Regressor {
-        q: &'a [f64],
-        qdot: &'a [f64],
-        v: &'a [f64],
-        a: &'a [f64],
-        factorisation: Factorisation,
-    },
-    ForwardDynamics {
-        q: &'a [f64],
-        qdot: &'a [f64],
-        tau: &'a [f64],
-    },
-}
-
-impl KernelCall<'_> {
-    /// Runs the kernel into `data` (allocation-free).
-    pub(crate) fn run(&self, model: &Model, data: &mut Data) -> Result<(), DynamicsError> {
-        match *self {
-            KernelCall::InertiaMatrix { q } => inertia_matrix(model, data, q).map(drop),
-            KernelCall::CoriolisMatrix {
-                q,
-                qdot,
-                factorisation,
-            } => coriolis_matrix(model, data, q, qdot, factorisation).map(drop),
-            KernelCall::InverseDynamics {
-                q,
-                qdot,
-                v,
-                a,
-                factorisation,
-            } => inverse_dynamics(model, data, q, qdot, v, a, factorisation).map(drop),
-            KernelCall::Gravity { q } => generalized_gravity(model, data, q).map(drop),
-            KernelCall::Regressor {
-                q,
-                qdot,
-                v,
-                a,
-                factorisation,
-            } => regressor(model, data, q, qdot, v, a, factorisation).map(drop),
-            KernelCall::ForwardDynamics { q, qdot, tau } => {
-                forward_dynamics(model, data, q, qdot, tau).map(drop)
-            }
         }
     }
 }

@@ -32,11 +32,14 @@ use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
-use dynamics::{factorisation_from_code, KernelCall};
+use dynamics::factorisation_from_code;
 pub use dynamics::{
     IoracDynamicsData, IoracDynamicsResult, IoracFactorisation, IoracModel, IoracModelDimensions,
 };
-use iorac_dynamics::{DynamicsError, Factorisation};
+use iorac_dynamics::{
+    coriolis_matrix, forward_dynamics, generalized_gravity, inertia_matrix, inverse_dynamics,
+    regressor, Data, DynamicsError, Factorisation, Model,
+};
 use session::{Dimensions, Scenario, ScenarioController, SessionError, SteppedPlant};
 
 /// Result of every call.
@@ -199,6 +202,7 @@ impl Failure {
             message: message.into(),
         }
     }
+    #[cold]
     fn null(what: &str) -> Self {
         Self::new(IoracStatus::NullArgument, format!("{what} is NULL"))
     }
@@ -767,30 +771,69 @@ fn factorisation(code: u32) -> Result<Factorisation, Failure> {
     })
 }
 
-/// Runs at the C boundary the kernel call that `call` makes of the inputs (each
-/// `n_coordinates` long, checked against the model first).
-unsafe fn run_kernel<'a>(
+/// The model and workspace of a kernel call whose inputs are `n_coordinates` long (the
+/// model's coordinates; the workspace made for a model of as many). The checks of the
+/// happy path are inlined into each kernel's entry point, the failure built out of line.
+#[inline(always)]
+unsafe fn kernel_arguments<'a>(
     model: *const IoracModel,
     data: *mut IoracDynamicsData,
     n_coordinates: usize,
-    call: impl FnOnce() -> Result<KernelCall<'a>, Failure>,
-) -> IoracStatus {
-    boundary(|| {
-        let m = unsafe { object(model, "model") }?;
-        let d = unsafe { object_mut(data, "data") }?;
-        length("the inputs", n_coordinates, m.inner.nq())?;
-        if d.nq != m.inner.nq() {
-            return Err(Failure::new(
-                IoracStatus::InvalidArgument,
-                format!(
-                    "the workspace was made for a model of {} coordinates, this model has {}",
-                    d.nq,
-                    m.inner.nq()
-                ),
-            ));
+) -> Result<(&'a Model, &'a mut Data), Failure> {
+    // SAFETY: non-NULL handles were created by this library and not destroyed (`object`).
+    match unsafe { (model.as_ref(), data.as_mut()) } {
+        (Some(m), Some(d)) if m.inner.nq() == n_coordinates && d.nq == n_coordinates => {
+            Ok((&m.inner, &mut d.inner))
         }
-        Ok(call()?.run(&m.inner, &mut d.inner)?)
-    })
+        (m, d) => Err(kernel_argument_failure(
+            m.map(|m| m.inner.nq()),
+            d.map(|d| d.nq),
+            n_coordinates,
+        )),
+    }
+}
+
+/// The kernel inputs `pointers` (named `names`), each `len` doubles (the caller's
+/// contract), as slices; a NULL pointer (for `len > 0`) is an error naming it. Inlined
+/// into each kernel's entry point.
+#[inline(always)]
+unsafe fn kernel_inputs<'a, const K: usize>(
+    pointers: [*const f64; K],
+    names: &'static [&'static str; K],
+    len: usize,
+) -> Result<[&'a [f64]; K], Failure> {
+    if len == 0 {
+        return Ok([&[]; K]);
+    }
+    if let Some(k) = pointers.iter().position(|p| p.is_null()) {
+        return Err(Failure::null(names[k]));
+    }
+    // SAFETY: each pointer is non-NULL with `len` readable doubles (the documented contract).
+    Ok(pointers.map(|p| unsafe { std::slice::from_raw_parts(p, len) }))
+}
+
+/// What is wrong with the arguments of a kernel call (the coordinates of its model and of
+/// its workspace's model, if not NULL).
+#[cold]
+#[inline(never)]
+fn kernel_argument_failure(
+    model: Option<usize>,
+    data: Option<usize>,
+    n_coordinates: usize,
+) -> Failure {
+    let (Some(nq), Some(data_nq)) = (model, data) else {
+        return Failure::null(if model.is_none() { "model" } else { "data" });
+    };
+    if n_coordinates != nq {
+        return Failure::new(
+            IoracStatus::InvalidArgument,
+            format!("the inputs have length {n_coordinates}, expected {nq}"),
+        );
+    }
+    Failure::new(
+        IoracStatus::InvalidArgument,
+        format!("the workspace was made for a model of {data_nq} coordinates, this model has {nq}"),
+    )
 }
 
 /// Loads the URDF file at `path` (links on fixed joints merged into the body they are
@@ -863,13 +906,12 @@ pub unsafe extern "C" fn iorac_inertia_matrix(
     q: *const f64,
     n_coordinates: usize,
 ) -> IoracStatus {
-    unsafe {
-        run_kernel(model, data, n_coordinates, || {
-            Ok(KernelCall::InertiaMatrix {
-                q: input(q, n_coordinates, "q")?,
-            })
-        })
-    }
+    boundary(|| {
+        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
+        let [q] = unsafe { kernel_inputs([q], &["q"], n_coordinates) }?;
+        inertia_matrix(m, d, q)?;
+        Ok(())
+    })
 }
 
 /// The Coriolis matrix `C(q, qdot)` of the factorisation `factorisation` (an
@@ -884,15 +926,13 @@ pub unsafe extern "C" fn iorac_coriolis_matrix(
     n_coordinates: usize,
     factorisation: u32,
 ) -> IoracStatus {
-    unsafe {
-        run_kernel(model, data, n_coordinates, || {
-            Ok(KernelCall::CoriolisMatrix {
-                q: input(q, n_coordinates, "q")?,
-                qdot: input(qdot, n_coordinates, "qdot")?,
-                factorisation: self::factorisation(factorisation)?,
-            })
-        })
-    }
+    boundary(|| {
+        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
+        let [q, qdot] = unsafe { kernel_inputs([q, qdot], &["q", "qdot"], n_coordinates) }?;
+        let factorisation = self::factorisation(factorisation)?;
+        coriolis_matrix(m, d, q, qdot, factorisation)?;
+        Ok(())
+    })
 }
 
 /// The Slotine-Li inverse dynamics `tau = M(q) a + C(q, qdot) v + g(q)` (`v = qdot`: the
@@ -908,17 +948,14 @@ pub unsafe extern "C" fn iorac_inverse_dynamics(
     n_coordinates: usize,
     factorisation: u32,
 ) -> IoracStatus {
-    unsafe {
-        run_kernel(model, data, n_coordinates, || {
-            Ok(KernelCall::InverseDynamics {
-                q: input(q, n_coordinates, "q")?,
-                qdot: input(qdot, n_coordinates, "qdot")?,
-                v: input(v, n_coordinates, "v")?,
-                a: input(a, n_coordinates, "a")?,
-                factorisation: self::factorisation(factorisation)?,
-            })
-        })
-    }
+    boundary(|| {
+        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
+        let [q, qdot, v, a] =
+            unsafe { kernel_inputs([q, qdot, v, a], &["q", "qdot", "v", "a"], n_coordinates) }?;
+        let factorisation = self::factorisation(factorisation)?;
+        inverse_dynamics(m, d, q, qdot, v, a, factorisation)?;
+        Ok(())
+    })
 }
 
 /// The generalized gravity `g(q)`, into the workspace ([`IoracDynamicsResult::Gravity`]).
@@ -930,13 +967,12 @@ pub unsafe extern "C" fn iorac_generalized_gravity(
     q: *const f64,
     n_coordinates: usize,
 ) -> IoracStatus {
-    unsafe {
-        run_kernel(model, data, n_coordinates, || {
-            Ok(KernelCall::Gravity {
-                q: input(q, n_coordinates, "q")?,
-            })
-        })
-    }
+    boundary(|| {
+        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
+        let [q] = unsafe { kernel_inputs([q], &["q"], n_coordinates) }?;
+        generalized_gravity(m, d, q)?;
+        Ok(())
+    })
 }
 
 /// The regressor `Y(q, qdot, v, a)` of the Slotine-Li torque (paper Eq. 16,
@@ -954,17 +990,14 @@ pub unsafe extern "C" fn iorac_regressor(
     n_coordinates: usize,
     factorisation: u32,
 ) -> IoracStatus {
-    unsafe {
-        run_kernel(model, data, n_coordinates, || {
-            Ok(KernelCall::Regressor {
-                q: input(q, n_coordinates, "q")?,
-                qdot: input(qdot, n_coordinates, "qdot")?,
-                v: input(v, n_coordinates, "v")?,
-                a: input(a, n_coordinates, "a")?,
-                factorisation: self::factorisation(factorisation)?,
-            })
-        })
-    }
+    boundary(|| {
+        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
+        let [q, qdot, v, a] =
+            unsafe { kernel_inputs([q, qdot, v, a], &["q", "qdot", "v", "a"], n_coordinates) }?;
+        let factorisation = self::factorisation(factorisation)?;
+        regressor(m, d, q, qdot, v, a, factorisation)?;
+        Ok(())
+    })
 }
 
 /// The forward dynamics `qddot = M^-1 (tau - C qdot - g - D qdot)` (articulated-body
@@ -978,21 +1011,20 @@ pub unsafe extern "C" fn iorac_forward_dynamics(
     tau: *const f64,
     n_coordinates: usize,
 ) -> IoracStatus {
-    unsafe {
-        run_kernel(model, data, n_coordinates, || {
-            Ok(KernelCall::ForwardDynamics {
-                q: input(q, n_coordinates, "q")?,
-                qdot: input(qdot, n_coordinates, "qdot")?,
-                tau: input(tau, n_coordinates, "tau")?,
-            })
-        })
-    }
+    boundary(|| {
+        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
+        let [q, qdot, tau] =
+            unsafe { kernel_inputs([q, qdot, tau], &["q", "qdot", "tau"], n_coordinates) }?;
+        forward_dynamics(m, d, q, qdot, tau)?;
+        Ok(())
+    })
 }
 
 /// Points `*values` at a result of the workspace (an [`IoracDynamicsResult`] number), in
-/// place: `*rows x *cols` doubles, column-major (`*cols` is 1 for a vector), valid until
-/// the next kernel call on the workspace or its destruction; zeros before the kernel's
-/// first call. `rows` and `cols` may be NULL. Allocation-free.
+/// place: `*rows x *cols` doubles, column-major (`*cols` is 1 for a vector). The pointer
+/// stays valid as long as the workspace exists (the kernels write into the same storage);
+/// the values are those of the latest call of the result's kernel, zeros before its first
+/// call. `rows` and `cols` may be NULL. Allocation-free.
 #[no_mangle]
 pub unsafe extern "C" fn iorac_dynamics_result(
     data: *const IoracDynamicsData,

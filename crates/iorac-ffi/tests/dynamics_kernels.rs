@@ -109,11 +109,29 @@ fn each_kernel_gives_the_rust_kernels_numbers_in_place() {
     let (before, rows, cols) = result(d, IoracDynamicsResult::InertiaMatrix);
     assert_eq!((rows, cols), (n, n));
     assert!(before.iter().all(|&x| x == 0.0));
+    let mut place = null();
+    unsafe {
+        assert_eq!(
+            iorac_dynamics_result(
+                d,
+                IoracDynamicsResult::InertiaMatrix as u32,
+                &mut place,
+                null_mut(),
+                null_mut()
+            ),
+            IoracStatus::Ok
+        );
+    }
     unsafe {
         assert_eq!(iorac_inertia_matrix(m, d, q.as_ptr(), n), IoracStatus::Ok);
     }
     let expected = inertia_matrix(&model, &mut data, &q).unwrap();
     let (got, rows, cols) = result(d, IoracDynamicsResult::InertiaMatrix);
+    // The result is read in place: the pointer of before the call sees the new values.
+    assert_eq!(
+        bits(unsafe { std::slice::from_raw_parts(place, n * n) }),
+        bits(&got)
+    );
     assert_eq!((rows, cols), (n, n));
     assert_eq!(bits(&got), bits(expected.as_slice()));
     assert!(got.iter().any(|&x| x != 0.0));
