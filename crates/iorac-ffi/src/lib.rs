@@ -848,8 +848,8 @@ pub unsafe extern "C" fn iorac_model_load_urdf(
         if out.is_null() {
             return Err(Failure::null("out"));
         }
-        let model = IoracModel::load(path)
-            .map_err(|e| Failure::new(IoracStatus::Load, format!("{path}: {e}")))?;
+        let model =
+            IoracModel::load(path).map_err(|e| Failure::new(IoracStatus::Load, e.to_string()))?;
         store(out, model)
     })
 }
