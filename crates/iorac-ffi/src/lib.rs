@@ -812,6 +812,50 @@ unsafe fn kernel_inputs<'a, const K: usize>(
     Ok(pointers.map(|p| unsafe { std::slice::from_raw_parts(p, len) }))
 }
 
+/// One kernel call at the C boundary: the model, workspace and inputs checked
+/// ([`kernel_arguments`], [`kernel_inputs`]), then `run` on them.
+#[inline(always)]
+unsafe fn kernel_call<const K: usize>(
+    model: *const IoracModel,
+    data: *mut IoracDynamicsData,
+    inputs: [*const f64; K],
+    names: &'static [&'static str; K],
+    n_coordinates: usize,
+    run: impl FnOnce(&Model, &mut Data, [&[f64]; K]) -> Result<(), Failure>,
+) -> IoracStatus {
+    boundary(|| {
+        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
+        let inputs = unsafe { kernel_inputs(inputs, names, n_coordinates) }?;
+        run(m, d, inputs)
+    })
+}
+
+/// The names of the inputs of the Slotine-Li kernels.
+const SLOTINE_LI_INPUTS: [&str; 4] = ["q", "qdot", "v", "a"];
+
+/// A kernel of the Slotine-Li inputs `[q, qdot, v, a]` and a factorisation (an
+/// [`IoracFactorisation`] number) at the C boundary.
+#[inline(always)]
+unsafe fn slotine_li_call(
+    model: *const IoracModel,
+    data: *mut IoracDynamicsData,
+    inputs: [*const f64; 4],
+    n_coordinates: usize,
+    factorisation: u32,
+    kernel: impl FnOnce(&Model, &mut Data, [&[f64]; 4], Factorisation) -> Result<(), DynamicsError>,
+) -> IoracStatus {
+    unsafe {
+        kernel_call(
+            model,
+            data,
+            inputs,
+            &SLOTINE_LI_INPUTS,
+            n_coordinates,
+            |m, d, inputs| Ok(kernel(m, d, inputs, self::factorisation(factorisation)?)?),
+        )
+    }
+}
+
 /// What is wrong with the arguments of a kernel call (the coordinates of its model and of
 /// its workspace's model, if not NULL).
 #[cold]
@@ -906,12 +950,12 @@ pub unsafe extern "C" fn iorac_inertia_matrix(
     q: *const f64,
     n_coordinates: usize,
 ) -> IoracStatus {
-    boundary(|| {
-        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
-        let [q] = unsafe { kernel_inputs([q], &["q"], n_coordinates) }?;
-        inertia_matrix(m, d, q)?;
-        Ok(())
-    })
+    unsafe {
+        kernel_call(model, data, [q], &["q"], n_coordinates, |m, d, [q]| {
+            inertia_matrix(m, d, q)?;
+            Ok(())
+        })
+    }
 }
 
 /// The Coriolis matrix `C(q, qdot)` of the factorisation `factorisation` (an
@@ -926,13 +970,19 @@ pub unsafe extern "C" fn iorac_coriolis_matrix(
     n_coordinates: usize,
     factorisation: u32,
 ) -> IoracStatus {
-    boundary(|| {
-        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
-        let [q, qdot] = unsafe { kernel_inputs([q, qdot], &["q", "qdot"], n_coordinates) }?;
-        let factorisation = self::factorisation(factorisation)?;
-        coriolis_matrix(m, d, q, qdot, factorisation)?;
-        Ok(())
-    })
+    unsafe {
+        kernel_call(
+            model,
+            data,
+            [q, qdot],
+            &["q", "qdot"],
+            n_coordinates,
+            |m, d, [q, qdot]| {
+                coriolis_matrix(m, d, q, qdot, self::factorisation(factorisation)?)?;
+                Ok(())
+            },
+        )
+    }
 }
 
 /// The Slotine-Li inverse dynamics `tau = M(q) a + C(q, qdot) v + g(q)` (`v = qdot`: the
@@ -948,14 +998,16 @@ pub unsafe extern "C" fn iorac_inverse_dynamics(
     n_coordinates: usize,
     factorisation: u32,
 ) -> IoracStatus {
-    boundary(|| {
-        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
-        let [q, qdot, v, a] =
-            unsafe { kernel_inputs([q, qdot, v, a], &["q", "qdot", "v", "a"], n_coordinates) }?;
-        let factorisation = self::factorisation(factorisation)?;
-        inverse_dynamics(m, d, q, qdot, v, a, factorisation)?;
-        Ok(())
-    })
+    unsafe {
+        slotine_li_call(
+            model,
+            data,
+            [q, qdot, v, a],
+            n_coordinates,
+            factorisation,
+            |m, d, [q, qdot, v, a], f| inverse_dynamics(m, d, q, qdot, v, a, f).map(drop),
+        )
+    }
 }
 
 /// The generalized gravity `g(q)`, into the workspace ([`IoracDynamicsResult::Gravity`]).
@@ -967,12 +1019,12 @@ pub unsafe extern "C" fn iorac_generalized_gravity(
     q: *const f64,
     n_coordinates: usize,
 ) -> IoracStatus {
-    boundary(|| {
-        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
-        let [q] = unsafe { kernel_inputs([q], &["q"], n_coordinates) }?;
-        generalized_gravity(m, d, q)?;
-        Ok(())
-    })
+    unsafe {
+        kernel_call(model, data, [q], &["q"], n_coordinates, |m, d, [q]| {
+            generalized_gravity(m, d, q)?;
+            Ok(())
+        })
+    }
 }
 
 /// The regressor `Y(q, qdot, v, a)` of the Slotine-Li torque (paper Eq. 16,
@@ -990,14 +1042,16 @@ pub unsafe extern "C" fn iorac_regressor(
     n_coordinates: usize,
     factorisation: u32,
 ) -> IoracStatus {
-    boundary(|| {
-        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
-        let [q, qdot, v, a] =
-            unsafe { kernel_inputs([q, qdot, v, a], &["q", "qdot", "v", "a"], n_coordinates) }?;
-        let factorisation = self::factorisation(factorisation)?;
-        regressor(m, d, q, qdot, v, a, factorisation)?;
-        Ok(())
-    })
+    unsafe {
+        slotine_li_call(
+            model,
+            data,
+            [q, qdot, v, a],
+            n_coordinates,
+            factorisation,
+            |m, d, [q, qdot, v, a], f| regressor(m, d, q, qdot, v, a, f).map(drop),
+        )
+    }
 }
 
 /// The forward dynamics `qddot = M^-1 (tau - C qdot - g - D qdot)` (articulated-body
@@ -1011,13 +1065,19 @@ pub unsafe extern "C" fn iorac_forward_dynamics(
     tau: *const f64,
     n_coordinates: usize,
 ) -> IoracStatus {
-    boundary(|| {
-        let (m, d) = unsafe { kernel_arguments(model, data, n_coordinates) }?;
-        let [q, qdot, tau] =
-            unsafe { kernel_inputs([q, qdot, tau], &["q", "qdot", "tau"], n_coordinates) }?;
-        forward_dynamics(m, d, q, qdot, tau)?;
-        Ok(())
-    })
+    unsafe {
+        kernel_call(
+            model,
+            data,
+            [q, qdot, tau],
+            &["q", "qdot", "tau"],
+            n_coordinates,
+            |m, d, [q, qdot, tau]| {
+                forward_dynamics(m, d, q, qdot, tau)?;
+                Ok(())
+            },
+        )
+    }
 }
 
 /// Points `*values` at a result of the workspace (an [`IoracDynamicsResult`] number), in
