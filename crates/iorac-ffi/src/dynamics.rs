@@ -85,8 +85,6 @@ pub struct IoracModel {
 /// The workspace of one model's kernels, holding their last results (opaque).
 pub struct IoracDynamicsData {
     pub(crate) inner: Data,
-    /// The coordinates of the model the workspace was made for.
-    pub(crate) nq: usize,
 }
 
 impl IoracModel {
@@ -108,8 +106,12 @@ impl IoracDynamicsData {
     pub(crate) fn new(model: &IoracModel) -> Self {
         Self {
             inner: Data::new(&model.inner),
-            nq: model.inner.nq(),
         }
+    }
+
+    /// The coordinates of the model the workspace was made for.
+    pub(crate) fn nq(&self) -> usize {
+        self.inner.tau().len()
     }
 
     /// The values of `which` with its rows and columns (a vector has one column).

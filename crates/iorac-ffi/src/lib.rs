@@ -782,12 +782,12 @@ unsafe fn kernel_arguments<'a>(
 ) -> Result<(&'a Model, &'a mut Data), Failure> {
     // SAFETY: non-NULL handles were created by this library and not destroyed (`object`).
     match unsafe { (model.as_ref(), data.as_mut()) } {
-        (Some(m), Some(d)) if m.inner.nq() == n_coordinates && d.nq == n_coordinates => {
+        (Some(m), Some(d)) if m.inner.nq() == n_coordinates && d.nq() == n_coordinates => {
             Ok((&m.inner, &mut d.inner))
         }
         (m, d) => Err(kernel_argument_failure(
             m.map(|m| m.inner.nq()),
-            d.map(|d| d.nq),
+            d.map(|d| d.nq()),
             n_coordinates,
         )),
     }
