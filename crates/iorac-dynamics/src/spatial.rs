@@ -370,48 +370,64 @@ impl SpatialInertia {
     #[inline]
     pub fn translated(&self, p: &Vector3<f64>) -> SpatialInertia {
         let (h, m, i) = (&self.first_moment, self.mass, &self.rotational);
+        // With h' = h + m p and g = h + h' = 2 h + m p:
         // -m S(p)S(p) - S(p)S(h) - S(h)S(p) = m (|p|^2 I - p p^T) + 2 (p.h) I - h p^T - p h^T
-        let diag =
-            m * (p.x * p.x + p.y * p.y + p.z * p.z) + 2.0 * (p.x * h.x + p.y * h.y + p.z * h.z);
-        let (mx, my, mz) = (m * p.x, m * p.y, m * p.z);
-        let xx = i.m11 - (mx * p.x + h.x * p.x + p.x * h.x) + diag;
-        let xy = i.m12 - (mx * p.y + h.x * p.y + p.x * h.y);
-        let xz = i.m13 - (mx * p.z + h.x * p.z + p.x * h.z);
-        let yy = i.m22 - (my * p.y + h.y * p.y + p.y * h.y) + diag;
-        let yz = i.m23 - (my * p.z + h.y * p.z + p.y * h.z);
-        let zz = i.m33 - (mz * p.z + h.z * p.z + p.z * h.z) + diag;
+        // has the diagonal p.g - p_j g_j and the entries -(h'_j p_k + p_j h_k) off it
+        // (15 products).
+        let moved = Vector3::new(h.x + m * p.x, h.y + m * p.y, h.z + m * p.z);
+        let g = Vector3::new(h.x + moved.x, h.y + moved.y, h.z + moved.z);
+        let diag = p.x * g.x + p.y * g.y + p.z * g.z;
+        let xx = i.m11 + (diag - p.x * g.x);
+        let yy = i.m22 + (diag - p.y * g.y);
+        let zz = i.m33 + (diag - p.z * g.z);
+        let xy = i.m12 - (moved.x * p.y + p.x * h.y);
+        let xz = i.m13 - (moved.x * p.z + p.x * h.z);
+        let yz = i.m23 - (moved.y * p.z + p.y * h.z);
         SpatialInertia {
             mass: m,
-            first_moment: Vector3::new(h.x + mx, h.y + my, h.z + mz),
+            first_moment: moved,
             rotational: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
         }
     }
 }
 
-/// `R S R^T` of a symmetric `S` (its upper triangle is read): the six distinct entries of
-/// the result computed once (45 products), the lower ones mirrored.
+/// `R S R^T` of a symmetric `S` (its upper triangle is read) for a rotation `R`, in 28
+/// products instead of the 45 of `(R S) R^T` on one triangle, by the decomposition of
+/// Metapod's and Pinocchio's `Symmetric3::rotate` (the identities below; Pinocchio
+/// `spatial/symmetric3.hpp`): with `S' = S - s22 I` (so `R S R^T = R S' R^T + s22 I`),
+/// `S' = L E^T - [w]x` where `E` holds the first two columns of the identity,
+/// `L = [[a, b], [b, d], [2c, 2e]]` and `w = (e, -c, 0)` (`a = s00 - s22`, `b = s01`,
+/// `c = s02`, `d = s11 - s22`, `e = s12`). Then `R S' R^T = (R L)(R E)^T - [R w]x`: its
+/// lower triangle is that of `X = (R L)(R E)^T` less that of `[R w]x`, and its first
+/// diagonal entry follows from the trace, `a + d` (which a rotation keeps). The same
+/// matrix as the direct product up to rounding.
 #[inline]
 pub(crate) fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
-    let (s00, s01, s02, s11, s12, s22) = (s.m11, s.m12, s.m13, s.m22, s.m23, s.m33);
-    // Row a of R S.
-    let row = |a0: f64, a1: f64, a2: f64| {
-        [
-            a0 * s00 + a1 * s01 + a2 * s02,
-            a0 * s01 + a1 * s11 + a2 * s12,
-            a0 * s02 + a1 * s12 + a2 * s22,
-        ]
-    };
-    let r0 = [r.m11, r.m12, r.m13];
-    let r1 = [r.m21, r.m22, r.m23];
-    let r2 = [r.m31, r.m32, r.m33];
-    let (a0, a1, a2) = (
-        row(r0[0], r0[1], r0[2]),
-        row(r1[0], r1[1], r1[2]),
-        row(r2[0], r2[1], r2[2]),
-    );
-    let dot = |x: &[f64; 3], y: &[f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
-    let (xx, xy, xz) = (dot(&a0, &r0), dot(&a0, &r1), dot(&a0, &r2));
-    let (yy, yz, zz) = (dot(&a1, &r1), dot(&a1, &r2), dot(&a2, &r2));
+    let s22 = s.m33;
+    let (a, b, c, d, e) = (s.m11 - s22, s.m12, s.m13, s.m22 - s22, s.m23);
+    let (two_c, two_e) = (c + c, e + e);
+    // rows 1 and 2 of R L
+    let p1 = [
+        r.m21 * a + r.m22 * b + r.m23 * two_c,
+        r.m21 * b + r.m22 * d + r.m23 * two_e,
+    ];
+    let p2 = [
+        r.m31 * a + r.m32 * b + r.m33 * two_c,
+        r.m31 * b + r.m32 * d + r.m33 * two_e,
+    ];
+    // X[i][j] = (R L)_i . (R E)_j, (R E)_j = (R[j][0], R[j][1])
+    let x10 = p1[0] * r.m11 + p1[1] * r.m12;
+    let x11 = p1[0] * r.m21 + p1[1] * r.m22;
+    let x20 = p2[0] * r.m11 + p2[1] * r.m12;
+    let x21 = p2[0] * r.m21 + p2[1] * r.m22;
+    let x22 = p2[0] * r.m31 + p2[1] * r.m32;
+    // u = R w
+    let u0 = r.m11 * e - r.m12 * c;
+    let u1 = r.m21 * e - r.m22 * c;
+    let u2 = r.m31 * e - r.m32 * c;
+    let xx = (a + d - x11 - x22) + s22;
+    let (xy, xz, yz) = (x10 - u2, x20 + u1, x21 - u0);
+    let (yy, zz) = (x11 + s22, x22 + s22);
     Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
@@ -514,6 +530,32 @@ mod tests {
             Vector3::new(0.1, -0.2, 0.3),
             Matrix3::new(0.3, 0.01, 0.02, 0.01, 0.2, -0.03, 0.02, -0.03, 0.25),
         )
+    }
+
+    #[test]
+    fn rotate_symmetric_is_the_congruence_by_the_rotation() {
+        let tensors = [
+            Matrix3::new(0.3, 0.01, 0.02, 0.01, 0.2, -0.03, 0.02, -0.03, 0.25),
+            // the last diagonal entry dominant, and indefinite
+            Matrix3::new(1e-3, 0.4, -0.2, 0.4, -0.7, 0.9, -0.2, 0.9, 25.0),
+        ];
+        for (k, s) in tensors.iter().enumerate() {
+            for (axis, angle) in [
+                (Vector3::new(0.0, 0.6, 0.8), 0.7),
+                (Vector3::new(1.0, -2.0, 0.5), -2.9),
+                (Vector3::z(), std::f64::consts::FRAC_PI_2),
+            ] {
+                let r = axis_angle_rotation(&axis.normalize(), angle);
+                let direct = r * s * r.transpose();
+                let rotated = rotate_symmetric(&r, s);
+                assert_eq!(rotated, rotated.transpose());
+                let scale = s.norm();
+                assert!(
+                    (rotated - direct).norm() < 1e-15 * 8.0 * scale,
+                    "tensor {k}: {rotated} vs {direct}"
+                );
+            }
+        }
     }
 
     #[test]
