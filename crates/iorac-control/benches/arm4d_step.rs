@@ -10,36 +10,18 @@
 //! cost of one rigid-body (LMI) projection and one natural-law step.
 
 use std::hint::black_box;
-use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use iorac_control::{
     supervised_step, AdaptationConfig, AntiWindup, AnyPlant, AxisBox, BlockLaw, Controller,
-    CoriolisMode, Feedback, Gains, JointLimits, Measurement, ParameterBlock, PhysicalSet,
-    Reference, SafeState, Supervisor, SupervisorConfig, Watchdog,
+    CoriolisMode, JointLimits, Measurement, PhysicalSet, Reference, SafeState, Supervisor,
+    SupervisorConfig, Watchdog,
 };
-use iorac_dynamics::model_file::load_model_file;
-use iorac_dynamics::{forward_dynamics, Data, Factorisation, Model};
-use nalgebra::{DMatrix, DVector};
+use iorac_dynamics::{forward_dynamics, Data, Factorisation};
 
-fn model(name: &str) -> Model {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../models/arm4d")
-        .join(name);
-    load_model_file(&path).expect("Arm4D model file")
-}
-
-fn blocks(m: &Model) -> Vec<ParameterBlock> {
-    let block = |name: &str, body: &str, link: &str| ParameterBlock::PaperBody {
-        name: name.into(),
-        body: m.body_index(body).expect("body"),
-        vertices: [1, 2, 3, 4].map(|j| m.frame_index(&format!("{link}Tetra{j}")).expect("vertex")),
-    };
-    vec![
-        block("body1", "upper_arm", "Link3"),
-        block("body2", "forearm", "Link4"),
-    ]
-}
+#[path = "../examples/shared/arm4d_setup.rs"]
+mod arm4d_setup;
+use arm4d_setup::{blocks, controller, model, Q, QDOT, R, RDDOT, RDOT};
 
 /// Projection onto mass >= 0.5 kg, the triangle inequalities and a centre-of-mass box around
 /// each body (paper Table I: d1 = (-5.6, 83, -2.7) mm, d2 = (93.6, 174.6, -3.1) mm).
@@ -96,34 +78,8 @@ fn supervisor() -> Supervisor {
     .expect("supervisor")
 }
 
-fn controller(mode: CoriolisMode) -> Controller<AnyPlant> {
-    let m = model("controller_both.toml");
-    let plant = AnyPlant::tree_view(m.clone(), blocks(&m), mode, DMatrix::identity(4, 4))
-        .expect("plant view");
-    let gamma = [
-        2.0, 0.2, 0.2, 0.2, 2.0, 2.0, 2.0, 2.0, 0.2, 0.2, 0.2, 2.0, 2.0, 2.0,
-    ];
-    let gains = Gains {
-        k1: DMatrix::identity(4, 4) * 4.0,
-        k2: DMatrix::identity(4, 4) * 0.25,
-        k3: DMatrix::identity(4, 4) * 2.0,
-        c1: 2.0,
-        c2: 2.0,
-        jw: DMatrix::from_diagonal(&DVector::from_column_slice(&[1.2, 0.4, 1.2, 0.4])),
-        gamma_inv: DMatrix::from_diagonal(&DVector::from_column_slice(&gamma)),
-    };
-    let p0 = [
-        3.0, 0.1, 0.05, 0.1, 0.4, 1.5, 0.9, 4.0, 0.8, 0.2, 0.9, -0.2, 1.6, 0.6,
-    ];
-    Controller::new(plant, gains, Feedback::IoRac, &p0, vec![true; 14]).expect("controller")
-}
-
 fn bench(c: &mut Criterion) {
-    let q = [0.55, -1.0, -0.8, 1.1];
-    let qd = [0.3, -0.2, 0.5, -0.4];
-    let r = [0.5, -1.05, -0.75, 1.05];
-    let rd = [0.25, -0.3, 0.45, -0.35];
-    let rdd = [-0.8, 0.6, 0.4, -0.9];
+    let (q, qd, r, rd, rdd) = (Q, QDOT, R, RDOT, RDDOT);
     for (label, mode) in [
         (
             "arm4d_iorac_step_christoffel",
