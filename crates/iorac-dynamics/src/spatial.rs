@@ -347,7 +347,7 @@ impl SpatialInertia {
     /// The same inertia expressed in the parent frame of `pose` (about the parent origin,
     /// in parent axes): [`SpatialInertia::rotated`] by the rotation, then
     /// [`SpatialInertia::translated`] by the translation.
-    #[inline]
+    #[inline(always)]
     pub fn to_parent(&self, pose: &Pose) -> SpatialInertia {
         self.rotated(&pose.rotation).translated(&pose.translation)
     }
