@@ -130,18 +130,29 @@ impl Axis {
     /// columns of `r` mix, otherwise a product with Rodrigues' matrix.
     #[inline]
     pub(crate) fn rotate(&self, r: &Matrix3<f64>, sin: f64, cos: f64) -> Matrix3<f64> {
-        let (i, j) = match self {
-            Axis::X => (1, 2),
-            Axis::Y => (2, 0),
-            Axis::Z => (0, 1),
-            Axis::General(a) => return r * axis_sin_cos_rotation(a, sin, cos),
+        // Rot about the k-th axis maps e_i -> c e_i + s e_j and e_j -> -s e_i + c e_j
+        // ((i, j) = (1, 2), (2, 0), (0, 1) for x, y, z): columns i and j of r mix. The result
+        // is assembled from its three columns at once (writing two columns into a copy of
+        // `r` went through memory in pieces that the reads of the result could not forward).
+        let mix = |i: usize, j: usize| {
+            let (ci, cj) = (r.column(i), r.column(j));
+            (ci * cos + cj * sin, cj * cos - ci * sin)
         };
-        // Rot about the k-th axis maps e_i -> c e_i + s e_j and e_j -> -s e_i + c e_j.
-        let (ci, cj) = (r.column(i).into_owned(), r.column(j).into_owned());
-        let mut out = *r;
-        out.set_column(i, &(ci * cos + cj * sin));
-        out.set_column(j, &(cj * cos - ci * sin));
-        out
+        match self {
+            Axis::X => {
+                let (c1, c2) = mix(1, 2);
+                Matrix3::from_columns(&[r.column(0).into_owned(), c1, c2])
+            }
+            Axis::Y => {
+                let (c2, c0) = mix(2, 0);
+                Matrix3::from_columns(&[c0, r.column(1).into_owned(), c2])
+            }
+            Axis::Z => {
+                let (c0, c1) = mix(0, 1);
+                Matrix3::from_columns(&[c0, c1, r.column(2).into_owned()])
+            }
+            Axis::General(a) => r * axis_sin_cos_rotation(a, sin, cos),
+        }
     }
 }
 
