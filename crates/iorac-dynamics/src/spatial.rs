@@ -393,8 +393,8 @@ impl SpatialInertia {
 
 /// `R S R^T` of a symmetric `S` (its upper triangle is read) for a rotation `R`, in 28
 /// products instead of the 45 of `(R S) R^T` on one triangle, by the decomposition of
-/// Metapod's and Pinocchio's `Symmetric3::rotate` (the identities below; Pinocchio
-/// `spatial/symmetric3.hpp`): with `S' = S - s22 I` (so `R S R^T = R S' R^T + s22 I`),
+/// the `Symmetric3::rotate` of the Metapod and Pinocchio libraries (the identities below,
+/// derived here): with `S' = S - s22 I` (so `R S R^T = R S' R^T + s22 I`),
 /// `S' = L E^T - [w]x` where `E` holds the first two columns of the identity,
 /// `L = [[a, b], [b, d], [2c, 2e]]` and `w = (e, -c, 0)` (`a = s00 - s22`, `b = s01`,
 /// `c = s02`, `d = s11 - s22`, `e = s12`). Then `R S' R^T = (R L)(R E)^T - [R w]x`: its
