@@ -10,8 +10,9 @@ The figures (each the median of criterion's samples, or one timed run):
 - the wall time of `iorac reproduce` of the paper's scenarios (every `scenarios/fig*.toml`;
   studies added beside them, such as `long_run.toml`, are not the paper's and are left out).
 
-It prints a Markdown table (figure, measured, target, met) and the host it ran on. A
-criterion median is read from `target/criterion/<id>/new/estimates.json` after the bench
+The benches and the CLI are built by Cargo.toml's `bench` and `fast` profiles (the whole
+program optimised as one unit). It prints a Markdown table (figure, measured, target, met)
+and the host it ran on. A criterion median is read from `target/criterion/<id>/new/estimates.json` after the bench
 ran. Run from the repository root:
 
     python3 bench/targets.py                 # all figures (about 5 minutes)
@@ -86,8 +87,8 @@ def paper_scenarios():
 
 def reproduce_wall_s(names):
     """Wall time of one `iorac reproduce --only NAMES` into a temporary folder, in s."""
-    run(["cargo", "build", "--release", "-p", "iorac-cli", "--quiet"])
-    binary = ROOT / "target" / "release" / "iorac"
+    run(["cargo", "build", "--profile", "fast", "-p", "iorac-cli", "--quiet"])
+    binary = ROOT / "target" / "fast" / "iorac"
     with tempfile.TemporaryDirectory() as out:
         start = time.monotonic()
         run([str(binary), "reproduce", "--only", ",".join(names), "--out", out])

@@ -5,9 +5,9 @@ Serial chains of n = 2, 4, 8, 16, 32 revolute joints (written here; axes z, y, x
 general one in turn, rotated joint origins, offset centres of mass) and the repository's
 descriptions with fixed links and massless frames. Both sides load the same file and run
 the same random states. By default the two are timed in one process: the C++ probe is built
-a second time, linked with iorac's static library (`cargo build --release -p iorac-ffi`),
-and in each of ROUNDS rounds every kernel pair is timed in BATCHES batches of CALLS calls a
-side, the two sides batch by batch in turn (iorac through its C interface). With
+a second time, linked with iorac's static library (`cargo build --profile fast -p iorac-ffi`,
+the whole-program build of Cargo.toml's `fast` profile), and in each of ROUNDS rounds
+every kernel pair is timed in BATCHES batches of CALLS calls a side, the two sides batch by batch in turn (iorac through its C interface). With
 --separate-processes each kernel is timed by the Rust program (`kernel_times`) and then by
 the C++ probe (or the other way round, alternating by round), one process a kernel. The
 table gives the median batch of each side and the ratio iorac / Pinocchio (below 1: iorac
@@ -134,9 +134,9 @@ def build_iorac_probe(prefix):
     """The probe built with -DPROBE_WITH_IORAC and linked with iorac's static library
     (rebuilt when probe.cpp or the library is newer)."""
     subprocess.run(
-        ["cargo", "build", "--release", "--quiet", "-p", "iorac-ffi"], cwd=ROOT, check=True
+        ["cargo", "build", "--profile", "fast", "--quiet", "-p", "iorac-ffi"], cwd=ROOT, check=True
     )
-    library = ROOT / "target/release/libiorac_ffi.a"
+    library = ROOT / "target/fast/libiorac_ffi.a"
     out = WORK / "pinocchio-iorac-probe"
     src = Path(__file__).with_name("probe.cpp")
     newest = max(src.stat().st_mtime, library.stat().st_mtime)
@@ -153,11 +153,11 @@ def build_iorac_probe(prefix):
 
 def build_rust():
     subprocess.run(
-        ["cargo", "build", "--release", "--quiet", "-p", "iorac-dynamics",
+        ["cargo", "build", "--profile", "fast", "--quiet", "-p", "iorac-dynamics",
          "--example", "kernel_times"],
         cwd=ROOT, check=True,
     )
-    return ROOT / "target/release/examples/kernel_times"
+    return ROOT / "target/fast/examples/kernel_times"
 
 
 def nq_of(urdf):
