@@ -201,10 +201,6 @@ fn recursive_pass<const TWIST_REFERENCE: bool, const BASE_GRAVITY: bool>(
     factorisation: Factorisation,
     terms: PassTerms,
 ) {
-    let base_acceleration = Motion {
-        w: nalgebra::Vector3::zeros(),
-        v: -model.gravity,
-    };
     for (i, body) in model.bodies.iter().enumerate() {
         if !BASE_GRAVITY || model.gravity_corrections {
             data.gravity_in_body[i] = gravity_in_body_of(model, data, i);
@@ -225,10 +221,15 @@ fn recursive_pass<const TWIST_REFERENCE: bool, const BASE_GRAVITY: bool>(
                 },
                 x.motion_to_child(&data.acceleration[p]),
             ),
+            // The base's acceleration (0, -g) in the root's axes: without an angular part
+            // its transform is the rotation of the linear part (R^T (v + 0 x p)).
             None if BASE_GRAVITY => (
                 Motion::zero(),
                 Motion::zero(),
-                x.motion_to_child(&base_acceleration),
+                Motion {
+                    w: nalgebra::Vector3::zeros(),
+                    v: x.rotation.transpose() * -model.gravity,
+                },
             ),
             None => (Motion::zero(), Motion::zero(), Motion::zero()),
         };
