@@ -15,7 +15,7 @@ program optimised as one unit). It prints a Markdown table (figure, measured, ta
 and the host it ran on. A criterion median is read from `target/criterion/<id>/new/estimates.json` after the bench
 ran. Run from the repository root:
 
-    python3 bench/targets.py                 # all figures (about 5 minutes)
+    python3 bench/targets.py                 # all figures (about 15 minutes, builds included)
     python3 bench/targets.py --skip-reproduce
 
 It is a measurement, not a test: CI does not run it, and on a shared machine the same
