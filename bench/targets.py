@@ -12,8 +12,9 @@ The figures (each the median of criterion's samples, or one timed run):
 
 The benches and the CLI are built by Cargo.toml's `bench` and `fast` profiles (the whole
 program optimised as one unit). It prints a Markdown table (figure, measured, target, met)
-and the host it ran on. A criterion median is read from `target/criterion/<id>/new/estimates.json` after the bench
-ran. Run from the repository root:
+and the host it ran on. A criterion median is read from
+`target/criterion/<id>/new/estimates.json` after the bench ran. Run from the repository
+root:
 
     python3 bench/targets.py                 # all figures (about 15 minutes, builds included)
     python3 bench/targets.py --skip-reproduce

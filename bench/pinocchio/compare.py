@@ -7,9 +7,9 @@ descriptions with fixed links and massless frames. Both sides load the same file
 the same random states. By default the two are timed in one process: the C++ probe is built
 a second time, linked with iorac's static library (`cargo build --profile fast -p iorac-ffi`,
 the whole-program build of Cargo.toml's `fast` profile), and in each of ROUNDS rounds
-every kernel pair is timed in BATCHES batches of CALLS calls a side, the two sides batch by batch in turn (iorac through its C interface). With
---separate-processes each kernel is timed by the Rust program (`kernel_times`) and then by
-the C++ probe (or the other way round, alternating by round), one process a kernel. The
+every kernel pair is timed in BATCHES batches of CALLS calls a side, the two sides batch
+by batch in turn (iorac through its C interface). With --separate-processes each kernel is
+timed by the Rust program (`kernel_times`) and then by the C++ probe (or the other way round, alternating by round), one process a kernel. The
 table gives the median batch of each side and the ratio iorac / Pinocchio (below 1: iorac
 is faster).
 
@@ -134,7 +134,8 @@ def build_iorac_probe(prefix):
     """The probe built with -DPROBE_WITH_IORAC and linked with iorac's static library
     (rebuilt when probe.cpp or the library is newer)."""
     subprocess.run(
-        ["cargo", "build", "--profile", "fast", "--quiet", "-p", "iorac-ffi"], cwd=ROOT, check=True
+        ["cargo", "build", "--profile", "fast", "--quiet", "-p", "iorac-ffi"],
+        cwd=ROOT, check=True,
     )
     library = ROOT / "target/fast/libiorac_ffi.a"
     out = WORK / "pinocchio-iorac-probe"
