@@ -9,9 +9,9 @@ a second time, linked with iorac's static library (`cargo build --profile fast -
 the whole-program build of Cargo.toml's `fast` profile), and in each of ROUNDS rounds
 every kernel pair is timed in BATCHES batches of CALLS calls a side, the two sides batch
 by batch in turn (iorac through its C interface). With --separate-processes each kernel is
-timed by the Rust program (`kernel_times`) and then by the C++ probe (or the other way round, alternating by round), one process a kernel. The
-table gives the median batch of each side and the ratio iorac / Pinocchio (below 1: iorac
-is faster).
+timed by the Rust program (`kernel_times`) and then by the C++ probe (or the other way
+round, alternating by round), one process a kernel. The table gives the median batch of
+each side and the ratio iorac / Pinocchio (below 1: iorac is faster).
 
 Run from the repository root (see bench/pinocchio/README.md):
 
