@@ -318,7 +318,12 @@ pub(crate) fn check_state(model: &Model, q: &[f64], qdot: &[f64]) -> Result<()> 
 
 /// Checks the four joint-space vectors of Slotine-Li inverse dynamics and of the regressor,
 /// in the order q, qdot, v, a; `v` is not checked again when it is `qdot` (the same slice).
+///
+/// The common case (every length right, every entry finite) is one loop over the four
+/// vectors (the sum of `x - x` is 0 for finite entries, NaN otherwise); any other input
+/// is checked vector by vector, so the error is that of the first bad argument.
 #[inline]
+#[allow(clippy::eq_op)] // x - x is the point: 0 for a finite x, NaN for an infinite or NaN x
 pub(crate) fn check_slotine_li_inputs(
     model: &Model,
     q: &[f64],
@@ -326,6 +331,20 @@ pub(crate) fn check_slotine_li_inputs(
     v: &[f64],
     a: &[f64],
 ) -> Result<()> {
+    let n = model.nq();
+    if q.len() == n && qdot.len() == n && v.len() == n && a.len() == n {
+        let sum = q
+            .iter()
+            .zip(qdot)
+            .zip(v)
+            .zip(a)
+            .fold(0.0, |sum, (((q, qd), v), a)| {
+                sum + ((q - q) + (qd - qd)) + ((v - v) + (a - a))
+            });
+        if sum == 0.0 {
+            return Ok(());
+        }
+    }
     check_state(model, q, qdot)?;
     if !std::ptr::eq(v, qdot) {
         check_vector("v", v, model.nq())?;
@@ -944,5 +963,45 @@ mod tests {
             );
             assert_eq!(local, local.transpose());
         }
+    }
+
+    /// The one-loop check of q, qdot, v, a accepts good input and reports, for bad input,
+    /// the first bad argument in that order (a wrong length before a later NaN), as the
+    /// vector-by-vector checks do.
+    #[test]
+    fn slotine_li_input_check_reports_the_first_bad_argument() {
+        let model = tree();
+        let n = model.nq();
+        let good = vec![0.3; n];
+        let short = vec![0.3; n - 1];
+        let mut nan = good.clone();
+        nan[n - 1] = f64::NAN;
+        let mut infinite = good.clone();
+        infinite[0] = f64::INFINITY;
+        let check = |q: &[f64], qdot: &[f64], v: &[f64], a: &[f64]| {
+            check_slotine_li_inputs(&model, q, qdot, v, a)
+        };
+        assert!(check(&good, &good, &good, &good).is_ok());
+        assert!(check(&good, &good, &good.clone(), &good).is_ok());
+        let what = |r: Result<()>| match r {
+            Err(DynamicsError::DimensionMismatch { what, .. }) => format!("length {what}"),
+            Err(DynamicsError::NonFinite { what, index, .. }) => format!("{what}[{index}]"),
+            other => format!("{other:?}"),
+        };
+        let last = format!("[{}]", n - 1);
+        assert_eq!(what(check(&nan, &good, &good, &good)), format!("q{last}"));
+        assert_eq!(what(check(&good, &infinite, &good, &good)), "qdot[0]");
+        assert_eq!(what(check(&good, &good, &nan, &good)), format!("v{last}"));
+        assert_eq!(what(check(&good, &good, &good, &infinite)), "a[0]");
+        assert_eq!(what(check(&good, &good, &good, &short)), "length a");
+        // the first bad argument wins, whatever the kind of the later one
+        assert_eq!(what(check(&nan, &short, &good, &good)), format!("q{last}"));
+        assert_eq!(what(check(&short, &nan, &good, &good)), "length q");
+        assert_eq!(
+            what(check(&good, &nan, &short, &infinite)),
+            format!("qdot{last}")
+        );
+        // v is the same slice as qdot: checked once, as qdot
+        assert_eq!(what(check(&good, &nan, &nan, &good)), format!("qdot{last}"));
     }
 }
