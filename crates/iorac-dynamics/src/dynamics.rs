@@ -10,7 +10,10 @@ use nalgebra::{DMatrix, DVector};
 use crate::articulated::articulated_body_pass;
 pub use crate::coriolis::{coriolis_matrix, coriolis_matrix_subset};
 use crate::data::Data;
-use crate::error::{check_len, check_vector, DynamicsError, Result};
+use crate::error::{
+    all_finite_of_length, check_each_vector, check_len, check_vector, check_vectors, DynamicsError,
+    Result,
+};
 use crate::kinematics::{gravity_in_body_of, update_local_placements, update_placements};
 use crate::model::Model;
 use crate::spatial::{Factorisation, Force, Motion, SpatialInertia};
@@ -311,19 +314,15 @@ fn backward_pass(model: &Model, data: &mut Data) {
     }
 }
 
+/// Checks the state (q, qdot) of a kernel: each of length `nq` with finite entries.
+#[inline]
 pub(crate) fn check_state(model: &Model, q: &[f64], qdot: &[f64]) -> Result<()> {
-    check_vector("q", q, model.nq())?;
-    check_vector("qdot", qdot, model.nq())
+    check_vectors([("q", q), ("qdot", qdot)], model.nq())
 }
 
 /// Checks the four joint-space vectors of Slotine-Li inverse dynamics and of the regressor,
 /// in the order q, qdot, v, a; `v` is not checked again when it is `qdot` (the same slice).
-///
-/// The common case (every length right, every entry finite) is one loop over the four
-/// vectors (the sum of `x - x` is 0 for finite entries, NaN otherwise); any other input
-/// is checked vector by vector, so the error is that of the first bad argument.
 #[inline]
-#[allow(clippy::eq_op)] // x - x is the point: 0 for a finite x, NaN for an infinite or NaN x
 pub(crate) fn check_slotine_li_inputs(
     model: &Model,
     q: &[f64],
@@ -332,24 +331,13 @@ pub(crate) fn check_slotine_li_inputs(
     a: &[f64],
 ) -> Result<()> {
     let n = model.nq();
-    if q.len() == n && qdot.len() == n && v.len() == n && a.len() == n {
-        let sum = q
-            .iter()
-            .zip(qdot)
-            .zip(v)
-            .zip(a)
-            .fold(0.0, |sum, (((q, qd), v), a)| {
-                sum + ((q - q) + (qd - qd)) + ((v - v) + (a - a))
-            });
-        if sum == 0.0 {
-            return Ok(());
-        }
+    if all_finite_of_length([q, qdot, v, a], n) {
+        Ok(())
+    } else if std::ptr::eq(v, qdot) {
+        check_each_vector([("q", q), ("qdot", qdot), ("a", a)], n)
+    } else {
+        check_each_vector([("q", q), ("qdot", qdot), ("v", v), ("a", a)], n)
     }
-    check_state(model, q, qdot)?;
-    if !std::ptr::eq(v, qdot) {
-        check_vector("v", v, model.nq())?;
-    }
-    check_vector("a", a, model.nq())
 }
 
 /// Slotine-Li inverse dynamics `tau = M(q) a + C(q, qdot) v + g(q)` for arbitrary `v`, `a`
@@ -653,8 +641,7 @@ pub fn forward_dynamics<'a>(
     tau: &[f64],
 ) -> Result<&'a DVector<f64>> {
     data.check_matches(model)?;
-    check_state(model, q, qdot)?;
-    check_vector("tau", tau, model.nq())?;
+    check_vectors([("q", q), ("qdot", qdot), ("tau", tau)], model.nq())?;
     update_placements(model, data, q);
     articulated_body_pass(model, data, qdot, tau)?;
     Ok(&data.qddot)

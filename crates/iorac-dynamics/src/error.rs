@@ -191,9 +191,61 @@ pub(crate) fn check_vector(what: &'static str, values: &[f64], expected: usize) 
     check_finite(what, values)
 }
 
+/// Checks length and finiteness of several vectors of one length `expected`, named as the
+/// caller's arguments, in the order given: the error is that of the first bad argument.
+///
+/// The common case (every length right, every entry finite) is one loop over the entries
+/// of all the vectors ([`all_finite_of_length`]); any other input is checked vector by
+/// vector ([`check_each_vector`]).
+#[inline(always)] // (the loop in the caller: a call costs as much as the loop at small n)
+pub(crate) fn check_vectors<const K: usize>(
+    vectors: [(&'static str, &[f64]); K],
+    expected: usize,
+) -> Result<()> {
+    if all_finite_of_length(vectors.map(|(_, values)| values), expected) {
+        Ok(())
+    } else {
+        check_each_vector(vectors, expected)
+    }
+}
+
+/// Every slice is of length `expected` and every entry finite: one loop over the entries of
+/// all the slices (the sum of `x - x` is 0 for finite entries, NaN otherwise).
+#[inline(always)]
+#[allow(clippy::eq_op)] // x - x is the point: 0 for a finite x, NaN for an infinite or NaN x
+pub(crate) fn all_finite_of_length<const K: usize>(slices: [&[f64]; K], expected: usize) -> bool {
+    if slices.iter().any(|values| values.len() != expected) {
+        return false;
+    }
+    // (each of length `expected` exactly: no bounds check in the loop)
+    let slices = slices.map(|values| &values[..expected]);
+    let mut sum = 0.0;
+    for index in 0..expected {
+        for values in slices {
+            let x = values[index];
+            sum += x - x;
+        }
+    }
+    sum == 0.0
+}
+
+/// Checks each of several vectors of length `expected` with [`check_vector`], in the order
+/// given (the slow path of [`check_vectors`]).
+#[cold]
+#[inline(never)]
+pub(crate) fn check_each_vector<const K: usize>(
+    vectors: [(&'static str, &[f64]); K],
+    expected: usize,
+) -> Result<()> {
+    for (what, values) in vectors {
+        check_vector(what, values, expected)?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod finiteness_tests {
-    use super::first_non_finite;
+    use super::{check_vectors, first_non_finite, DynamicsError};
 
     /// The one-pass check accepts finite slices (also empty, extreme and signed zeros) and
     /// finds the first NaN or infinity.
@@ -215,5 +267,35 @@ mod finiteness_tests {
                 );
             }
         }
+    }
+
+    /// Several vectors: accepted when all are right (also of length 0); otherwise the error
+    /// names the first bad vector in the order given, with its first bad entry.
+    #[test]
+    fn check_vectors_reports_the_first_bad_argument() {
+        let error = |x: &[f64], y: &[f64], z: &[f64]| match check_vectors(
+            [("x", x), ("y", y), ("z", z)],
+            3,
+        ) {
+            Ok(()) => "ok".to_string(),
+            Err(DynamicsError::DimensionMismatch { what, got, .. }) => {
+                format!("length {what} {got}")
+            }
+            Err(DynamicsError::NonFinite { what, index, .. }) => format!("{what}[{index}]"),
+            Err(other) => format!("{other:?}"),
+        };
+        let good = [1.0, -0.0, f64::MAX];
+        let extreme = [-f64::MAX, 1e-310, 0.0];
+        assert_eq!(error(&good, &extreme, &good), "ok");
+        assert!(check_vectors([("x", &[][..]), ("y", &[][..])], 0).is_ok());
+        let nan = [1.0, f64::NAN, 2.0];
+        let infinite = [f64::NEG_INFINITY, 1.0, 2.0];
+        let short = [1.0, 2.0];
+        assert_eq!(error(&nan, &good, &good), "x[1]");
+        assert_eq!(error(&good, &infinite, &good), "y[0]");
+        assert_eq!(error(&good, &good, &short), "length z 2");
+        assert_eq!(error(&good, &short, &nan), "length y 2");
+        assert_eq!(error(&good, &nan, &short), "y[1]");
+        assert_eq!(error(&infinite, &nan, &good), "x[0]");
     }
 }

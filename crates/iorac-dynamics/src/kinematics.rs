@@ -5,7 +5,7 @@
 use nalgebra::Vector3;
 
 use crate::data::Data;
-use crate::error::{check_len, check_vector, Result};
+use crate::error::{check_len, check_vector, check_vectors, Result};
 use crate::joint_motion::JointMotion;
 use crate::model::{JointKind, Model};
 use crate::spatial::{Motion, Pose};
@@ -164,8 +164,7 @@ pub fn frame_velocity(
     frame: usize,
 ) -> Result<(Vector3<f64>, Vector3<f64>)> {
     data.check_matches(model)?;
-    check_vector("q", q, model.nq())?;
-    check_vector("qdot", qdot, model.nq())?;
+    check_vectors([("q", q), ("qdot", qdot)], model.nq())?;
     let f = frame_checked(model, frame)?;
     update_placements(model, data, q);
     update_velocities(model, data, qdot);
@@ -269,9 +268,7 @@ pub fn frame_jdot_qdot(
     frame: usize,
 ) -> Result<(Vector3<f64>, Vector3<f64>)> {
     data.check_matches(model)?;
-    check_vector("q", q, model.nq())?;
-    check_vector("qdot", qdot, model.nq())?;
-    check_len("qdot", qdot.len(), model.nq())?;
+    check_vectors([("q", q), ("qdot", qdot)], model.nq())?;
     let f = frame_checked(model, frame)?;
     update_placements(model, data, q);
     update_velocities(model, data, qdot);

@@ -20,7 +20,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::constraints::{mul_into, tr_mul_into, ConstraintData, ConstraintSet};
 use crate::data::Data;
 use crate::dynamics::{coriolis_matrix, generalized_gravity, inertia_matrix, inverse_dynamics};
-use crate::error::{check_len, check_vector, DynamicsError, Result};
+use crate::error::{check_len, check_vector, check_vectors, DynamicsError, Result};
 use crate::model::Model;
 use crate::regressor::regressor;
 use crate::spatial::{Factorisation, PARAMETERS_PER_BODY};
@@ -496,8 +496,7 @@ fn lift_state(
     v_r: &[f64],
     a_r: &[f64],
 ) -> Result<()> {
-    check_vector("v_r", v_r, reduction.nr())?;
-    check_vector("a_r", a_r, reduction.nr())?;
+    check_vectors([("v_r", v_r), ("a_r", a_r)], reduction.nr())?;
     tangent_basis_derivative(model, reduction, rd, q, qdot)?;
     lift(rd, v_r, a_r);
     Ok(())

@@ -191,6 +191,7 @@ pub fn inverse_dynamics_and_regressor_columns(
 }
 
 /// Checks the workspace and the four joint-space vectors.
+#[inline]
 fn check_inputs(model: &Model, data: &Data, vectors: [&[f64]; 4]) -> Result<()> {
     data.check_matches(model)?;
     let [q, qdot, v, a] = vectors;
