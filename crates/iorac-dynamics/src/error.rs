@@ -159,12 +159,11 @@ pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Resu
 }
 
 /// Index of the first entry of `values` that is NaN or infinite, `None` if all are finite.
-/// The common all-finite case is one pass without a branch per entry: the sum of `x - x`
-/// is 0 for finite entries and NaN as soon as one is not.
+/// The common all-finite case is one pass without a branch per entry
+/// ([`all_finite_of_length`]).
 #[inline]
-#[allow(clippy::eq_op)] // x - x is the point: 0 for a finite x, NaN for an infinite or NaN x
 pub fn first_non_finite(values: &[f64]) -> Option<usize> {
-    if values.iter().fold(0.0, |sum, &x| sum + (x - x)) == 0.0 {
+    if all_finite_of_length([values], values.len()) {
         None
     } else {
         values.iter().position(|x| !x.is_finite())
