@@ -159,8 +159,8 @@ pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Resu
 }
 
 /// Index of the first entry of `values` that is NaN or infinite, `None` if all are finite.
-/// The common all-finite case is one pass without a branch per entry
-/// ([`all_finite_of_length`]).
+/// The common all-finite case is one pass without a branch per entry (the sum of `x - x`
+/// is 0 for finite entries and NaN as soon as one is not).
 #[inline]
 pub fn first_non_finite(values: &[f64]) -> Option<usize> {
     if all_finite_of_length([values], values.len()) {
