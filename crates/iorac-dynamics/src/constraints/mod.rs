@@ -30,7 +30,7 @@ use nalgebra::{DMatrix, DMatrixViewMut, DVector, Matrix3, Vector3};
 
 use crate::data::Data;
 use crate::dynamics::{bias_force, cholesky_in_place, cholesky_solve_in_place, inertia_matrix};
-use crate::error::{check_len, check_vector, DynamicsError, Result};
+use crate::error::{check_len, check_vector, check_vectors, DynamicsError, Result};
 use crate::kinematics::{update_placements, update_velocities};
 use crate::model::{JointKind, Model};
 use crate::spatial::skew;

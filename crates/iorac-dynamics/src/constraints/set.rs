@@ -164,11 +164,10 @@ impl ConstraintSet {
             model.nq(),
             self.nq,
         )?;
-        check_vector("q", q, self.nq)?;
-        if let Some(qd) = qdot {
-            check_vector("qdot", qd, self.nq)?;
+        match qdot {
+            Some(qdot) => check_vectors([("q", q), ("qdot", qdot)], self.nq),
+            None => check_vector("q", q, self.nq),
         }
-        Ok(())
     }
 
     /// Residual `r(q)` of all constraints (supplemental Eq. 21), stored in `cdata`.
